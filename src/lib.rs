@@ -1,0 +1,1 @@
+//! flapfsi: flapping-wing fluid–structure interaction.
