@@ -1,1 +1,17 @@
 //! flapfsi: flapping-wing fluid–structure interaction.
+//!
+//! Three models of the same flapping wing behind one case file and one post-processing path:
+//! the reduced-order model of deformable blade element theory with assumed modes ([`rom`]), and
+//! (in progress) a nonlinear finite-element structure coupled to a vortex-lattice fluid.
+//!
+//! - [`case`]: the TOML case schema, validation and `--set` overrides;
+//! - [`kinematics`]: the prescribed flap angle alpha(t) (sine, Fourier series, measured table);
+//! - [`rom`]: DBET + assumed modes (paper Sec. 2a), with the Sec. 5 physics read-out;
+//! - [`post`]: Fourier analysis of the tip history, output files, plots;
+//! - [`app`]: the command-line subcommands as library functions.
+
+pub mod app;
+pub mod case;
+pub mod kinematics;
+pub mod post;
+pub mod rom;

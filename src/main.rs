@@ -1,1 +1,123 @@
-fn main(){}
+//! The `flapfsi` command line (CONTRACT.md).
+
+use anyhow::Result;
+use clap::{Args, Parser, Subcommand};
+use flapfsi::app::{self, default_out};
+use flapfsi::post::output::OutputDir;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "flapfsi",
+    version,
+    about = "Flapping-wing fluid-structure interaction: a deformable-blade-element reduced-order model \
+             (and, in progress, a nonlinear FE / vortex-lattice reference solver)"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Args, Clone)]
+struct Common {
+    /// Output folder (default: results/<case name>/<subcommand>/).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Override a case key, e.g. --set wing.density=240 or --set 'hf.elements=[40, 16, 4]'.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Reduced-order model (DBET + assumed modes) of the case.
+    Rom {
+        /// Case file (TOML).
+        case: PathBuf,
+        #[command(flatten)]
+        common: Common,
+    },
+    /// A parameter sweep of the ROM, cases run in parallel.
+    Sweep {
+        /// Case file (TOML).
+        case: PathBuf,
+        /// KEY=START:STOP:STEP or KEY=v1,v2,...; several make a grid.
+        #[arg(long = "vary", value_name = "KEY=START:STOP:STEP", required = true)]
+        vary: Vec<String>,
+        /// Outputs to plot against the first key (default peak_m), comma separated.
+        #[arg(long, value_delimiter = ',')]
+        plot: Vec<String>,
+        #[command(flatten)]
+        common: Common,
+    },
+    /// The paper's comparison: 8-12 Hz, models vs experiment, tables and plots.
+    Paper {
+        #[command(flatten)]
+        common: Common,
+    },
+    /// Wall-time benchmarks of this machine (figures printed, nothing asserted).
+    Bench {
+        /// Output folder for bench.json (default: results/bench/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Rom { case, common } => {
+            let c = app::load_case(&case, &common.set)?;
+            let out = OutputDir::create(&common.out.unwrap_or_else(|| default_out(&c.name, "rom")))?;
+            let r = app::rom_cmd::run(&c, &out)?;
+            println!("{}", app::rom_cmd::describe(&c, &r));
+            println!("wrote {}", out.path.display());
+            if let Some(w) = app::rom_cmd::steady_warning(&c, &r) {
+                eprintln!("{w}");
+            }
+        }
+        Command::Sweep { case, vary, plot, common } => {
+            let overrides = app::parse_overrides(&common.set)?;
+            let axes = vary.iter().map(|v| app::sweep::Axis::parse(v)).collect::<Result<Vec<_>>>()?;
+            let name = app::load_case(&case, &common.set)?.name;
+            let out = OutputDir::create(&common.out.unwrap_or_else(|| default_out(&name, "sweep")))?;
+            let t0 = std::time::Instant::now();
+            let results = app::sweep::run(&case, &overrides, &axes, &plot, &out)?;
+            let failed = results.iter().filter(|r| r.outputs.is_err()).count();
+            println!(
+                "{} cases in {:.3} s ({} failed); wrote {}",
+                results.len(),
+                t0.elapsed().as_secs_f64(),
+                failed,
+                out.file("sweep.csv").display()
+            );
+        }
+        Command::Paper { common } => {
+            let overrides = app::parse_overrides(&common.set)?;
+            let out = OutputDir::create(&common.out.unwrap_or_else(|| PathBuf::from("results/paper")))?;
+            let md = app::paper::run(&overrides, &out)?;
+            println!("{md}");
+            println!("wrote {}", out.path.display());
+        }
+        Command::Bench { out } => {
+            let figures = app::bench::all()?;
+            for f in &figures {
+                println!("{:<60} {:>12.3} {:<3} {}", f.name, f.value, f.unit, f.note);
+            }
+            let out = OutputDir::create(&out.unwrap_or_else(|| PathBuf::from("results/bench")))?;
+            out.write_json("bench.json", &figures)?;
+        }
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("flapfsi: error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

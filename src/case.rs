@@ -1,0 +1,792 @@
+//! The case file: schema, defaults, validation and `--set` overrides.
+//!
+//! A case is a TOML file in SI units (see `CONTRACT.md`). Parsing happens in three stages, each
+//! with its own error that names the cause:
+//! 1. the file itself is deserialised with unknown keys rejected — the TOML deserialiser reports
+//!    the key, line and column;
+//! 2. each `--set KEY=VALUE` override is applied to the parsed table and checked on its own, so an
+//!    override of a key the schema does not have is named as such;
+//! 3. the values are checked for physical sense ([`Case::validate`]); a bad value is reported with
+//!    its key, the value and, when it came from the file, its line.
+
+use serde::{Deserialize, Serialize};
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+/// Anything that can go wrong reading a case.
+#[derive(Debug, thiserror::Error)]
+pub enum CaseError {
+    #[error("cannot read case file {path}: {source}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("case file {path} is not a valid case: {message}")]
+    Parse { path: String, message: String },
+    #[error("override `--set {spec}` is not valid: {message}")]
+    Override { spec: String, message: String },
+    #[error("case {path}: key `{key}` = {value} {location}is not physically valid: {reason}")]
+    Invalid {
+        path: String,
+        key: String,
+        value: String,
+        location: Location,
+        reason: String,
+    },
+}
+
+/// Where a value came from, for error messages.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Location {
+    Line(usize),
+    Override,
+    Default,
+}
+
+impl fmt::Display for Location {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Location::Line(l) => write!(f, "(line {l}) "),
+            Location::Override => write!(f, "(set by --set) "),
+            Location::Default => write!(f, "(default) "),
+        }
+    }
+}
+
+/// The wing: a uniform rectangular plate clamped along its root edge.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Wing {
+    /// Span from root to tip, m.
+    pub length: f64,
+    /// Chord, m.
+    pub chord: f64,
+    /// Thickness, m.
+    pub thickness: f64,
+    /// Volumetric density, kg/m^3.
+    pub density: f64,
+    /// Young's modulus, Pa.
+    pub youngs_modulus: f64,
+    #[serde(default = "default_poisson")]
+    pub poisson_ratio: f64,
+    /// Structural viscous damping ratio of the first mode (the ROM applies it to every mode).
+    #[serde(default)]
+    pub damping_ratio: f64,
+    /// Distance from the rotation axis to the wing root along y, m (the paper does not give it).
+    #[serde(default)]
+    pub root_offset: f64,
+}
+
+fn default_poisson() -> f64 {
+    0.3
+}
+
+impl Wing {
+    /// Mass per unit area, kg/m^2.
+    pub fn surface_density(&self) -> f64 {
+        self.density * self.thickness
+    }
+    /// Mass per unit span, kg/m.
+    pub fn mass_per_length(&self) -> f64 {
+        self.density * self.thickness * self.chord
+    }
+    /// Bending stiffness E I of the section about its chordwise axis, N m^2 (beam theory).
+    pub fn bending_stiffness(&self, youngs_modulus: f64) -> f64 {
+        youngs_modulus * self.chord * self.thickness.powi(3) / 12.0
+    }
+    /// Total mass, kg.
+    pub fn mass(&self) -> f64 {
+        self.mass_per_length() * self.length
+    }
+}
+
+/// Flap-angle waveform.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Waveform {
+    /// alpha = amplitude sin(2 pi f t).
+    #[default]
+    Sine,
+    /// alpha = sum_n a_n sin(2 pi n f t + phi_n).
+    Fourier,
+    /// A measured alpha(t) over one period, interpolated by a periodic cubic spline.
+    Table,
+}
+
+/// The prescribed flapping motion: rotation by alpha(t) about the x axis.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct KinematicsSpec {
+    /// Flap frequency, Hz.
+    pub frequency: f64,
+    /// rad. For `sine`, the amplitude; for `fourier` and `table` optional: if given, the waveform is
+    /// rescaled so that its largest |alpha| equals it.
+    #[serde(default)]
+    pub amplitude: Option<f64>,
+    #[serde(default)]
+    pub waveform: Waveform,
+    /// `fourier`: amplitudes of harmonics 1, 2, ... (rad).
+    #[serde(default)]
+    pub amplitudes: Vec<f64>,
+    /// `fourier`: phases of harmonics 1, 2, ... (rad); missing entries are zero.
+    #[serde(default)]
+    pub phases: Vec<f64>,
+    /// `table`: CSV file with columns `t,alpha` (s, rad) over one period, relative to the case file.
+    #[serde(default)]
+    pub table: Option<String>,
+}
+
+/// Fluid model of the high-fidelity solver.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum FluidModel {
+    #[default]
+    Uvlm,
+    QuasiSteady,
+    Vacuum,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Fluid {
+    /// kg/m^3; zero means vacuum for the ROM.
+    #[serde(default = "default_air_density")]
+    pub density: f64,
+    /// Drag coefficient of the plate moving normal to itself (quasi-steady models).
+    #[serde(default = "default_cd")]
+    pub drag_coefficient: f64,
+    #[serde(default)]
+    pub model: FluidModel,
+}
+
+fn default_air_density() -> f64 {
+    1.25
+}
+fn default_cd() -> f64 {
+    3.4
+}
+
+impl Default for Fluid {
+    fn default() -> Self {
+        Fluid {
+            density: default_air_density(),
+            drag_coefficient: default_cd(),
+            model: FluidModel::default(),
+        }
+    }
+}
+
+/// How the ROM evaluates the drag integral (eqs. 2.10–2.13 of the paper).
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum DragVariant {
+    /// Eq. 2.11 (O(W^2) dropped) with the sign of the local normal velocity per span station.
+    #[default]
+    Local,
+    /// 1/2 rho C_D v|v| with the full v = alpha_dot (y + e) + W_dot.
+    Exact,
+    /// The paper's literal form: sgn(alpha_dot) for the whole wing (eqs. 2.12–2.13).
+    Global,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Rom {
+    /// Number of retained cantilever modes.
+    #[serde(default = "default_modes")]
+    pub modes: usize,
+    /// Optional ROM-only Young's modulus (the paper uses 9.5 GPa for DBET, 9.085 GPa for FEA).
+    #[serde(default)]
+    pub youngs_modulus: Option<f64>,
+    /// Output time step, s; the integrator sub-steps internally as the modes require.
+    #[serde(default = "default_dt")]
+    pub time_step: f64,
+    #[serde(default)]
+    pub drag: DragVariant,
+    /// Add the centrifugal-tension (Southwell) stiffening the paper leaves out.
+    #[serde(default)]
+    pub centrifugal_stiffening: bool,
+    /// Include the added-mass terms (eqs. 2.14–2.18).
+    #[serde(default = "default_true")]
+    pub added_mass: bool,
+}
+
+fn default_modes() -> usize {
+    1
+}
+fn default_dt() -> f64 {
+    1e-3
+}
+fn default_true() -> bool {
+    true
+}
+
+impl Default for Rom {
+    fn default() -> Self {
+        Rom {
+            modes: default_modes(),
+            youngs_modulus: None,
+            time_step: default_dt(),
+            drag: DragVariant::default(),
+            centrifugal_stiffening: false,
+            added_mass: true,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Hf {
+    /// Span, chord, thickness divisions of the structured mesh.
+    #[serde(default = "default_elements")]
+    pub elements: [usize; 3],
+    /// Optional mesh file (Gmsh .msh or Abaqus .inp) instead of the structured mesh.
+    #[serde(default)]
+    pub mesh: String,
+    #[serde(default = "default_dt")]
+    pub time_step: f64,
+}
+
+fn default_elements() -> [usize; 3] {
+    [40, 16, 1]
+}
+
+impl Default for Hf {
+    fn default() -> Self {
+        Hf {
+            elements: default_elements(),
+            mesh: String::new(),
+            time_step: default_dt(),
+        }
+    }
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Load {
+    /// Pa, uniform on the upper (+z) surface, pushing towards -z.
+    #[serde(default = "default_pressure")]
+    pub pressure: f64,
+    #[serde(default)]
+    pub follower: bool,
+    #[serde(default = "default_steps")]
+    pub steps: usize,
+}
+
+fn default_pressure() -> f64 {
+    50.0
+}
+fn default_steps() -> usize {
+    20
+}
+
+impl Default for Load {
+    fn default() -> Self {
+        Load {
+            pressure: default_pressure(),
+            follower: false,
+            steps: default_steps(),
+        }
+    }
+}
+
+/// Initial state of a time-domain run.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum InitialState {
+    /// The wing starts undeformed, moving with the root's rigid motion.
+    #[default]
+    RigidMotion,
+    /// The wing starts undeformed and at rest while the root already moves.
+    Rest,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Run {
+    /// Simulated wingbeats; the last one is analysed.
+    #[serde(default = "default_beats")]
+    pub beats: usize,
+    #[serde(default)]
+    pub initial_state: InitialState,
+    /// Largest beat-to-beat change of W_tip, relative to the peak, accepted as periodic steady state.
+    #[serde(default = "default_steady_tol")]
+    pub steady_tolerance: f64,
+    /// Keep simulating beat by beat until steady (up to `max_beats`) when `beats` is not enough.
+    #[serde(default = "default_true")]
+    pub auto_extend: bool,
+    #[serde(default = "default_max_beats")]
+    pub max_beats: usize,
+}
+
+fn default_beats() -> usize {
+    5
+}
+fn default_steady_tol() -> f64 {
+    1e-3
+}
+fn default_max_beats() -> usize {
+    40
+}
+
+impl Default for Run {
+    fn default() -> Self {
+        Run {
+            beats: default_beats(),
+            initial_state: InitialState::default(),
+            steady_tolerance: default_steady_tol(),
+            auto_extend: true,
+            max_beats: default_max_beats(),
+        }
+    }
+}
+
+/// Experimental values a case may name, for `compare` and `paper`.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq, Default)]
+#[serde(deny_unknown_fields)]
+pub struct Experiment {
+    /// Measured peak tip deflection, m.
+    #[serde(default)]
+    pub peak_m: Option<f64>,
+    /// Where the value comes from.
+    #[serde(default)]
+    pub source: String,
+}
+
+/// A whole case, as read from TOML.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Case {
+    pub name: String,
+    pub wing: Wing,
+    pub kinematics: KinematicsSpec,
+    #[serde(default)]
+    pub fluid: Fluid,
+    #[serde(default)]
+    pub rom: Rom,
+    #[serde(default)]
+    pub hf: Hf,
+    #[serde(default)]
+    pub load: Load,
+    #[serde(default)]
+    pub run: Run,
+    #[serde(default)]
+    pub experiment: Option<Experiment>,
+    /// Directory the case was read from, for relative paths (not a TOML key).
+    #[serde(skip)]
+    pub base_dir: PathBuf,
+}
+
+/// One `--set KEY=VALUE` override.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Override {
+    pub key: String,
+    pub value: toml::Value,
+    pub spec: String,
+}
+
+impl Override {
+    /// Parses `KEY=VALUE`; VALUE is read as a TOML value, or taken as a string if it is not one.
+    pub fn parse(spec: &str) -> Result<Override, CaseError> {
+        let bad = |message: &str| CaseError::Override {
+            spec: spec.to_string(),
+            message: message.to_string(),
+        };
+        let (key, raw) = spec
+            .split_once('=')
+            .ok_or_else(|| bad("expected KEY=VALUE, e.g. --set wing.density=240"))?;
+        let key = key.trim();
+        if key.is_empty() || key.split('.').any(|p| p.trim().is_empty()) {
+            return Err(bad("the key is empty or has an empty part between dots"));
+        }
+        let raw = raw.trim();
+        let value = match format!("v = {raw}").parse::<toml::Table>() {
+            Ok(mut t) if t.len() == 1 => t.remove("v").unwrap_or(toml::Value::String(raw.into())),
+            _ => toml::Value::String(raw.to_string()),
+        };
+        Ok(Override {
+            key: key.to_string(),
+            value,
+            spec: spec.to_string(),
+        })
+    }
+
+    fn apply(&self, table: &mut toml::Table) -> Result<(), CaseError> {
+        let parts: Vec<&str> = self.key.split('.').map(str::trim).collect();
+        let mut cur = table;
+        for (i, p) in parts.iter().enumerate() {
+            if i + 1 == parts.len() {
+                cur.insert((*p).to_string(), self.value.clone());
+                return Ok(());
+            }
+            let entry = cur
+                .entry((*p).to_string())
+                .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+            cur = match entry {
+                toml::Value::Table(t) => t,
+                _ => {
+                    return Err(CaseError::Override {
+                        spec: self.spec.clone(),
+                        message: format!("`{}` is a value, not a table", parts[..=i].join(".")),
+                    })
+                }
+            };
+        }
+        Ok(())
+    }
+}
+
+/// Strips toml's "TOML parse error at ..." framing down to what a user needs, keeping line, column
+/// and the caret snippet.
+fn toml_message(e: &toml::de::Error) -> String {
+    e.to_string().trim_end().to_string()
+}
+
+impl Case {
+    /// Reads a case file, applies overrides, and validates it.
+    pub fn load(path: &Path, overrides: &[Override]) -> Result<Case, CaseError> {
+        let text = std::fs::read_to_string(path).map_err(|source| CaseError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        Case::from_str_with(&text, &path.display().to_string(), &base, overrides)
+    }
+
+    /// Parses case text (`origin` names it in errors; `base_dir` resolves relative paths).
+    pub fn from_str_with(
+        text: &str,
+        origin: &str,
+        base_dir: &Path,
+        overrides: &[Override],
+    ) -> Result<Case, CaseError> {
+        let parse_err = |message: String| CaseError::Parse {
+            path: origin.to_string(),
+            message,
+        };
+        // Stage 1: the file alone, with line-accurate errors.
+        let mut case: Case = toml::from_str(text).map_err(|e| parse_err(toml_message(&e)))?;
+        let mut table: toml::Table = text.parse().map_err(|e| parse_err(toml_message(&e)))?;
+        // Stage 2: each override on its own, then all together.
+        for o in overrides {
+            let mut t = table.clone();
+            o.apply(&mut t)?;
+            toml::Value::Table(t)
+                .try_into::<Case>()
+                .map_err(|e| CaseError::Override {
+                    spec: o.spec.clone(),
+                    message: toml_message(&e),
+                })?;
+        }
+        if !overrides.is_empty() {
+            for o in overrides {
+                o.apply(&mut table)?;
+            }
+            case = toml::Value::Table(table)
+                .try_into::<Case>()
+                .map_err(|e| CaseError::Override {
+                    spec: overrides
+                        .iter()
+                        .map(|o| o.spec.as_str())
+                        .collect::<Vec<_>>()
+                        .join(" "),
+                    message: toml_message(&e),
+                })?;
+        }
+        case.base_dir = base_dir.to_path_buf();
+        // Stage 3: physical sense.
+        let locator = Locator::new(text, overrides);
+        case.validate().map_err(|v| CaseError::Invalid {
+            path: origin.to_string(),
+            location: locator.locate(&v.key),
+            key: v.key,
+            value: v.value,
+            reason: v.reason,
+        })?;
+        Ok(case)
+    }
+
+    /// The Young's modulus the ROM uses.
+    pub fn rom_youngs_modulus(&self) -> f64 {
+        self.rom.youngs_modulus.unwrap_or(self.wing.youngs_modulus)
+    }
+
+    /// Checks every value for physical sense; the first violation is returned.
+    pub fn validate(&self) -> Result<(), Violation> {
+        let w = &self.wing;
+        positive("wing.length", w.length)?;
+        positive("wing.chord", w.chord)?;
+        positive("wing.thickness", w.thickness)?;
+        positive("wing.density", w.density)?;
+        positive("wing.youngs_modulus", w.youngs_modulus)?;
+        finite("wing.poisson_ratio", w.poisson_ratio)?;
+        if !(w.poisson_ratio > -1.0 && w.poisson_ratio < 0.5) {
+            return Err(Violation::new(
+                "wing.poisson_ratio",
+                w.poisson_ratio,
+                "an isotropic solid needs -1 < nu < 0.5",
+            ));
+        }
+        if w.thickness >= w.chord.min(w.length) {
+            return Err(Violation::new(
+                "wing.thickness",
+                w.thickness,
+                "a wing is a thin plate: the thickness must be smaller than chord and length",
+            ));
+        }
+        finite("wing.damping_ratio", w.damping_ratio)?;
+        if !(0.0..1.0).contains(&w.damping_ratio) {
+            return Err(Violation::new(
+                "wing.damping_ratio",
+                w.damping_ratio,
+                "a structural damping ratio must lie in [0, 1)",
+            ));
+        }
+        non_negative("wing.root_offset", w.root_offset)?;
+
+        let k = &self.kinematics;
+        positive("kinematics.frequency", k.frequency)?;
+        if let Some(a) = k.amplitude {
+            non_negative("kinematics.amplitude", a)?;
+            if a > std::f64::consts::PI {
+                return Err(Violation::new(
+                    "kinematics.amplitude",
+                    a,
+                    "a flap amplitude above pi rad (180 degrees) makes the wing pass through itself",
+                ));
+            }
+        }
+        match k.waveform {
+            Waveform::Sine => {
+                if k.amplitude.is_none() {
+                    return Err(Violation::text(
+                        "kinematics.amplitude",
+                        "(missing)",
+                        "waveform \"sine\" needs an amplitude (rad)",
+                    ));
+                }
+            }
+            Waveform::Fourier => {
+                if k.amplitudes.is_empty() {
+                    return Err(Violation::text(
+                        "kinematics.amplitudes",
+                        "[]",
+                        "waveform \"fourier\" needs a list of harmonic amplitudes (rad)",
+                    ));
+                }
+                for (i, a) in k.amplitudes.iter().enumerate() {
+                    finite(&format!("kinematics.amplitudes[{i}]"), *a)?;
+                }
+                if k.phases.len() > k.amplitudes.len() {
+                    return Err(Violation::text(
+                        "kinematics.phases",
+                        &format!("{:?}", k.phases),
+                        "more phases than amplitudes",
+                    ));
+                }
+                for (i, p) in k.phases.iter().enumerate() {
+                    finite(&format!("kinematics.phases[{i}]"), *p)?;
+                }
+            }
+            Waveform::Table => {
+                if k.table.as_deref().unwrap_or("").is_empty() {
+                    return Err(Violation::text(
+                        "kinematics.table",
+                        "(missing)",
+                        "waveform \"table\" needs a CSV file with columns t,alpha",
+                    ));
+                }
+            }
+        }
+
+        non_negative("fluid.density", self.fluid.density)?;
+        non_negative("fluid.drag_coefficient", self.fluid.drag_coefficient)?;
+
+        let r = &self.rom;
+        if r.modes == 0 || r.modes > crate::rom::beam::MAX_MODES {
+            return Err(Violation::new(
+                "rom.modes",
+                r.modes as f64,
+                &format!("retain between 1 and {} modes", crate::rom::beam::MAX_MODES),
+            ));
+        }
+        if let Some(e) = r.youngs_modulus {
+            positive("rom.youngs_modulus", e)?;
+        }
+        let period = 1.0 / k.frequency;
+        self.check_time_step("rom.time_step", r.time_step, period)?;
+        // The highest retained mode must be sampled above its Nyquist rate, or it aliases in the
+        // tip history and the Fourier fit.
+        let f_top = crate::rom::beam::cantilever_frequency_hz(
+            w.length,
+            self.wing.bending_stiffness(self.rom_youngs_modulus()),
+            w.mass_per_length(),
+            r.modes,
+        );
+        if r.time_step >= 0.5 / f_top {
+            return Err(Violation::new(
+                "rom.time_step",
+                r.time_step,
+                &format!(
+                    "it does not resolve the highest retained mode ({} at {:.1} Hz): \
+                     the step must be below 1/(2 f) = {:.3e} s, or retain fewer modes",
+                    r.modes, f_top, 0.5 / f_top
+                ),
+            ));
+        }
+
+        let h = &self.hf;
+        for (i, n) in h.elements.iter().enumerate() {
+            if *n == 0 {
+                return Err(Violation::text(
+                    "hf.elements",
+                    &format!("{:?}", h.elements),
+                    &format!("division {i} is zero; every direction needs at least one element"),
+                ));
+            }
+        }
+        self.check_time_step("hf.time_step", h.time_step, period)?;
+
+        finite("load.pressure", self.load.pressure)?;
+        if self.load.steps == 0 {
+            return Err(Violation::new("load.steps", 0.0, "at least one load step is needed"));
+        }
+
+        let run = &self.run;
+        if run.beats == 0 {
+            return Err(Violation::new("run.beats", 0.0, "simulate at least one wingbeat"));
+        }
+        positive("run.steady_tolerance", run.steady_tolerance)?;
+        if run.max_beats < run.beats {
+            return Err(Violation::new(
+                "run.max_beats",
+                run.max_beats as f64,
+                &format!("it is smaller than run.beats = {}", run.beats),
+            ));
+        }
+        if let Some(e) = &self.experiment {
+            if let Some(p) = e.peak_m {
+                non_negative("experiment.peak_m", p)?;
+            }
+        }
+        Ok(())
+    }
+
+    fn check_time_step(&self, key: &str, dt: f64, period: f64) -> Result<(), Violation> {
+        positive(key, dt)?;
+        if dt > period / 20.0 {
+            return Err(Violation::new(
+                key,
+                dt,
+                &format!(
+                    "it does not resolve the flapping: at least 20 steps per period are needed \
+                     for a fifth-order Fourier fit (step <= {:.3e} s at {} Hz)",
+                    period / 20.0,
+                    self.kinematics.frequency
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Resolves a path given in the case relative to the case file's directory.
+    pub fn resolve_path(&self, p: &str) -> PathBuf {
+        let p = Path::new(p);
+        if p.is_absolute() {
+            p.to_path_buf()
+        } else {
+            self.base_dir.join(p)
+        }
+    }
+}
+
+/// A failed physical check: which key, what value, and why.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Violation {
+    pub key: String,
+    pub value: String,
+    pub reason: String,
+}
+
+impl Violation {
+    fn new(key: &str, value: f64, reason: &str) -> Violation {
+        Violation {
+            key: key.into(),
+            value: format!("{value}"),
+            reason: reason.into(),
+        }
+    }
+    fn text(key: &str, value: &str, reason: &str) -> Violation {
+        Violation {
+            key: key.into(),
+            value: value.into(),
+            reason: reason.into(),
+        }
+    }
+}
+
+fn finite(key: &str, v: f64) -> Result<(), Violation> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(Violation::new(key, v, "the value must be a finite number"))
+    }
+}
+
+fn positive(key: &str, v: f64) -> Result<(), Violation> {
+    finite(key, v)?;
+    if v > 0.0 {
+        Ok(())
+    } else {
+        Err(Violation::new(key, v, "it must be positive"))
+    }
+}
+
+fn non_negative(key: &str, v: f64) -> Result<(), Violation> {
+    finite(key, v)?;
+    if v >= 0.0 {
+        Ok(())
+    } else {
+        Err(Violation::new(key, v, "it must not be negative"))
+    }
+}
+
+/// Finds the line of a dotted key in the case text, or says it came from an override.
+struct Locator {
+    doc: Option<toml_edit::Document<String>>,
+    text: String,
+    overridden: Vec<String>,
+}
+
+impl Locator {
+    fn new(text: &str, overrides: &[Override]) -> Locator {
+        Locator {
+            doc: toml_edit::Document::parse(text.to_string()).ok(),
+            text: text.to_string(),
+            overridden: overrides.iter().map(|o| o.key.clone()).collect(),
+        }
+    }
+
+    fn locate(&self, key: &str) -> Location {
+        // `kinematics.amplitudes[2]` is located by its array.
+        let key = key.split('[').next().unwrap_or(key);
+        if self.overridden.iter().any(|o| o == key) {
+            return Location::Override;
+        }
+        let Some(doc) = &self.doc else {
+            return Location::Default;
+        };
+        let mut item = doc.as_item();
+        for part in key.split('.') {
+            match item.get(part) {
+                Some(i) => item = i,
+                None => return Location::Default,
+            }
+        }
+        match item.span() {
+            Some(span) => Location::Line(self.text[..span.start].matches('\n').count() + 1),
+            None => Location::Default,
+        }
+    }
+}

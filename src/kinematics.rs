@@ -1,0 +1,437 @@
+//! The prescribed flap angle alpha(t) and its first two derivatives.
+//!
+//! Three waveforms, all periodic with period T = 1/f:
+//! - `sine`: alpha = A sin(2 pi f t);
+//! - `fourier`: alpha = s * sum_n a_n sin(2 pi n f t + phi_n);
+//! - `table`: a measured alpha(t) over one period, interpolated by a *periodic* cubic spline, so
+//!   that alpha, alpha_dot and alpha_ddot are continuous across the period boundary (alpha_ddot is
+//!   piecewise linear, which is as smooth as an interpolant of samples can honestly be).
+//!
+//! For `fourier` and `table` an optional `amplitude` rescales the waveform so that its largest
+//! |alpha| equals it (the shape is kept): sweeps over amplitude then work for measured motions too.
+
+use crate::case::{KinematicsSpec, Waveform};
+use std::f64::consts::TAU;
+use std::path::Path;
+
+/// Flap angle and its rates at one instant (rad, rad/s, rad/s^2).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct FlapState {
+    pub alpha: f64,
+    pub alpha_dot: f64,
+    pub alpha_ddot: f64,
+}
+
+/// Errors building a waveform from a table.
+#[derive(Debug, thiserror::Error)]
+pub enum KinematicsError {
+    #[error("cannot read kinematics table {path}: {source}")]
+    Io {
+        path: String,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("kinematics table {path}, line {line}: {message}")]
+    Table {
+        path: String,
+        line: usize,
+        message: String,
+    },
+}
+
+/// A periodic cubic spline through (t_i, alpha_i), i = 0..n-1, with period `period`.
+#[derive(Debug, Clone)]
+struct PeriodicSpline {
+    t: Vec<f64>,
+    y: Vec<f64>,
+    /// Second derivatives at the knots.
+    m: Vec<f64>,
+    period: f64,
+}
+
+impl PeriodicSpline {
+    fn new(t: Vec<f64>, y: Vec<f64>, period: f64) -> Result<PeriodicSpline, String> {
+        use faer::sparse::{SparseColMat, Triplet};
+        let n = t.len();
+        if n < 4 {
+            return Err("a periodic spline needs at least 4 points over the period".into());
+        }
+        let h = |i: usize| -> f64 {
+            if i + 1 < n {
+                t[i + 1] - t[i]
+            } else {
+                t[0] + period - t[n - 1]
+            }
+        };
+        // Continuity of the first derivative at each knot i (cyclic):
+        // h_{i-1} m_{i-1} + 2 (h_{i-1} + h_i) m_i + h_i m_{i+1}
+        //   = 6 [(y_{i+1} - y_i)/h_i - (y_i - y_{i-1})/h_{i-1}]
+        let mut trip = Vec::with_capacity(3 * n);
+        let mut rhs = faer::Mat::<f64>::zeros(n, 1);
+        for i in 0..n {
+            let ip = (i + 1) % n;
+            let im = (i + n - 1) % n;
+            let (hm, hi) = (h(im), h(i));
+            trip.push(Triplet::new(i, im, hm));
+            trip.push(Triplet::new(i, i, 2.0 * (hm + hi)));
+            trip.push(Triplet::new(i, ip, hi));
+            rhs[(i, 0)] = 6.0 * ((y[ip] - y[i]) / hi - (y[i] - y[im]) / hm);
+        }
+        let a = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &trip)
+            .map_err(|e| format!("spline system: {e:?}"))?;
+        let lu = a.sp_lu().map_err(|e| format!("spline system is singular: {e:?}"))?;
+        use faer::linalg::solvers::Solve;
+        let sol = lu.solve(&rhs);
+        let m = (0..n).map(|i| sol[(i, 0)]).collect();
+        Ok(PeriodicSpline { t, y, m, period })
+    }
+
+    fn eval(&self, t: f64) -> FlapState {
+        let n = self.t.len();
+        let tau = (t - self.t[0]).rem_euclid(self.period) + self.t[0];
+        // Interval i with t_i <= tau < t_{i+1} (the last wraps to t_0 + period).
+        let i = match self.t.partition_point(|&x| x <= tau) {
+            0 => n - 1,
+            k => k - 1,
+        };
+        let (t0, t1) = if i + 1 < n {
+            (self.t[i], self.t[i + 1])
+        } else {
+            (self.t[n - 1], self.t[0] + self.period)
+        };
+        let ip = (i + 1) % n;
+        let h = t1 - t0;
+        let a = (t1 - tau) / h;
+        let b = (tau - t0) / h;
+        let (y0, y1, m0, m1) = (self.y[i], self.y[ip], self.m[i], self.m[ip]);
+        let alpha = a * y0 + b * y1 + ((a * a * a - a) * m0 + (b * b * b - b) * m1) * h * h / 6.0;
+        let alpha_dot =
+            (y1 - y0) / h - (3.0 * a * a - 1.0) / 6.0 * h * m0 + (3.0 * b * b - 1.0) / 6.0 * h * m1;
+        let alpha_ddot = a * m0 + b * m1;
+        FlapState {
+            alpha,
+            alpha_dot,
+            alpha_ddot,
+        }
+    }
+}
+
+#[derive(Debug, Clone)]
+enum Shape {
+    Sine { amplitude: f64 },
+    Fourier { terms: Vec<(f64, f64)> },
+    Table { spline: PeriodicSpline },
+}
+
+/// A periodic flap-angle waveform.
+#[derive(Debug, Clone)]
+pub struct Kinematics {
+    shape: Shape,
+    frequency: f64,
+    scale: f64,
+}
+
+impl Kinematics {
+    /// alpha = amplitude sin(2 pi frequency t).
+    pub fn sine(frequency: f64, amplitude: f64) -> Kinematics {
+        Kinematics {
+            shape: Shape::Sine { amplitude },
+            frequency,
+            scale: 1.0,
+        }
+    }
+
+    /// alpha = sum_n a_n sin(2 pi n f t + phi_n), terms = [(a_1, phi_1), (a_2, phi_2), ...].
+    pub fn fourier(frequency: f64, terms: Vec<(f64, f64)>) -> Kinematics {
+        Kinematics {
+            shape: Shape::Fourier { terms },
+            frequency,
+            scale: 1.0,
+        }
+    }
+
+    /// A periodic cubic spline through samples (t_i, alpha_i) covering one period [t_0, t_0 + 1/f).
+    /// A final sample at t_0 + 1/f is accepted if it repeats the first one.
+    pub fn table(frequency: f64, t: Vec<f64>, alpha: Vec<f64>) -> Result<Kinematics, String> {
+        let period = 1.0 / frequency;
+        if t.len() != alpha.len() {
+            return Err("t and alpha differ in length".into());
+        }
+        let (mut t, mut alpha) = (t, alpha);
+        if t.len() >= 2 {
+            for i in 1..t.len() {
+                if t[i] <= t[i - 1] {
+                    return Err(format!(
+                        "times must increase strictly (row {} has t = {} after {})",
+                        i + 1,
+                        t[i],
+                        t[i - 1]
+                    ));
+                }
+            }
+            let span = t[t.len() - 1] - t[0];
+            if (span - period).abs() <= 1e-9 * period {
+                let (a0, an) = (alpha[0], alpha[alpha.len() - 1]);
+                if (a0 - an).abs() > 1e-6 * (1.0 + a0.abs()) {
+                    return Err(format!(
+                        "the last row closes the period (t = {}) but its alpha {} differs from the first {}",
+                        t[t.len() - 1],
+                        an,
+                        a0
+                    ));
+                }
+                t.pop();
+                alpha.pop();
+            } else if span >= period {
+                return Err(format!(
+                    "the table spans {span} s, more than one period 1/f = {period} s"
+                ));
+            }
+        }
+        let spline = PeriodicSpline::new(t, alpha, period)?;
+        Ok(Kinematics {
+            shape: Shape::Table { spline },
+            frequency,
+            scale: 1.0,
+        })
+    }
+
+    /// Builds the waveform a case describes (reads the table file for `table`).
+    pub fn from_spec(spec: &KinematicsSpec, base_dir: &Path) -> Result<Kinematics, KinematicsError> {
+        let f = spec.frequency;
+        let mut k = match spec.waveform {
+            Waveform::Sine => return Ok(Kinematics::sine(f, spec.amplitude.unwrap_or(0.0))),
+            Waveform::Fourier => {
+                let terms = spec
+                    .amplitudes
+                    .iter()
+                    .enumerate()
+                    .map(|(i, a)| (*a, spec.phases.get(i).copied().unwrap_or(0.0)))
+                    .collect();
+                Kinematics::fourier(f, terms)
+            }
+            Waveform::Table => {
+                let rel = spec.table.clone().unwrap_or_default();
+                let path = if Path::new(&rel).is_absolute() {
+                    Path::new(&rel).to_path_buf()
+                } else {
+                    base_dir.join(&rel)
+                };
+                let shown = path.display().to_string();
+                let text = std::fs::read_to_string(&path).map_err(|source| KinematicsError::Io {
+                    path: shown.clone(),
+                    source,
+                })?;
+                let (t, a) = parse_table(&text, &shown)?;
+                let last = t.len();
+                Kinematics::table(f, t, a).map_err(|message| KinematicsError::Table {
+                    path: shown.clone(),
+                    line: last + 1,
+                    message,
+                })?
+            }
+        };
+        if let Some(a) = spec.amplitude {
+            let peak = k.peak_amplitude();
+            k.scale = if peak > 0.0 { a / peak } else { 0.0 };
+        }
+        Ok(k)
+    }
+
+    /// Flap frequency, Hz.
+    pub fn frequency(&self) -> f64 {
+        self.frequency
+    }
+
+    /// Period, s.
+    pub fn period(&self) -> f64 {
+        1.0 / self.frequency
+    }
+
+    /// alpha, alpha_dot, alpha_ddot at time t.
+    #[inline]
+    pub fn at(&self, t: f64) -> FlapState {
+        let w = TAU * self.frequency;
+        let s = match &self.shape {
+            Shape::Sine { amplitude } => {
+                let (sn, cs) = (w * t).sin_cos();
+                FlapState {
+                    alpha: amplitude * sn,
+                    alpha_dot: amplitude * w * cs,
+                    alpha_ddot: -amplitude * w * w * sn,
+                }
+            }
+            Shape::Fourier { terms } => {
+                let mut s = FlapState::default();
+                for (n, (a, phi)) in terms.iter().enumerate() {
+                    let wn = w * (n + 1) as f64;
+                    let (sn, cs) = (wn * t + phi).sin_cos();
+                    s.alpha += a * sn;
+                    s.alpha_dot += a * wn * cs;
+                    s.alpha_ddot -= a * wn * wn * sn;
+                }
+                s
+            }
+            Shape::Table { spline } => spline.eval(t),
+        };
+        FlapState {
+            alpha: self.scale * s.alpha,
+            alpha_dot: self.scale * s.alpha_dot,
+            alpha_ddot: self.scale * s.alpha_ddot,
+        }
+    }
+
+    /// Largest |alpha| over a period (sampled finely and refined for non-sine shapes).
+    pub fn peak_amplitude(&self) -> f64 {
+        if let Shape::Sine { amplitude } = &self.shape {
+            return self.scale * amplitude.abs();
+        }
+        let (tmax, tmin) = self.reversal_times();
+        self.at(tmax).alpha.abs().max(self.at(tmin).alpha.abs())
+    }
+
+    /// Times within [0, T) of the largest and the smallest alpha: the stroke reversals at the top
+    /// (end of the upstroke, alpha_dot from + to -) and the bottom.
+    pub fn reversal_times(&self) -> (f64, f64) {
+        let period = self.period();
+        let n = 2048;
+        let (mut imax, mut imin) = (0, 0);
+        let (mut amax, mut amin) = (f64::NEG_INFINITY, f64::INFINITY);
+        for i in 0..n {
+            let a = self.at(period * i as f64 / n as f64).alpha;
+            if a > amax {
+                amax = a;
+                imax = i;
+            }
+            if a < amin {
+                amin = a;
+                imin = i;
+            }
+        }
+        let refine = |i: usize, sign: f64| -> f64 {
+            // Golden-section search on the bracket around the sampled extremum.
+            let h = period / n as f64;
+            let (mut a, mut b) = ((i as f64 - 1.0) * h, (i as f64 + 1.0) * h);
+            let g = 0.5 * (5f64.sqrt() - 1.0);
+            for _ in 0..60 {
+                let c = b - g * (b - a);
+                let d = a + g * (b - a);
+                if sign * self.at(c).alpha > sign * self.at(d).alpha {
+                    b = d;
+                } else {
+                    a = c;
+                }
+            }
+            (0.5 * (a + b)).rem_euclid(period)
+        };
+        (refine(imax, 1.0), refine(imin, -1.0))
+    }
+}
+
+/// Parses a `t,alpha` CSV (header optional, `#` comments allowed).
+fn parse_table(text: &str, path: &str) -> Result<(Vec<f64>, Vec<f64>), KinematicsError> {
+    let mut t = Vec::new();
+    let mut a = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let line = line.split('#').next().unwrap_or("").trim();
+        if line.is_empty() {
+            continue;
+        }
+        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+        let err = |message: String| KinematicsError::Table {
+            path: path.to_string(),
+            line: i + 1,
+            message,
+        };
+        if fields.len() != 2 {
+            return Err(err(format!(
+                "expected two columns t,alpha, found {}",
+                fields.len()
+            )));
+        }
+        match (fields[0].parse::<f64>(), fields[1].parse::<f64>()) {
+            (Ok(x), Ok(y)) if x.is_finite() && y.is_finite() => {
+                t.push(x);
+                a.push(y);
+            }
+            _ if t.is_empty() && fields[0].parse::<f64>().is_err() => continue, // header
+            _ => return Err(err(format!("`{line}` is not two finite numbers"))),
+        }
+    }
+    if t.len() < 4 {
+        return Err(KinematicsError::Table {
+            path: path.to_string(),
+            line: text.lines().count(),
+            message: format!("{} rows; at least 4 are needed over one period", t.len()),
+        });
+    }
+    Ok((t, a))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sine_derivatives_match_finite_differences() {
+        let k = Kinematics::sine(10.0, 0.96);
+        let (t, h) = (0.0123, 1e-6);
+        let s = k.at(t);
+        let dfd = (k.at(t + h).alpha - k.at(t - h).alpha) / (2.0 * h);
+        let ddfd = (k.at(t + h).alpha_dot - k.at(t - h).alpha_dot) / (2.0 * h);
+        assert!((s.alpha_dot - dfd).abs() < 1e-6 * s.alpha_dot.abs().max(1.0));
+        assert!((s.alpha_ddot - ddfd).abs() < 1e-5 * s.alpha_ddot.abs().max(1.0));
+    }
+
+    /// A periodic cubic spline through samples of a smooth periodic signal converges at O(h^4) in
+    /// alpha and O(h^2) in alpha_ddot (de Boor, A Practical Guide to Splines, ch. IV); with 200
+    /// points per period of a two-harmonic signal, 1e-6 rad and 1% of the peak alpha_ddot are ample.
+    #[test]
+    fn table_spline_reproduces_a_smooth_periodic_signal() {
+        let f = 10.0;
+        let exact = Kinematics::fourier(f, vec![(0.9, 0.0), (0.0, 0.0), (0.1, 0.4)]);
+        let n = 200;
+        let t: Vec<f64> = (0..n).map(|i| i as f64 / (n as f64 * f)).collect();
+        let a: Vec<f64> = t.iter().map(|&t| exact.at(t).alpha).collect();
+        let spl = Kinematics::table(f, t, a).unwrap();
+        let peak_dd = (0.9 + 0.9) * (TAU * f * 3.0).powi(2);
+        for i in 0..997 {
+            let tt = 0.37 * i as f64 / 997.0; // several periods: checks the periodic wrap
+            let (e, s) = (exact.at(tt), spl.at(tt));
+            assert!((e.alpha - s.alpha).abs() < 1e-6, "alpha at t={tt}");
+            assert!((e.alpha_dot - s.alpha_dot).abs() < 1e-3 * 0.9 * TAU * f * 3.0);
+            assert!((e.alpha_ddot - s.alpha_ddot).abs() < 1e-2 * peak_dd, "add at {tt}");
+        }
+    }
+
+    #[test]
+    fn table_rejects_non_increasing_times_and_open_mismatch() {
+        assert!(Kinematics::table(10.0, vec![0.0, 0.02, 0.01, 0.05], vec![0.0; 4]).is_err());
+        // closes the period with a different value
+        assert!(Kinematics::table(10.0, vec![0.0, 0.025, 0.05, 0.075, 0.1], vec![0.0, 1.0, 0.0, -1.0, 0.5]).is_err());
+        assert!(Kinematics::table(10.0, vec![0.0, 0.025, 0.05, 0.075, 0.1], vec![0.0, 1.0, 0.0, -1.0, 0.0]).is_ok());
+        assert!(Kinematics::table(10.0, vec![0.0, 0.05, 0.1, 0.15], vec![0.0; 4]).is_err());
+    }
+
+    #[test]
+    fn amplitude_rescales_fourier_shape() {
+        let spec = KinematicsSpec {
+            frequency: 10.0,
+            amplitude: Some(1.0),
+            waveform: Waveform::Fourier,
+            amplitudes: vec![0.8, 0.0, 0.1],
+            phases: vec![],
+            table: None,
+        };
+        let k = Kinematics::from_spec(&spec, Path::new(".")).unwrap();
+        assert!((k.peak_amplitude() - 1.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn reversals_of_a_sine_are_at_quarter_periods() {
+        let k = Kinematics::fourier(10.0, vec![(1.0, 0.0)]);
+        let (top, bottom) = k.reversal_times();
+        assert!((top - 0.025).abs() < 1e-9);
+        assert!((bottom - 0.075).abs() < 1e-9);
+    }
+}

@@ -1,0 +1,165 @@
+//! Least-squares Fourier series fit over one period, as the paper fits W_tip (Sec. 4: "a
+//! fifth-order Fourier series ... the final wingbeat simulated").
+
+use std::f64::consts::TAU;
+
+/// w(t) ~ a0 + sum_{n=1..N} [a_n cos(n w (t - t0)) + b_n sin(n w (t - t0))].
+#[derive(Debug, Clone, PartialEq)]
+pub struct FourierFit {
+    pub period: f64,
+    pub t0: f64,
+    pub a0: f64,
+    pub a: Vec<f64>,
+    pub b: Vec<f64>,
+}
+
+/// Why a fit could not be made.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum FitError {
+    #[error("a Fourier fit of order {order} needs at least {need} samples in the period, found {found}")]
+    TooFewSamples { order: usize, need: usize, found: usize },
+    #[error("the samples contain a non-finite value")]
+    NonFinite,
+}
+
+impl FourierFit {
+    /// Fits order-`order` harmonics of `period` to samples (t_i, w_i) by linear least squares
+    /// (SVD, so it stays exact for any sampling that determines the coefficients).
+    pub fn fit(t: &[f64], w: &[f64], period: f64, order: usize) -> Result<FourierFit, FitError> {
+        let n = t.len().min(w.len());
+        let unknowns = 2 * order + 1;
+        if n < unknowns {
+            return Err(FitError::TooFewSamples {
+                order,
+                need: unknowns,
+                found: n,
+            });
+        }
+        if t.iter().chain(w).any(|v| !v.is_finite()) {
+            return Err(FitError::NonFinite);
+        }
+        let t0 = t[0];
+        let om = TAU / period;
+        let a = nalgebra::DMatrix::from_fn(n, unknowns, |i, j| {
+            if j == 0 {
+                1.0
+            } else {
+                let h = j.div_ceil(2) as f64;
+                let x = h * om * (t[i] - t0);
+                if j % 2 == 1 {
+                    x.cos()
+                } else {
+                    x.sin()
+                }
+            }
+        });
+        let rhs = nalgebra::DVector::from_column_slice(&w[..n]);
+        let svd = a.svd(true, true);
+        let c = svd.solve(&rhs, 1e-12).map_err(|_| FitError::NonFinite)?;
+        Ok(FourierFit {
+            period,
+            t0,
+            a0: c[0],
+            a: (0..order).map(|h| c[1 + 2 * h]).collect(),
+            b: (0..order).map(|h| c[2 + 2 * h]).collect(),
+        })
+    }
+
+    pub fn eval(&self, t: f64) -> f64 {
+        let om = TAU / self.period;
+        let mut v = self.a0;
+        for (h, (a, b)) in self.a.iter().zip(&self.b).enumerate() {
+            let (s, c) = ((h + 1) as f64 * om * (t - self.t0)).sin_cos();
+            v += a * c + b * s;
+        }
+        v
+    }
+
+    /// Magnitudes sqrt(a_n^2 + b_n^2) of harmonics 1..N.
+    pub fn harmonics(&self) -> Vec<f64> {
+        self.a.iter().zip(&self.b).map(|(a, b)| a.hypot(*b)).collect()
+    }
+
+    /// (time, value) of the largest and of the smallest value over one period, from a fine scan
+    /// refined by golden-section search.
+    pub fn extrema(&self) -> ((f64, f64), (f64, f64)) {
+        let n = 2000;
+        let h = self.period / n as f64;
+        let (mut imax, mut imin) = (0, 0);
+        let (mut vmax, mut vmin) = (f64::NEG_INFINITY, f64::INFINITY);
+        for i in 0..n {
+            let v = self.eval(self.t0 + i as f64 * h);
+            if v > vmax {
+                vmax = v;
+                imax = i;
+            }
+            if v < vmin {
+                vmin = v;
+                imin = i;
+            }
+        }
+        let refine = |i: usize, sign: f64| -> (f64, f64) {
+            let (mut a, mut b) = (self.t0 + (i as f64 - 1.0) * h, self.t0 + (i as f64 + 1.0) * h);
+            let g = 0.5 * (5f64.sqrt() - 1.0);
+            for _ in 0..60 {
+                let c = b - g * (b - a);
+                let d = a + g * (b - a);
+                if sign * self.eval(c) > sign * self.eval(d) {
+                    b = d;
+                } else {
+                    a = c;
+                }
+            }
+            let tm = 0.5 * (a + b);
+            (tm, self.eval(tm))
+        };
+        (refine(imax, 1.0), refine(imin, -1.0))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A synthetic signal made of harmonics 0..5 is reproduced exactly (to round-off) by the fit,
+    /// for uniform and for jittered sampling, and its extrema match a dense scan.
+    #[test]
+    fn fit_is_exact_on_a_synthetic_signal() {
+        let period = 0.1;
+        let (a0, a, b) = (0.002, [0.01, 0.0, -0.003, 0.0005, 0.0001], [-0.004, 0.001, 0.002, 0.0, -0.0002]);
+        let signal = |t: f64| {
+            let mut v = a0;
+            for h in 0..5 {
+                let x = (h + 1) as f64 * TAU / period * (t - 0.3);
+                v += a[h] * x.cos() + b[h] * x.sin();
+            }
+            v
+        };
+        for jitter in [0.0, 0.3] {
+            let t: Vec<f64> = (0..100)
+                .map(|i| 0.3 + (i as f64 + jitter * ((i * 7919) % 13) as f64 / 13.0) * period / 100.0)
+                .collect();
+            let w: Vec<f64> = t.iter().map(|&t| signal(t)).collect();
+            let fit = FourierFit::fit(&t, &w, period, 5).unwrap();
+            assert!((fit.a0 - a0).abs() < 1e-15);
+            for h in 0..5 {
+                assert!((fit.a[h] - a[h]).abs() < 1e-14, "a{h}");
+                assert!((fit.b[h] - b[h]).abs() < 1e-14, "b{h}");
+                assert!((fit.harmonics()[h] - a[h].hypot(b[h])).abs() < 1e-14);
+            }
+            let ((_, vmax), (_, vmin)) = fit.extrema();
+            let dense_max = (0..100000).map(|i| signal(i as f64 * period / 1e5)).fold(f64::MIN, f64::max);
+            let dense_min = (0..100000).map(|i| signal(i as f64 * period / 1e5)).fold(f64::MAX, f64::min);
+            assert!((vmax - dense_max).abs() < 1e-9 && (vmin - dense_min).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn too_few_samples_is_an_error() {
+        let t = [0.0, 0.01, 0.02];
+        assert!(matches!(
+            FourierFit::fit(&t, &t, 0.1, 5),
+            Err(FitError::TooFewSamples { .. })
+        ));
+    }
+}

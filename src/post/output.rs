@@ -1,0 +1,119 @@
+//! Output files, written atomically: each file is written to a temporary name in its own
+//! directory and renamed into place, so a reader (or a crash) never sees half a file, and a file
+//! from an earlier run is replaced whole or not at all.
+
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Errors writing output.
+#[derive(Debug, thiserror::Error)]
+pub enum OutputError {
+    #[error("cannot write {path}: {source}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("cannot encode {path}: {message}")]
+    Encode { path: PathBuf, message: String },
+}
+
+/// A run's output folder.
+#[derive(Debug, Clone)]
+pub struct OutputDir {
+    pub path: PathBuf,
+}
+
+impl OutputDir {
+    /// Creates the folder (and its parents) if needed.
+    pub fn create(path: &Path) -> Result<OutputDir, OutputError> {
+        std::fs::create_dir_all(path).map_err(|source| OutputError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Ok(OutputDir {
+            path: path.to_path_buf(),
+        })
+    }
+
+    pub fn file(&self, name: &str) -> PathBuf {
+        self.path.join(name)
+    }
+
+    /// Writes bytes to `name` atomically.
+    pub fn write(&self, name: &str, bytes: &[u8]) -> Result<PathBuf, OutputError> {
+        let path = self.file(name);
+        write_atomic(&path, bytes)?;
+        Ok(path)
+    }
+
+    /// Writes a value as pretty JSON.
+    pub fn write_json<T: serde::Serialize>(&self, name: &str, value: &T) -> Result<PathBuf, OutputError> {
+        let text = serde_json::to_string_pretty(value).map_err(|e| OutputError::Encode {
+            path: self.file(name),
+            message: e.to_string(),
+        })?;
+        self.write(name, (text + "\n").as_bytes())
+    }
+
+    /// Writes a CSV with a header and rows of numbers.
+    pub fn write_csv(&self, name: &str, header: &[&str], rows: impl Iterator<Item = Vec<f64>>) -> Result<PathBuf, OutputError> {
+        let mut s = header.join(",");
+        s.push('\n');
+        for row in rows {
+            let mut first = true;
+            for v in row {
+                if !first {
+                    s.push(',');
+                }
+                first = false;
+                let _ = write!(s, "{v:.12e}");
+            }
+            s.push('\n');
+        }
+        self.write(name, s.as_bytes())
+    }
+}
+
+/// Writes `bytes` to `path` through a temporary file in the same directory and a rename.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
+    let io = |source| OutputError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir).map_err(io)?;
+    let name = path.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
+    let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
+    let result = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result.map_err(io)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn atomic_write_replaces_whole_and_leaves_no_temporaries() {
+        let dir = std::env::temp_dir().join(format!("flapfsi-out-{}", std::process::id()));
+        let out = OutputDir::create(&dir).unwrap();
+        out.write("a.txt", b"first").unwrap();
+        out.write("a.txt", b"second").unwrap();
+        assert_eq!(std::fs::read(dir.join("a.txt")).unwrap(), b"second");
+        let names: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
+        assert_eq!(names.len(), 1, "{names:?}");
+        // a directory that cannot be created is an error, not a panic
+        let bad = dir.join("a.txt").join("sub");
+        assert!(write_atomic(&bad.join("x"), b"x").is_err());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
