@@ -122,15 +122,16 @@ pub fn last_two_beats(r: &RomRun, values: &[f64]) -> Vec<(f64, f64)> {
     let kin = &r.model.kinematics;
     let period = kin.period();
     let (_, t_bottom) = kin.reversal_times();
-    let beats = r.trajectory.beats as f64;
     let tip = &r.trajectory.tip;
-    let first = (beats - 2.0).max(0.0);
+    // The last two whole cycles that start at a bottom reversal.
+    let x_last = tip.t.last().map(|t| (t - t_bottom) / period).unwrap_or(0.0);
+    let first = (x_last + 1e-9).floor() - 2.0;
     tip.t
         .iter()
         .zip(values)
         .filter_map(|(t, v)| {
             let x = (t - t_bottom) / period - first;
-            (0.0..2.0).contains(&x).then_some((x, *v))
+            (0.0..=2.0 + 1e-9).contains(&x).then_some((x, *v))
         })
         .collect()
 }

@@ -395,7 +395,7 @@ mod tests {
     use super::*;
 
     fn setup(n: usize, e: f64, exact: bool) -> (BeamModes, Strip, DragTables) {
-        let (l, b, h, rho, ey) = (0.05, 0.02, 1.7e-4, 1200.0, 9.5e9);
+        let (l, b, h, rho, ey): (f64, f64, f64, f64, f64) = (0.05, 0.02, 1.7e-4, 1200.0, 9.5e9);
         let m = rho * b * h;
         let modes = BeamModes::new(n, l, ey * b * h.powi(3) / 12.0, m);
         let strip = Strip {

@@ -118,7 +118,7 @@ mod tests {
     use super::*;
 
     fn paper_strip(e: f64) -> (BeamModes, Strip) {
-        let (l, b, h, rho, ey) = (0.05, 0.02, 1.7e-4, 1200.0, 9.5e9);
+        let (l, b, h, rho, ey): (f64, f64, f64, f64, f64) = (0.05, 0.02, 1.7e-4, 1200.0, 9.5e9);
         let m = rho * b * h;
         let ei = ey * b * h.powi(3) / 12.0;
         (

@@ -57,8 +57,14 @@ pub enum RunError {
     Diverged { step: usize, time: f64 },
 }
 
-/// Integrates the model and records the trajectory.
+/// Integrates the model from the case's initial state and records the trajectory.
 pub fn simulate(model: &DbetModel, opt: &RunOptions) -> Result<Trajectory, RunError> {
+    let qd = model.initial_velocity(opt.start_at_rest);
+    simulate_from(model, opt, &[0.0; MAX_MODES][..model.n], &qd[..model.n])
+}
+
+/// Integrates the model from modal displacements `q0` and velocities `qd0`.
+pub fn simulate_from(model: &DbetModel, opt: &RunOptions, q0: &[f64], qd0: &[f64]) -> Result<Trajectory, RunError> {
     let n = model.n;
     let dt = opt.time_step;
     let period = model.kinematics.period();
@@ -67,7 +73,9 @@ pub fn simulate(model: &DbetModel, opt: &RunOptions) -> Result<Trajectory, RunEr
     let h = dt / substeps as f64;
 
     let mut q = [0.0; MAX_MODES];
-    let mut qd = model.initial_velocity(opt.start_at_rest);
+    let mut qd = [0.0; MAX_MODES];
+    q[..n].copy_from_slice(&q0[..n]);
+    qd[..n].copy_from_slice(&qd0[..n]);
     let mut out = Trajectory {
         substeps,
         ..Default::default()
