@@ -59,6 +59,14 @@ pub struct DragTables {
     c_f: Vec<f64>,
     c_g: Vec<f64>,
     pairs: usize,
+    /// Full-span values of the antiderivatives (the uniform-sign fast path).
+    g_full: Vec<f64>,
+    p_full: Vec<f64>,
+    c_full: Vec<f64>,
+    /// phi_k(L).
+    phi_tip: Vec<f64>,
+    /// phi_1(y_i) / (y_i + e) at the nodes (zero at the root), for the one-mode crossing search.
+    ratio: Vec<f64>,
 }
 
 /// Drag projected on each weight, split as the paper names its terms.
@@ -166,7 +174,20 @@ impl DragTables {
                 c_f[idx * nn + i + 1] = c_f[idx * nn + i] + ic[idx];
             }
         }
+        let last = |f: &[f64], rows: usize| -> Vec<f64> { (0..rows).map(|r| f[r * nn + INTERVALS]).collect() };
+        let g_full = last(&g_f, wts);
+        let p_full = last(&p_f, wts * n);
+        let c_full = last(&c_f, nc);
+        let phi_tip = (0..n).map(|k| phi[k * nn + INTERVALS]).collect();
+        let ratio = (0..nn)
+            .map(|i| if y[i] + e > 0.0 { phi[i] / (y[i] + e) } else { 0.0 })
+            .collect();
         DragTables {
+            ratio,
+            g_full,
+            p_full,
+            c_full,
+            phi_tip,
             n,
             weights: wts,
             exact,
@@ -304,8 +325,34 @@ impl DragTables {
         count
     }
 
-    /// Adds the drag projected on every weight into `out` (length `weights`), for the given
-    /// flap rate and modal velocities. `half_rho_cd` = 1/2 rho_f C_D.
+    /// The sign of v(y) if it is the same over the whole span (None if it changes).
+    ///
+    /// One mode: the first cantilever mode is convex with phi(0) = 0, so phi_1(y)/(y + e) grows
+    /// with y and v/r = alpha_dot + q_dot phi_1/r is monotone — the signs at root and tip decide
+    /// (`first_mode_ratio_is_monotone` checks the premise). Several modes: the node scan.
+    #[inline]
+    pub(crate) fn uniform_sign(&self, alpha_dot: f64, qd: &[f64]) -> Option<f64> {
+        let sgn = |v: f64| if v > 0.0 { 1.0 } else if v < 0.0 { -1.0 } else { 0.0 };
+        if self.n == 1 {
+            let root = if alpha_dot != 0.0 { sgn(alpha_dot) } else { sgn(qd[0]) };
+            let tip = sgn(alpha_dot * (self.length + self.root_offset) + self.phi_tip[0] * qd[0]);
+            return (tip == root || tip == 0.0).then_some(root);
+        }
+        let mut zeros = [0.0; 64];
+        (self.sign_changes(alpha_dot, qd, &mut zeros) == 0).then(|| {
+            let v = self.v_at(0.5 * self.length, alpha_dot, qd);
+            if v != 0.0 { sgn(v) } else { sgn(self.v_node(INTERVALS, alpha_dot, qd)) }
+        })
+    }
+
+    /// Full-span antiderivatives (G, P, C) and the packed pair count, for the fixed-size fast path.
+    pub(crate) fn full_constants(&self) -> (&[f64], &[f64], &[f64], usize, bool) {
+        (&self.g_full, &self.p_full, &self.c_full, self.pairs, self.exact)
+    }
+
+    /// Writes the drag projected on the first `out.len()` weights (the modes, then the normal
+    /// force and the root moment) into `out`, for the flap rate and modal velocities.
+    /// `half_rho_cd` = 1/2 rho_f C_D.
     pub fn drag(
         &self,
         variant: DragVariant,
@@ -316,47 +363,84 @@ impl DragTables {
     ) {
         let n = self.n;
         let nn = INTERVALS + 1;
+        let weights = out.len().min(self.weights);
         for o in out.iter_mut() {
             *o = DragSplit::default();
         }
         if half_rho_cd == 0.0 {
             return;
         }
-        let mut zeros = [0.0; 64];
-        let count = match variant {
-            DragVariant::Global => 0,
-            _ => self.sign_changes(alpha_dot, qd, &mut zeros),
-        };
         let quadratic = self.exact && variant == DragVariant::Exact;
-        let sign_of = |y: f64| -> f64 {
-            match variant {
-                DragVariant::Global => alpha_dot.signum() * (alpha_dot != 0.0) as u8 as f64,
-                _ => {
-                    let v = self.v_at(y, alpha_dot, qd);
-                    if v > 0.0 {
-                        1.0
-                    } else if v < 0.0 {
-                        -1.0
-                    } else {
-                        0.0
+        let uniform = match variant {
+            DragVariant::Global => Some(if alpha_dot > 0.0 { 1.0 } else if alpha_dot < 0.0 { -1.0 } else { 0.0 }),
+            _ => self.uniform_sign(alpha_dot, qd),
+        };
+        if let Some(sgn) = uniform {
+            // Fast path: full-span constants.
+            if sgn == 0.0 {
+                return;
+            }
+            let c = half_rho_cd * sgn;
+            for (a, o) in out.iter_mut().enumerate().take(weights) {
+                let mut damp = 0.0;
+                for (j, q) in qd.iter().enumerate() {
+                    damp += 2.0 * alpha_dot * q * self.p_full[a * n + j];
+                }
+                if quadratic {
+                    let mut idx = 0;
+                    for i in 0..n {
+                        for j in i..n {
+                            let mult = if i == j { 1.0 } else { 2.0 };
+                            damp += mult * qd[i] * qd[j] * self.c_full[a * self.pairs + idx];
+                            idx += 1;
+                        }
                     }
                 }
+                o.rigid = -c * alpha_dot * alpha_dot * self.g_full[a];
+                o.damping = -c * damp;
             }
+            return;
+        }
+        // Zeros of v along the span and the sign on each piece between them.
+        let mut zeros = [0.0; 64];
+        let mut signs = [0.0; 65];
+        let count = if n == 1 {
+            // One crossing at most (see `uniform_sign`), from the root's sign to the tip's.
+            zeros[0] = self.first_mode_crossing(alpha_dot, qd[0]);
+            signs[0] = if alpha_dot > 0.0 { 1.0 } else { -1.0 };
+            signs[1] = -signs[0];
+            1
+        } else {
+            let c = self.sign_changes(alpha_dot, qd, &mut zeros);
+            let sign_of = |y: f64| -> f64 {
+                let v = self.v_at(y, alpha_dot, qd);
+                if v > 0.0 {
+                    1.0
+                } else if v < 0.0 {
+                    -1.0
+                } else {
+                    0.0
+                }
+            };
+            let mut ya = 0.0;
+            for (i, z) in zeros.iter().take(c).enumerate() {
+                signs[i] = sign_of(0.5 * (ya + z));
+                ya = *z;
+            }
+            signs[c] = sign_of(0.5 * (ya + self.length));
+            c
         };
-        let mut add_piece = |ya: f64, yb: f64, sgn: f64, full: bool| {
+        let mut add_piece = |ya: f64, yb: f64, sgn: f64| {
             if sgn == 0.0 {
                 return;
             }
             let (ia, sa) = self.locate(ya);
             let (ib, sb) = self.locate(yb);
             let diff = |f: &[f64], g: &[f64], row: usize| -> f64 {
-                if full {
-                    f[row * nn + INTERVALS] - f[row * nn]
-                } else {
-                    self.hermite(f, g, row, ib, sb) - self.hermite(f, g, row, ia, sa)
-                }
+                self.hermite(f, g, row, ib, sb) - self.hermite(f, g, row, ia, sa)
             };
-            for (a, o) in out.iter_mut().enumerate().take(self.weights) {
+            let _ = nn;
+            for (a, o) in out.iter_mut().enumerate().take(weights) {
                 let rigid = alpha_dot * alpha_dot * diff(&self.g_f, &self.g_g, a);
                 let mut damp = 0.0;
                 for (j, q) in qd.iter().enumerate() {
@@ -376,17 +460,29 @@ impl DragTables {
                 o.damping -= half_rho_cd * sgn * damp;
             }
         };
-        if count == 0 {
-            let sgn = sign_of(0.5 * self.length);
-            add_piece(0.0, self.length, sgn, true);
-        } else {
-            let mut ya = 0.0;
-            for z in zeros.iter().take(count) {
-                add_piece(ya, *z, sign_of(0.5 * (ya + z)), false);
-                ya = *z;
-            }
-            add_piece(ya, self.length, sign_of(0.5 * (ya + self.length)), false);
+        let mut ya = 0.0;
+        for (i, z) in zeros.iter().take(count).enumerate() {
+            add_piece(ya, *z, signs[i]);
+            ya = *z;
         }
+        add_piece(ya, self.length, signs[count]);
+    }
+
+    /// The zero of v(y) = alpha_dot r + phi_1(y) q_dot for one mode when the signs at root and tip
+    /// differ: phi_1/r is increasing, so bisect its node table for phi_1/r = -alpha_dot/q_dot, then
+    /// refine by the Illinois method.
+    fn first_mode_crossing(&self, alpha_dot: f64, qd: f64) -> f64 {
+        let target = -alpha_dot / qd;
+        let (mut lo, mut hi) = (0usize, INTERVALS);
+        while hi - lo > 1 {
+            let mid = (lo + hi) / 2;
+            if self.ratio[mid] <= target {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        self.refine_zero(lo, alpha_dot, &[qd])
     }
 }
 
@@ -432,6 +528,21 @@ mod tests {
             s += -0.5 * 1.25 * 3.4 * strip.chord * f * w * hh;
         }
         s
+    }
+
+    /// The one-mode fast path rests on phi_1(y)/(y + e) increasing along the span.
+    #[test]
+    fn first_mode_ratio_is_monotone() {
+        for e in [0.0, 0.001, 0.02] {
+            let (modes, _, _) = setup(1, e, false);
+            let mut prev = 0.0;
+            for i in 1..=2000 {
+                let y = 0.05 * i as f64 / 2000.0;
+                let r = modes.eval(0, y).0 / (y + e);
+                assert!(r > prev, "e={e} y={y}");
+                prev = r;
+            }
+        }
     }
 
     #[test]

@@ -9,7 +9,9 @@
 //! mode that carries the response. The flap kinematics are evaluated at the exact stage times.
 
 use super::beam::MAX_MODES;
+use super::fixed::FixedModel;
 use super::model::{DbetModel, ForceTerms};
+use crate::kinematics::FlapState;
 use crate::post::tip::{beat_change, TipHistory};
 
 /// What to record at every output step besides the tip history.
@@ -65,43 +67,80 @@ pub fn simulate(model: &DbetModel, opt: &RunOptions) -> Result<Trajectory, RunEr
 
 /// Integrates the model from modal displacements `q0` and velocities `qd0`.
 pub fn simulate_from(model: &DbetModel, opt: &RunOptions, q0: &[f64], qd0: &[f64]) -> Result<Trajectory, RunError> {
-    let n = model.n;
+    macro_rules! dispatch {
+        ($($n:literal),*) => {
+            match model.n {
+                $($n => simulate_fixed::<$n>(model, opt, q0, qd0),)*
+                n => unreachable!("{n} modes: the case validation bounds the count by MAX_MODES"),
+            }
+        };
+    }
+    dispatch!(1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12)
+}
+
+fn simulate_fixed<const N: usize>(model: &DbetModel, opt: &RunOptions, q0: &[f64], qd0: &[f64]) -> Result<Trajectory, RunError> {
+    let fixed = FixedModel::<N>::new(model);
     let dt = opt.time_step;
     let period = model.kinematics.period();
     let rate = model.stiffness_rate_bound();
     let substeps = ((dt * rate / 0.5).ceil() as usize).max(1);
     let h = dt / substeps as f64;
 
-    let mut q = [0.0; MAX_MODES];
-    let mut qd = [0.0; MAX_MODES];
-    q[..n].copy_from_slice(&q0[..n]);
-    qd[..n].copy_from_slice(&qd0[..n]);
+    let mut q: [f64; N] = std::array::from_fn(|k| q0[k]);
+    let mut qd: [f64; N] = std::array::from_fn(|k| qd0[k]);
     let mut out = Trajectory {
         substeps,
         ..Default::default()
     };
     let mut step = 0usize;
-    record(model, 0.0, &q, &qd, opt.record, &mut out);
+    let mut s_now = model.kinematics.at(0.0);
+    // When the sub-step divides the period, the flap states at every half sub-step of one period
+    // are computed once and reused by every beat (exact values, no trigonometry per step).
+    let per = period / h;
+    let cache: Option<Vec<FlapState>> = ((per - per.round()).abs() < 1e-9 * per && per.round() <= 1e6).then(|| {
+        let m = 2 * per.round() as usize;
+        (0..m).map(|j| model.kinematics.at(period * j as f64 / m as f64)).collect()
+    });
+    let expected = ((opt.beats as f64 * period / dt).ceil() as usize + 2).min(1 << 24);
+    out.tip.t.reserve(expected);
+    out.tip.alpha.reserve(expected);
+    out.tip.w_tip.reserve(expected);
+    record(model, 0.0, &s_now, &q, &qd, opt.record, &mut out);
 
     let mut beats_done = 0;
     let mut target = opt.beats;
+    let mut phase = 0usize;
     loop {
         // Integrate to the end of beat `target`.
         let t_end = target as f64 * period;
         let last_step = ((t_end / dt) - 1e-9).ceil() as usize;
         while step < last_step {
             let t0 = step as f64 * dt;
+            // The flap state at the end of a sub-step is the next one's start.
             for s in 0..substeps {
-                rk4_step(model, t0 + s as f64 * h, h, n, &mut q, &mut qd);
+                s_now = match &cache {
+                    Some(c) => {
+                        // cache index of this sub-step's start, 2 k mod m, kept without division
+                        let m = c.len();
+                        let (im, i1) = (phase + 1, if phase + 2 == m { 0 } else { phase + 2 });
+                        phase = i1;
+                        rk4_step(&fixed, &s_now, &c[im], &c[i1], h, &mut q, &mut qd)
+                    }
+                    None => {
+                        let t = t0 + s as f64 * h;
+                        let (sm, s1) = (model.kinematics.at(t + 0.5 * h), model.kinematics.at(t + h));
+                        rk4_step(&fixed, &s_now, &sm, &s1, h, &mut q, &mut qd)
+                    }
+                };
             }
             step += 1;
-            if !q[..n].iter().chain(&qd[..n]).all(|v| v.is_finite()) {
+            if !q.iter().chain(&qd).all(|v| v.is_finite()) {
                 return Err(RunError::Diverged {
                     step,
                     time: step as f64 * dt,
                 });
             }
-            record(model, step as f64 * dt, &q, &qd, opt.record, &mut out);
+            record(model, step as f64 * dt, &s_now, &q, &qd, opt.record, &mut out);
         }
         beats_done = beats_done.max(target);
         out.steady_change = beat_change(&out.tip, period, target - 1);
@@ -115,50 +154,45 @@ pub fn simulate_from(model: &DbetModel, opt: &RunOptions, q0: &[f64], qd0: &[f64
     Ok(out)
 }
 
-#[inline]
-fn rk4_step(model: &DbetModel, t: f64, h: f64, n: usize, q: &mut [f64; MAX_MODES], qd: &mut [f64; MAX_MODES]) {
-    let kin = &model.kinematics;
-    let s0 = kin.at(t);
-    let sm = kin.at(t + 0.5 * h);
-    let s1 = kin.at(t + h);
-    let (mut a1, mut a2, mut a3, mut a4) = ([0.0; MAX_MODES], [0.0; MAX_MODES], [0.0; MAX_MODES], [0.0; MAX_MODES]);
-    let (mut qt, mut vt) = ([0.0; MAX_MODES], [0.0; MAX_MODES]);
-    model.acceleration(&s0, &q[..n], &qd[..n], &mut a1[..n]);
-    for k in 0..n {
-        qt[k] = q[k] + 0.5 * h * qd[k];
-        vt[k] = qd[k] + 0.5 * h * a1[k];
-    }
-    let v2 = vt;
-    model.acceleration(&sm, &qt[..n], &v2[..n], &mut a2[..n]);
-    for k in 0..n {
-        qt[k] = q[k] + 0.5 * h * v2[k];
-        vt[k] = qd[k] + 0.5 * h * a2[k];
-    }
-    let v3 = vt;
-    model.acceleration(&sm, &qt[..n], &v3[..n], &mut a3[..n]);
-    for k in 0..n {
-        qt[k] = q[k] + h * v3[k];
-        vt[k] = qd[k] + h * a3[k];
-    }
-    let v4 = vt;
-    model.acceleration(&s1, &qt[..n], &v4[..n], &mut a4[..n]);
-    for k in 0..n {
+/// One classical RK4 step of length h from flap state s0 (sm, s1: at h/2 and h).
+#[inline(always)]
+fn rk4_step<const N: usize>(
+    m: &FixedModel<'_, N>,
+    s0: &FlapState,
+    sm: &FlapState,
+    s1: &FlapState,
+    h: f64,
+    q: &mut [f64; N],
+    qd: &mut [f64; N],
+) -> FlapState {
+    let a1 = m.acceleration(s0, q, qd);
+    let q2: [f64; N] = std::array::from_fn(|k| q[k] + 0.5 * h * qd[k]);
+    let v2: [f64; N] = std::array::from_fn(|k| qd[k] + 0.5 * h * a1[k]);
+    let a2 = m.acceleration(sm, &q2, &v2);
+    let q3: [f64; N] = std::array::from_fn(|k| q[k] + 0.5 * h * v2[k]);
+    let v3: [f64; N] = std::array::from_fn(|k| qd[k] + 0.5 * h * a2[k]);
+    let a3 = m.acceleration(sm, &q3, &v3);
+    let q4: [f64; N] = std::array::from_fn(|k| q[k] + h * v3[k]);
+    let v4: [f64; N] = std::array::from_fn(|k| qd[k] + h * a3[k]);
+    let a4 = m.acceleration(s1, &q4, &v4);
+    for k in 0..N {
         q[k] += h / 6.0 * (qd[k] + 2.0 * v2[k] + 2.0 * v3[k] + v4[k]);
         qd[k] += h / 6.0 * (a1[k] + 2.0 * a2[k] + 2.0 * a3[k] + a4[k]);
     }
+    *s1
 }
 
-fn record(model: &DbetModel, t: f64, q: &[f64; MAX_MODES], qd: &[f64; MAX_MODES], what: Record, out: &mut Trajectory) {
+#[inline]
+fn record(model: &DbetModel, t: f64, s: &FlapState, q: &[f64], qd: &[f64], what: Record, out: &mut Trajectory) {
     let n = model.n;
-    let s = model.kinematics.at(t);
     out.tip.push(t, s.alpha, model.tip_deflection(&q[..n]));
     if what == Record::Full {
         let mut qdd = [0.0; MAX_MODES];
-        model.acceleration(&s, &q[..n], &qd[..n], &mut qdd[..n]);
-        let (fz, mx) = model.fluid_loads(&s, &q[..n], &qd[..n], &qdd[..n]);
+        model.acceleration(s, &q[..n], &qd[..n], &mut qdd[..n]);
+        let (fz, mx) = model.fluid_loads(s, &q[..n], &qd[..n], &qdd[..n]);
         out.normal_force.push(fz);
         out.root_moment.push(mx);
         out.terms
-            .push((0..n).map(|k| model.force_terms(&s, &q[..n], &qd[..n], &qdd[..n], k)).collect());
+            .push((0..n).map(|k| model.force_terms(s, &q[..n], &qd[..n], &qdd[..n], k)).collect());
     }
 }

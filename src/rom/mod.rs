@@ -10,6 +10,7 @@
 
 pub mod beam;
 pub mod drag;
+pub mod fixed;
 pub mod integrals;
 pub mod integrate;
 pub mod model;

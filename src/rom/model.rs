@@ -205,13 +205,20 @@ impl DbetModel {
         })
     }
 
+    /// The matrices of the modal equations, for the fixed-size fast path: omega^2, structural
+    /// damping 2 zeta omega, forcing lambda + tau, and row-major (I + mu - S) and (I + mu)^-1.
+    pub(crate) fn coefficients(&self) -> (&[f64], &[f64], &[f64], Vec<f64>, &[f64]) {
+        let n = self.n;
+        let soft = (0..n * n).map(|i| self.mass[i] - self.southwell[i]).collect();
+        (&self.omega2[..n], &self.c_struct[..n], &self.forcing[..n], soft, &self.mass_inv)
+    }
+
     /// Modal accelerations q_ddot for the flap state and modal state (q, q_dot).
     #[inline]
     pub fn acceleration(&self, s: &FlapState, q: &[f64], qd: &[f64], qdd: &mut [f64]) {
         let n = self.n;
-        let mut drag = [DragSplit::default(); MAX_MODES + 2];
-        self.tables
-            .drag(self.variant, self.half_rho_cd, s.alpha_dot, qd, &mut drag[..n + 2]);
+        let mut drag = [DragSplit::default(); MAX_MODES];
+        self.tables.drag(self.variant, self.half_rho_cd, s.alpha_dot, qd, &mut drag[..n]);
         let ad2 = s.alpha_dot * s.alpha_dot;
         let mut rhs = [0.0; MAX_MODES];
         for k in 0..n {
@@ -241,9 +248,8 @@ impl DbetModel {
     pub fn force_terms(&self, s: &FlapState, q: &[f64], qd: &[f64], qdd: &[f64], k: usize) -> ForceTerms {
         let n = self.n;
         let am = if self.added_mass { 1.0 } else { 0.0 };
-        let mut drag = [DragSplit::default(); MAX_MODES + 2];
-        self.tables
-            .drag(self.variant, self.half_rho_cd, s.alpha_dot, qd, &mut drag[..n + 2]);
+        let mut drag = [DragSplit::default(); MAX_MODES];
+        self.tables.drag(self.variant, self.half_rho_cd, s.alpha_dot, qd, &mut drag[..n]);
         let ad2 = s.alpha_dot * s.alpha_dot;
         let (mut ams, mut ami, mut stiff) = (0.0, 0.0, 0.0);
         for j in 0..n {
