@@ -294,6 +294,10 @@ impl Kinematics {
     /// (end of the upstroke, alpha_dot from + to -) and the bottom.
     pub fn reversal_times(&self) -> (f64, f64) {
         let period = self.period();
+        if let Shape::Sine { amplitude } = &self.shape {
+            let (up, down) = (0.25 * period, 0.75 * period);
+            return if amplitude * self.scale >= 0.0 { (up, down) } else { (down, up) };
+        }
         let n = 2048;
         let (mut imax, mut imin) = (0, 0);
         let (mut amax, mut amin) = (f64::NEG_INFINITY, f64::INFINITY);

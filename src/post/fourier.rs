@@ -20,6 +20,20 @@ pub enum FitError {
     TooFewSamples { order: usize, need: usize, found: usize },
     #[error("the samples contain a non-finite value")]
     NonFinite,
+    #[error("the sample times do not determine the Fourier coefficients (all samples at a few phases)")]
+    Degenerate,
+}
+
+/// [1, cos x, sin x, cos 2x, sin 2x, ...] up to `order`, from one sin_cos.
+fn basis_row(x: f64, order: usize, row: &mut [f64]) {
+    let (s1, c1) = x.sin_cos();
+    let (mut s, mut c) = (s1, c1);
+    row[0] = 1.0;
+    for h in 0..order {
+        row[1 + 2 * h] = c;
+        row[2 + 2 * h] = s;
+        (s, c) = (s * c1 + c * s1, c * c1 - s * s1);
+    }
 }
 
 impl FourierFit {
@@ -40,22 +54,28 @@ impl FourierFit {
         }
         let t0 = t[0];
         let om = TAU / period;
-        let a = nalgebra::DMatrix::from_fn(n, unknowns, |i, j| {
-            if j == 0 {
-                1.0
-            } else {
-                let h = j.div_ceil(2) as f64;
-                let x = h * om * (t[i] - t0);
-                if j % 2 == 1 {
-                    x.cos()
-                } else {
-                    x.sin()
+        // Normal equations G c = r of the least-squares problem, the basis row of each sample built
+        // from one sin_cos by the angle-addition recurrence. For samples spread over a period G is
+        // close to diagonal (n/2 I), so its Cholesky factor is well conditioned; an ill-posed
+        // sampling is caught as a failed factorisation.
+        let mut g = nalgebra::DMatrix::<f64>::zeros(unknowns, unknowns);
+        let mut r = nalgebra::DVector::<f64>::zeros(unknowns);
+        let mut row = vec![0.0; unknowns];
+        for i in 0..n {
+            basis_row(om * (t[i] - t0), order, &mut row);
+            for j in 0..unknowns {
+                r[j] += row[j] * w[i];
+                for k in j..unknowns {
+                    g[(j, k)] += row[j] * row[k];
                 }
             }
-        });
-        let rhs = nalgebra::DVector::from_column_slice(&w[..n]);
-        let svd = a.svd(true, true);
-        let c = svd.solve(&rhs, 1e-12).map_err(|_| FitError::NonFinite)?;
+        }
+        for j in 0..unknowns {
+            for k in 0..j {
+                g[(j, k)] = g[(k, j)];
+            }
+        }
+        let c = g.cholesky().ok_or(FitError::Degenerate)?.solve(&r);
         Ok(FourierFit {
             period,
             t0,
@@ -66,11 +86,12 @@ impl FourierFit {
     }
 
     pub fn eval(&self, t: f64) -> f64 {
-        let om = TAU / self.period;
+        let (s1, c1) = (TAU / self.period * (t - self.t0)).sin_cos();
+        let (mut s, mut c) = (s1, c1);
         let mut v = self.a0;
-        for (h, (a, b)) in self.a.iter().zip(&self.b).enumerate() {
-            let (s, c) = ((h + 1) as f64 * om * (t - self.t0)).sin_cos();
+        for (a, b) in self.a.iter().zip(&self.b) {
             v += a * c + b * s;
+            (s, c) = (s * c1 + c * s1, c * c1 - s * s1);
         }
         v
     }
@@ -83,7 +104,8 @@ impl FourierFit {
     /// (time, value) of the largest and of the smallest value over one period, from a fine scan
     /// refined by golden-section search.
     pub fn extrema(&self) -> ((f64, f64), (f64, f64)) {
-        let n = 2000;
+        // Harmonics up to 5 put extrema at least T/10 apart: 600 samples bracket each one.
+        let n = 600;
         let h = self.period / n as f64;
         let (mut imax, mut imin) = (0, 0);
         let (mut vmax, mut vmin) = (f64::NEG_INFINITY, f64::INFINITY);

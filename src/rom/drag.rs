@@ -108,7 +108,8 @@ impl DragTables {
                 yy + e
             }
         };
-        let (gx, gw) = gauss_legendre(8);
+        // 4 Gauss points per interval of L/256: degree-7 exact, error ~ (h/L)^8 — round-off level.
+        let (gx, gw) = gauss_legendre(4);
         let mut g_f = vec![0.0; wts * nn];
         let mut g_g = vec![0.0; wts * nn];
         let mut p_f = vec![0.0; wts * n * nn];
@@ -120,7 +121,10 @@ impl DragTables {
         };
         // Integrands of every table at one point y: g[a], p[a*n + j], c[a*pairs + pair].
         let integrands = |yy: f64, g: &mut [f64], p: &mut [f64], c: &mut [f64]| {
-            let ph: Vec<f64> = (0..n).map(|k| mode_at(k, yy).0).collect();
+            let mut ph = [0.0; super::beam::MAX_MODES];
+            for (k, v) in ph.iter_mut().enumerate().take(n) {
+                *v = mode_at(k, yy).0;
+            }
             let r = yy + e;
             for a in 0..wts {
                 let w = weight(a, yy, &ph);
@@ -153,7 +157,7 @@ impl DragTables {
                 c_g[idx * nn + i] = c[idx];
             }
         }
-        // Antiderivatives by 8-point Gauss per interval.
+        // Antiderivatives by 4-point Gauss per interval.
         for i in 0..INTERVALS {
             let mid = y[i] + 0.5 * h;
             let (mut ig, mut ip, mut ic) = (vec![0.0; wts], vec![0.0; wts * n], vec![0.0; nc]);
@@ -371,9 +375,35 @@ impl DragTables {
             return;
         }
         let quadratic = self.exact && variant == DragVariant::Exact;
+        // Zeros of v along the span and the sign on each piece between them; no zero: one sign.
+        let sgn = |v: f64| if v > 0.0 { 1.0 } else if v < 0.0 { -1.0 } else { 0.0 };
+        let mut zeros = [0.0; 64];
+        let mut signs = [0.0; 65];
+        let mut count = 0;
         let uniform = match variant {
-            DragVariant::Global => Some(if alpha_dot > 0.0 { 1.0 } else if alpha_dot < 0.0 { -1.0 } else { 0.0 }),
-            _ => self.uniform_sign(alpha_dot, qd),
+            DragVariant::Global => Some(sgn(alpha_dot)),
+            _ if n == 1 => match self.uniform_sign(alpha_dot, qd) {
+                Some(s) => Some(s),
+                None => {
+                    // One crossing (see `uniform_sign`), from the root's sign to the tip's.
+                    zeros[0] = self.first_mode_crossing(alpha_dot, qd[0]);
+                    signs[0] = sgn(alpha_dot);
+                    signs[1] = -signs[0];
+                    count = 1;
+                    None
+                }
+            },
+            _ => {
+                count = self.sign_changes(alpha_dot, qd, &mut zeros);
+                let sign_of = |y: f64| sgn(self.v_at(y, alpha_dot, qd));
+                let mut ya = 0.0;
+                for (i, z) in zeros.iter().take(count).enumerate() {
+                    signs[i] = sign_of(0.5 * (ya + z));
+                    ya = *z;
+                }
+                signs[count] = sign_of(0.5 * (ya + self.length));
+                (count == 0).then_some(signs[0])
+            }
         };
         if let Some(sgn) = uniform {
             // Fast path: full-span constants.
@@ -401,35 +431,6 @@ impl DragTables {
             }
             return;
         }
-        // Zeros of v along the span and the sign on each piece between them.
-        let mut zeros = [0.0; 64];
-        let mut signs = [0.0; 65];
-        let count = if n == 1 {
-            // One crossing at most (see `uniform_sign`), from the root's sign to the tip's.
-            zeros[0] = self.first_mode_crossing(alpha_dot, qd[0]);
-            signs[0] = if alpha_dot > 0.0 { 1.0 } else { -1.0 };
-            signs[1] = -signs[0];
-            1
-        } else {
-            let c = self.sign_changes(alpha_dot, qd, &mut zeros);
-            let sign_of = |y: f64| -> f64 {
-                let v = self.v_at(y, alpha_dot, qd);
-                if v > 0.0 {
-                    1.0
-                } else if v < 0.0 {
-                    -1.0
-                } else {
-                    0.0
-                }
-            };
-            let mut ya = 0.0;
-            for (i, z) in zeros.iter().take(c).enumerate() {
-                signs[i] = sign_of(0.5 * (ya + z));
-                ya = *z;
-            }
-            signs[c] = sign_of(0.5 * (ya + self.length));
-            c
-        };
         let mut add_piece = |ya: f64, yb: f64, sgn: f64| {
             if sgn == 0.0 {
                 return;

@@ -66,9 +66,12 @@ impl<'a, const N: usize> FixedModel<'a, N> {
         if self.half_rho_cd == 0.0 {
             return out;
         }
+        // The inline fast path is for the paper's one mode; with several modes the general
+        // evaluation finds the zeros once and takes its own fast path when there are none.
         let uniform = match self.variant {
             DragVariant::Global => Some(if alpha_dot > 0.0 { 1.0 } else if alpha_dot < 0.0 { -1.0 } else { 0.0 }),
-            _ => self.model.tables.uniform_sign(alpha_dot, qd),
+            _ if N == 1 => self.model.tables.uniform_sign(alpha_dot, qd),
+            _ => None,
         };
         match uniform {
             Some(sgn) => {
