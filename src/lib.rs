@@ -1,1 +1,2 @@
 //! flapfsi: flapping-wing fluid–structure interaction.
+pub mod fem;

@@ -1,0 +1,310 @@
+//! Global assembly into a fixed sparse (CSC) pattern.
+//!
+//! # Weak form
+//! Total-Lagrangian equilibrium: find `u` (with `u = ū` on the prescribed DOFs) such that for all
+//! admissible `δu`
+//!
+//! ```text
+//!   R(u)·δu = ∫_Ω₀ S(u) : δE(u; δu) dV − f_ext·δu = 0,
+//! ```
+//! discretised element by element ([`super::hex8`]). The element residuals and tangents are summed into
+//! global DOF order `3·node + component`; prescribed DOFs are eliminated by an index map
+//! ([`DofMap`]: each DOF is either an equation number or prescribed), so the assembled matrices act on the
+//! free DOFs only and the prescribed values enter through `u`.
+//!
+//! # Determinism and cost
+//! The sparsity pattern and an element-entry → CSC-slot map are built once per mesh and DOF map. Element
+//! residuals/tangents are computed in parallel (rayon) into per-element slots allocated once, then
+//! summed serially in element order, so the result is bitwise the same whatever the number of threads.
+
+use super::hex8::{self, ElemMat, ElementError, ElementOutput, Enhanced, Formulation};
+use super::material::Material;
+use super::mesh::{Mesh, MeshError};
+use faer::sparse::{SparseColMat, SymbolicSparseColMat};
+use rayon::prelude::*;
+use thiserror::Error;
+
+/// Assembly failures.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum AssemblyError {
+    /// The mesh is invalid.
+    #[error(transparent)]
+    Mesh(#[from] MeshError),
+    /// An element evaluation failed.
+    #[error("element {element}: {source}")]
+    Element {
+        /// Element index (0-based).
+        element: usize,
+        /// What went wrong.
+        source: ElementError,
+    },
+    /// The DOF mask has the wrong length.
+    #[error("DOF mask has length {got}, the mesh has {expected} DOFs")]
+    MaskLength {
+        /// Given length.
+        got: usize,
+        /// Expected length.
+        expected: usize,
+    },
+    /// Every DOF is prescribed.
+    #[error("no free degrees of freedom")]
+    NoFreeDofs,
+}
+
+/// Marker for a prescribed DOF in [`DofMap::eq`].
+pub const PRESCRIBED: usize = usize::MAX;
+
+/// DOF numbering: global DOF `3·node + i` → equation number, or [`PRESCRIBED`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct DofMap {
+    /// Equation number of each global DOF, or [`PRESCRIBED`].
+    pub eq: Vec<usize>,
+    /// Global DOF of each equation.
+    pub free: Vec<usize>,
+}
+
+impl DofMap {
+    /// Numbers the DOFs whose mask entry is `false`, in increasing global order.
+    pub fn new(prescribed: &[bool]) -> Self {
+        let mut eq = vec![PRESCRIBED; prescribed.len()];
+        let mut free = Vec::new();
+        for (d, &p) in prescribed.iter().enumerate() {
+            if !p {
+                eq[d] = free.len();
+                free.push(d);
+            }
+        }
+        Self { eq, free }
+    }
+    /// Number of free DOFs (equations).
+    pub fn n_free(&self) -> usize {
+        self.free.len()
+    }
+    /// Restricts a global vector to the free DOFs.
+    pub fn gather(&self, full: &[f64]) -> Vec<f64> {
+        self.free.iter().map(|&d| full[d]).collect()
+    }
+    /// Adds a free-DOF vector into a global vector.
+    pub fn scatter_add(&self, reduced: &[f64], full: &mut [f64]) {
+        for (i, &d) in self.free.iter().enumerate() {
+            full[d] += reduced[i];
+        }
+    }
+}
+
+struct Slot {
+    out: ElementOutput,
+    alpha: Enhanced,
+    err: Option<ElementError>,
+}
+
+/// The assembler of one mesh and DOF map: pattern, scatter map, per-element workspaces and the
+/// element-internal (enhanced) state.
+pub struct Assembler {
+    /// DOF numbering.
+    pub dofs: DofMap,
+    /// Element formulation.
+    pub formulation: Formulation,
+    symbolic: SymbolicSparseColMat<usize>,
+    scatter: Vec<usize>,
+    slots: Vec<Slot>,
+    n_elem: usize,
+}
+
+impl Assembler {
+    /// Builds the pattern (both triangles, free DOFs only) and the scatter map for `mesh` with the DOFs
+    /// flagged in `prescribed` eliminated.
+    pub fn new(mesh: &Mesh, prescribed: &[bool], formulation: Formulation) -> Result<Self, AssemblyError> {
+        mesh.validate()?;
+        if prescribed.len() != mesh.n_dofs() {
+            return Err(AssemblyError::MaskLength { got: prescribed.len(), expected: mesh.n_dofs() });
+        }
+        let dofs = DofMap::new(prescribed);
+        let n = dofs.n_free();
+        if n == 0 {
+            return Err(AssemblyError::NoFreeDofs);
+        }
+        let elem_eq = |c: &[usize; 8]| -> [usize; 24] { std::array::from_fn(|k| dofs.eq[3 * c[k / 3] + k % 3]) };
+        let mut cols: Vec<Vec<usize>> = vec![Vec::new(); n];
+        for c in &mesh.elements {
+            let eqs = elem_eq(c);
+            for &cj in eqs.iter().filter(|&&q| q != PRESCRIBED) {
+                cols[cj].extend(eqs.iter().copied().filter(|&q| q != PRESCRIBED));
+            }
+        }
+        let mut col_ptr = Vec::with_capacity(n + 1);
+        let mut row_idx = Vec::new();
+        col_ptr.push(0usize);
+        for col in cols.iter_mut() {
+            col.sort_unstable();
+            col.dedup();
+            row_idx.extend_from_slice(col);
+            col_ptr.push(row_idx.len());
+        }
+        drop(cols);
+        let mut scatter = Vec::with_capacity(mesh.elements.len() * 576);
+        for c in &mesh.elements {
+            let eqs = elem_eq(c);
+            for j in 0..24 {
+                for i in 0..24 {
+                    let (r, cc) = (eqs[i], eqs[j]);
+                    if r == PRESCRIBED || cc == PRESCRIBED {
+                        scatter.push(PRESCRIBED);
+                    } else {
+                        let rows = &row_idx[col_ptr[cc]..col_ptr[cc + 1]];
+                        let pos = rows.binary_search(&r).expect("pattern contains every element entry");
+                        scatter.push(col_ptr[cc] + pos);
+                    }
+                }
+            }
+        }
+        let symbolic = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
+        let slots = (0..mesh.elements.len())
+            .map(|_| Slot { out: ElementOutput::default(), alpha: Enhanced::zeros(), err: None })
+            .collect();
+        Ok(Self { dofs, formulation, symbolic, scatter, slots, n_elem: mesh.elements.len() })
+    }
+
+    /// The sparsity pattern of the free-DOF matrices.
+    pub fn pattern(&self) -> &SymbolicSparseColMat<usize> {
+        &self.symbolic
+    }
+
+    /// Number of stored entries of the pattern.
+    pub fn nnz(&self) -> usize {
+        self.symbolic.row_idx().len()
+    }
+
+    /// Resets the element-internal enhanced parameters to zero (the undeformed state).
+    pub fn reset_state(&mut self) {
+        self.slots.iter_mut().for_each(|s| s.alpha = Enhanced::zeros());
+    }
+
+    /// Enhanced parameters of element `e`.
+    pub fn alpha(&self, e: usize) -> &Enhanced {
+        &self.slots[e].alpha
+    }
+
+    /// Evaluates every element at the global displacement `u` (length `mesh.n_dofs()`, prescribed
+    /// values included), in parallel. The results stay in the per-element slots until the next call.
+    pub fn evaluate(&mut self, mesh: &Mesh, mat: &dyn Material, u: &[f64]) -> Result<(), AssemblyError> {
+        let form = self.formulation;
+        self.slots.par_iter_mut().enumerate().for_each(|(e, slot)| {
+            let c = &mesh.elements[e];
+            let x0 = mesh.element_coords(e);
+            let ue: [[f64; 3]; 8] = std::array::from_fn(|a| [u[3 * c[a]], u[3 * c[a] + 1], u[3 * c[a] + 2]]);
+            slot.err = hex8::internal_force_tangent(&x0, &ue, &mut slot.alpha, mat, form, &mut slot.out).err();
+        });
+        // first failing element in index order: deterministic
+        if let Some((element, slot)) = self.slots.iter().enumerate().find(|(_, s)| s.err.is_some()) {
+            return Err(AssemblyError::Element { element, source: slot.err.clone().unwrap() });
+        }
+        Ok(())
+    }
+
+    /// Global internal force (all DOFs, reactions included) from the last [`Self::evaluate`].
+    pub fn internal_force(&self, mesh: &Mesh) -> Vec<f64> {
+        let mut f = vec![0.0; mesh.n_dofs()];
+        for (e, slot) in self.slots.iter().enumerate() {
+            let c = &mesh.elements[e];
+            for a in 0..8 {
+                for i in 0..3 {
+                    f[3 * c[a] + i] += slot.out.f[3 * a + i];
+                }
+            }
+        }
+        f
+    }
+
+    /// Total strain energy from the last [`Self::evaluate`].
+    pub fn energy(&self) -> f64 {
+        self.slots.iter().map(|s| s.out.energy).sum()
+    }
+
+    /// Adds a 24 × 24 element block into a value array of the pattern.
+    #[inline]
+    pub fn scatter_element(&self, e: usize, k: &ElemMat, values: &mut [f64]) {
+        let map = &self.scatter[576 * e..576 * (e + 1)];
+        for j in 0..24 {
+            for i in 0..24 {
+                let p = map[24 * j + i];
+                if p != PRESCRIBED {
+                    values[p] += k[(i, j)];
+                }
+            }
+        }
+    }
+
+    /// Values of the free-DOF tangent from the last [`Self::evaluate`] (pattern order).
+    pub fn tangent_values(&self) -> Vec<f64> {
+        let mut v = vec![0.0; self.nnz()];
+        for e in 0..self.n_elem {
+            self.scatter_element(e, &self.slots[e].out.k, &mut v);
+        }
+        v
+    }
+
+    /// Free-DOF tangent from the last [`Self::evaluate`].
+    pub fn tangent(&self) -> SparseColMat<usize, f64> {
+        SparseColMat::new(self.symbolic.clone(), self.tangent_values())
+    }
+
+    /// Tangent coupling columns: `K[free, prescribed] · du_prescribed`, i.e. the free-DOF force change
+    /// produced by a change `du` of the prescribed values (global vector; only prescribed entries read).
+    pub fn prescribed_coupling(&self, mesh: &Mesh, du: &[f64]) -> Vec<f64> {
+        let mut out = vec![0.0; self.dofs.n_free()];
+        for (e, slot) in self.slots.iter().enumerate() {
+            let c = &mesh.elements[e];
+            for j in 0..24 {
+                let dj = 3 * c[j / 3] + j % 3;
+                if self.dofs.eq[dj] != PRESCRIBED || du[dj] == 0.0 {
+                    continue;
+                }
+                for i in 0..24 {
+                    let qi = self.dofs.eq[3 * c[i / 3] + i % 3];
+                    if qi != PRESCRIBED {
+                        out[qi] += slot.out.k[(i, j)] * du[dj];
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// Free-DOF consistent mass matrix (same pattern as the tangent).
+    pub fn mass(&self, mesh: &Mesh, density: f64) -> Result<SparseColMat<usize, f64>, AssemblyError> {
+        let blocks: Vec<Result<nalgebra::SMatrix<f64, 8, 8>, ElementError>> =
+            (0..self.n_elem).into_par_iter().map(|e| hex8::mass(&mesh.element_coords(e), density)).collect();
+        let mut v = vec![0.0; self.nnz()];
+        let mut k = ElemMat::zeros();
+        for (e, b) in blocks.into_iter().enumerate() {
+            let m = b.map_err(|source| AssemblyError::Element { element: e, source })?;
+            for a in 0..8 {
+                for b in 0..8 {
+                    for i in 0..3 {
+                        k[(3 * a + i, 3 * b + i)] = m[(a, b)];
+                    }
+                }
+            }
+            self.scatter_element(e, &k, &mut v);
+        }
+        Ok(SparseColMat::new(self.symbolic.clone(), v))
+    }
+}
+
+/// `y = A x` for a CSC matrix holding both triangles.
+pub fn spmv(a: &SparseColMat<usize, f64>, x: &[f64], y: &mut [f64]) {
+    y.iter_mut().for_each(|v| *v = 0.0);
+    let (sym, val) = a.parts();
+    let cp = sym.col_ptr();
+    let ri = sym.row_idx();
+    for j in 0..sym.ncols() {
+        let xj = x[j];
+        if xj == 0.0 {
+            continue;
+        }
+        for p in cp[j]..cp[j + 1] {
+            y[ri[p]] += val[p] * xj;
+        }
+    }
+}

@@ -1,0 +1,468 @@
+//! The 8-node total-Lagrangian brick with enhanced assumed strain (incompatible modes).
+//!
+//! # Formulation
+//! Reference coordinates `X`, displacements `u`, trilinear shape functions `N_a(ξ)` on `[-1, 1]³`.
+//! The deformation gradient is enhanced (Simo & Armero 1992, IJNME 33:1413; the 9-mode incompatible-mode
+//! brick of Wilson/Taylor, the idea behind Abaqus C3D8I):
+//!
+//! ```text
+//!   F = I + Σ_a u_a ⊗ ∇_X N_a + Σ_k α_k ⊗ G̃_k,     G̃_k(ξ) = (j₀ / j(ξ)) J₀⁻ᵀ (ξ_k e_k),  k = 1..3
+//! ```
+//! with `J = ∂X/∂ξ`, `j = det J`, and `J₀`, `j₀` evaluated at the element centroid (Taylor's
+//! correction: `∫ G̃_k dV = j₀ J₀⁻ᵀ ∫ ξ_k e_k dξ = 0` on *any* shape, which is what makes the distorted
+//! patch test pass). The nine parameters `α` (three vectors `α_k`) are element-internal.
+//!
+//! Green–Lagrange strain `E = (FᵀF − I)/2`, second Piola–Kirchhoff stress `S(E)` from a [`Material`].
+//! Element residuals (2×2×2 Gauss quadrature in the reference configuration):
+//!
+//! ```text
+//!   f_d = ∫ B_dᵀ S dV,   f_α = ∫ B_αᵀ S dV = 0 (element equilibrium of the enhanced field),
+//!   δE = sym(Fᵀ δF),     B columns: δF = e_i ⊗ ∇N_a (displacement) or e_i ⊗ G̃_k (enhanced)
+//! ```
+//! For a given `u` the element first solves `f_α(u, α) = 0` by a local Newton iteration (warm-started from
+//! the stored `α`), then returns the statically condensed residual and consistent tangent
+//!
+//! ```text
+//!   f = f_d − K_dα K_αα⁻¹ f_α,       K = K_dd − K_dα K_αα⁻¹ K_αd,
+//!   K_xy = ∫ B_xᵀ ℂ B_y dV + ∫ (g_xᵀ S g_y) I dV      (material + geometric part)
+//! ```
+//! so `K` is the exact derivative of `f(u) = f_d(u, α(u))`. The consistent mass uses the compatible shape
+//! functions: `M_ab = ∫ ρ N_a N_b dV I`.
+//!
+//! [`Formulation::Full`] drops the enhanced field: the plain fully integrated trilinear brick, which
+//! shear-locks in bending and is kept only for comparison.
+
+use super::material::{Material, Tangent, Voigt};
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+use thiserror::Error;
+
+/// Reference coordinates `ξ` of the eight nodes (Abaqus / VTK / Gmsh order).
+pub const NODE_XI: [[f64; 3]; 8] = [
+    [-1.0, -1.0, -1.0],
+    [1.0, -1.0, -1.0],
+    [1.0, 1.0, -1.0],
+    [-1.0, 1.0, -1.0],
+    [-1.0, -1.0, 1.0],
+    [1.0, -1.0, 1.0],
+    [1.0, 1.0, 1.0],
+    [-1.0, 1.0, 1.0],
+];
+
+/// Local node lists of the six faces, each ordered counter-clockwise seen from outside (so that
+/// `∂x/∂s × ∂x/∂t` is the outward normal): ζ=−1, ζ=+1, η=−1, ξ=+1, η=+1, ξ=−1.
+pub const FACES: [[usize; 4]; 6] =
+    [[0, 3, 2, 1], [4, 5, 6, 7], [0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6], [3, 0, 4, 7]];
+
+/// Element residual vector (24 = 8 nodes × 3, node-major).
+pub type ElemVec = SVector<f64, 24>;
+/// Element tangent (24 × 24).
+pub type ElemMat = SMatrix<f64, 24, 24>;
+/// The nine enhanced-strain parameters of one element.
+pub type Enhanced = SVector<f64, 9>;
+
+/// Which brick to use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Formulation {
+    /// Enhanced assumed strain / incompatible modes with the centroid-Jacobian correction (default).
+    #[default]
+    Enhanced,
+    /// Plain fully integrated trilinear brick (locks in bending; for comparison only).
+    Full,
+}
+
+/// Failure of an element evaluation.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum ElementError {
+    /// The Jacobian determinant is not positive at a Gauss point: the element is inverted or degenerate.
+    #[error("non-positive Jacobian determinant {det:.3e} at Gauss point {gauss_point}")]
+    NonPositiveJacobian {
+        /// Gauss point index 0..8.
+        gauss_point: usize,
+        /// Determinant found.
+        det: f64,
+    },
+    /// The enhanced-strain block became singular (extreme distortion).
+    #[error("singular enhanced-strain stiffness")]
+    SingularEnhanced,
+    /// The local enhanced-strain equilibrium did not converge.
+    #[error("enhanced-strain local iteration did not converge (last increment {0:.3e})")]
+    LocalNoConvergence(f64),
+}
+
+/// Output of one element evaluation; reused between calls to avoid allocation.
+#[derive(Debug, Clone)]
+pub struct ElementOutput {
+    /// Condensed internal force.
+    pub f: ElemVec,
+    /// Condensed consistent tangent.
+    pub k: ElemMat,
+    /// Stored strain energy of the element.
+    pub energy: f64,
+}
+
+impl Default for ElementOutput {
+    fn default() -> Self {
+        Self { f: ElemVec::zeros(), k: ElemMat::zeros(), energy: 0.0 }
+    }
+}
+
+const G: f64 = 0.577_350_269_189_625_8; // 1/sqrt(3)
+
+/// Trilinear shape functions and their ξ-derivatives.
+#[inline]
+pub fn shape(xi: [f64; 3]) -> ([f64; 8], [[f64; 3]; 8]) {
+    let mut n = [0.0; 8];
+    let mut dn = [[0.0; 3]; 8];
+    for a in 0..8 {
+        let [xa, ya, za] = NODE_XI[a];
+        let (p, q, r) = (1.0 + xa * xi[0], 1.0 + ya * xi[1], 1.0 + za * xi[2]);
+        n[a] = 0.125 * p * q * r;
+        dn[a] = [0.125 * xa * q * r, 0.125 * ya * p * r, 0.125 * za * p * q];
+    }
+    (n, dn)
+}
+
+#[inline]
+fn gauss_point(g: usize) -> [f64; 3] {
+    [NODE_XI[g][0] * G, NODE_XI[g][1] * G, NODE_XI[g][2] * G]
+}
+
+/// Jacobian `J_ij = ∂X_i/∂ξ_j`.
+#[inline]
+fn jacobian(x0: &[[f64; 3]; 8], dn: &[[f64; 3]; 8]) -> Matrix3<f64> {
+    let mut j = Matrix3::zeros();
+    for a in 0..8 {
+        for i in 0..3 {
+            for k in 0..3 {
+                j[(i, k)] += x0[a][i] * dn[a][k];
+            }
+        }
+    }
+    j
+}
+
+/// Voigt column of δE for δF = e_i ⊗ g.
+#[inline]
+fn b_col(f: &Matrix3<f64>, i: usize, g: &Vector3<f64>) -> Voigt {
+    let (f0, f1, f2) = (f[(i, 0)], f[(i, 1)], f[(i, 2)]);
+    Voigt::from_column_slice(&[
+        f0 * g[0],
+        f1 * g[1],
+        f2 * g[2],
+        f0 * g[1] + f1 * g[0],
+        f1 * g[2] + f2 * g[1],
+        f2 * g[0] + f0 * g[2],
+    ])
+}
+
+#[inline]
+fn green_strain(f: &Matrix3<f64>) -> Voigt {
+    let c = f.transpose() * f;
+    Voigt::from_column_slice(&[
+        0.5 * (c[(0, 0)] - 1.0),
+        0.5 * (c[(1, 1)] - 1.0),
+        0.5 * (c[(2, 2)] - 1.0),
+        c[(0, 1)],
+        c[(1, 2)],
+        c[(2, 0)],
+    ])
+}
+
+#[inline]
+fn voigt_to_mat(s: &Voigt) -> Matrix3<f64> {
+    Matrix3::new(s[0], s[3], s[5], s[3], s[1], s[4], s[5], s[4], s[2])
+}
+
+/// Per-Gauss-point geometry: compatible gradients, enhanced gradients, weight × det J.
+struct GpGeom {
+    g: [Vector3<f64>; 8],
+    gt: [Vector3<f64>; 3],
+    dv: f64,
+}
+
+fn geometry(x0: &[[f64; 3]; 8]) -> Result<[GpGeom; 8], ElementError> {
+    let (_, dn0) = shape([0.0; 3]);
+    let j0 = jacobian(x0, &dn0);
+    let det0 = j0.determinant();
+    if !(det0 > 0.0) {
+        return Err(ElementError::NonPositiveJacobian { gauss_point: 8, det: det0 });
+    }
+    let j0inv = j0.try_inverse().ok_or(ElementError::NonPositiveJacobian { gauss_point: 8, det: det0 })?;
+    let mut out: [GpGeom; 8] = std::array::from_fn(|_| GpGeom {
+        g: [Vector3::zeros(); 8],
+        gt: [Vector3::zeros(); 3],
+        dv: 0.0,
+    });
+    for (gp, geo) in out.iter_mut().enumerate() {
+        let xi = gauss_point(gp);
+        let (_, dn) = shape(xi);
+        let j = jacobian(x0, &dn);
+        let det = j.determinant();
+        if !(det > 0.0) || !det.is_finite() {
+            return Err(ElementError::NonPositiveJacobian { gauss_point: gp, det });
+        }
+        let jinv = j.try_inverse().ok_or(ElementError::NonPositiveJacobian { gauss_point: gp, det })?;
+        for a in 0..8 {
+            let d = Vector3::new(dn[a][0], dn[a][1], dn[a][2]);
+            geo.g[a] = jinv.transpose() * d;
+        }
+        for k in 0..3 {
+            // (j0/j) J0^{-T} (ξ_k e_k) = (j0/j) ξ_k (row k of J0^{-1})
+            let row = j0inv.row(k).transpose();
+            geo.gt[k] = row * (det0 / det * xi[k]);
+        }
+        geo.dv = det; // Gauss weights are all 1 for the 2-point rule
+    }
+    Ok(out)
+}
+
+struct Sums {
+    fd: ElemVec,
+    fa: SVector<f64, 9>,
+    kdd: ElemMat,
+    kda: SMatrix<f64, 24, 9>,
+    kaa: SMatrix<f64, 9, 9>,
+    energy: f64,
+}
+
+fn integrate(
+    geo: &[GpGeom; 8],
+    u: &[[f64; 3]; 8],
+    alpha: &Enhanced,
+    mat: &dyn Material,
+    enhanced: bool,
+    want_d: bool,
+) -> Sums {
+    let mut s = Sums {
+        fd: ElemVec::zeros(),
+        fa: SVector::zeros(),
+        kdd: ElemMat::zeros(),
+        kda: SMatrix::zeros(),
+        kaa: SMatrix::zeros(),
+        energy: 0.0,
+    };
+    for gp in geo.iter() {
+        let mut f = Matrix3::identity();
+        for a in 0..8 {
+            let ua = Vector3::new(u[a][0], u[a][1], u[a][2]);
+            f += ua * gp.g[a].transpose();
+        }
+        if enhanced {
+            for k in 0..3 {
+                let ak = Vector3::new(alpha[3 * k], alpha[3 * k + 1], alpha[3 * k + 2]);
+                f += ak * gp.gt[k].transpose();
+            }
+        }
+        let e = green_strain(&f);
+        let (st, c): (Voigt, Tangent) = mat.stress_tangent(&e);
+        s.energy += mat.energy(&e) * gp.dv;
+        let smat = voigt_to_mat(&st);
+        let stdv = st * gp.dv;
+        let cdv = c * gp.dv;
+        let mut ba = SMatrix::<f64, 6, 9>::zeros();
+        if enhanced {
+            for k in 0..3 {
+                for i in 0..3 {
+                    ba.set_column(3 * k + i, &b_col(&f, i, &gp.gt[k]));
+                }
+            }
+            s.fa += ba.transpose() * stdv;
+            let cba = cdv * ba;
+            s.kaa += ba.transpose() * cba;
+            for k in 0..3 {
+                let sg = smat * gp.gt[k];
+                for l in 0..3 {
+                    let geo_kl = gp.gt[l].dot(&sg) * gp.dv;
+                    for i in 0..3 {
+                        s.kaa[(3 * k + i, 3 * l + i)] += geo_kl;
+                    }
+                }
+            }
+        }
+        if want_d {
+            let mut bd = SMatrix::<f64, 6, 24>::zeros();
+            for a in 0..8 {
+                for i in 0..3 {
+                    bd.set_column(3 * a + i, &b_col(&f, i, &gp.g[a]));
+                }
+            }
+            s.fd += bd.transpose() * stdv;
+            let cbd = cdv * bd;
+            s.kdd += bd.transpose() * cbd;
+            let sg: [Vector3<f64>; 8] = std::array::from_fn(|a| smat * gp.g[a]);
+            for a in 0..8 {
+                for b in 0..8 {
+                    let geo_ab = gp.g[b].dot(&sg[a]) * gp.dv;
+                    for i in 0..3 {
+                        s.kdd[(3 * a + i, 3 * b + i)] += geo_ab;
+                    }
+                }
+            }
+            if enhanced {
+                s.kda += cbd.transpose() * ba;
+                for a in 0..8 {
+                    for k in 0..3 {
+                        let geo_ak = gp.gt[k].dot(&sg[a]) * gp.dv;
+                        for i in 0..3 {
+                            s.kda[(3 * a + i, 3 * k + i)] += geo_ak;
+                        }
+                    }
+                }
+            }
+        }
+    }
+    s
+}
+
+/// Largest edge extent of the element (a length scale for tolerances).
+fn size(x0: &[[f64; 3]; 8]) -> f64 {
+    let mut h: f64 = 0.0;
+    for i in 0..3 {
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for p in x0 {
+            lo = lo.min(p[i]);
+            hi = hi.max(p[i]);
+        }
+        h = h.max(hi - lo);
+    }
+    h
+}
+
+/// Condensed internal force and consistent tangent of one element at displacement `u`.
+///
+/// `alpha` holds the enhanced parameters: it is used as the starting guess of the local equilibrium
+/// iteration and overwritten with the converged values (ignored for [`Formulation::Full`]).
+pub fn internal_force_tangent(
+    x0: &[[f64; 3]; 8],
+    u: &[[f64; 3]; 8],
+    alpha: &mut Enhanced,
+    mat: &dyn Material,
+    form: Formulation,
+    out: &mut ElementOutput,
+) -> Result<(), ElementError> {
+    let geo = geometry(x0)?;
+    let enhanced = form == Formulation::Enhanced;
+    if !enhanced {
+        let s = integrate(&geo, u, alpha, mat, false, true);
+        out.f = s.fd;
+        out.k = s.kdd;
+        out.energy = s.energy;
+        return Ok(());
+    }
+    let h = size(x0);
+    let mut last = f64::INFINITY;
+    let mut converged = false;
+    for _ in 0..30 {
+        let s = integrate(&geo, u, alpha, mat, true, false);
+        if s.fa.iter().all(|v| *v == 0.0) {
+            converged = true;
+            break;
+        }
+        let da = s.kaa.lu().solve(&s.fa).ok_or(ElementError::SingularEnhanced)?;
+        *alpha -= da;
+        let prev = last;
+        last = da.amax();
+        if !last.is_finite() {
+            return Err(ElementError::LocalNoConvergence(last));
+        }
+        // converged, or stagnating at round-off level
+        if last <= 1e-15 * h || (last < 1e-11 * h && last > 0.25 * prev) {
+            converged = true;
+            break;
+        }
+    }
+    if !converged && last > 1e-9 * h {
+        return Err(ElementError::LocalNoConvergence(last));
+    }
+    let s = integrate(&geo, u, alpha, mat, true, true);
+    let kaa_inv = s.kaa.try_inverse().ok_or(ElementError::SingularEnhanced)?;
+    let t = s.kda * kaa_inv; // K_dα K_αα⁻¹
+    out.f = s.fd - t * s.fa;
+    out.k = s.kdd - t * s.kda.transpose();
+    // symmetrise away round-off so that the assembled matrix is exactly symmetric
+    for i in 0..24 {
+        for j in 0..i {
+            let m = 0.5 * (out.k[(i, j)] + out.k[(j, i)]);
+            out.k[(i, j)] = m;
+            out.k[(j, i)] = m;
+        }
+    }
+    out.energy = s.energy;
+    Ok(())
+}
+
+/// Consistent mass of one element as the 8 × 8 scalar matrix `∫ ρ N_a N_b dV` (the 24 × 24 mass is this
+/// times the 3 × 3 identity). A 3×3×3 Gauss rule integrates it exactly for any trilinear geometry.
+pub fn mass(x0: &[[f64; 3]; 8], density: f64) -> Result<SMatrix<f64, 8, 8>, ElementError> {
+    const P: [f64; 3] = [-0.774_596_669_241_483_4, 0.0, 0.774_596_669_241_483_4];
+    const W: [f64; 3] = [5.0 / 9.0, 8.0 / 9.0, 5.0 / 9.0];
+    let mut m = SMatrix::<f64, 8, 8>::zeros();
+    let mut gp = 0;
+    for (i, &xi) in P.iter().enumerate() {
+        for (j, &eta) in P.iter().enumerate() {
+            for (k, &zeta) in P.iter().enumerate() {
+                let (n, dn) = shape([xi, eta, zeta]);
+                let det = jacobian(x0, &dn).determinant();
+                if !(det > 0.0) {
+                    return Err(ElementError::NonPositiveJacobian { gauss_point: gp, det });
+                }
+                let w = W[i] * W[j] * W[k] * det * density;
+                for a in 0..8 {
+                    for b in 0..8 {
+                        m[(a, b)] += w * n[a] * n[b];
+                    }
+                }
+                gp += 1;
+            }
+        }
+    }
+    Ok(m)
+}
+
+/// Reference volume of the element (exact for trilinear geometry with the 2-point rule).
+pub fn volume(x0: &[[f64; 3]; 8]) -> Result<f64, ElementError> {
+    Ok(geometry(x0)?.iter().map(|g| g.dv).sum())
+}
+
+/// Minimum Jacobian determinant over the centroid and the Gauss points, the points where the element is
+/// evaluated (a validity check for import). Corner determinants are not used: strongly but legitimately
+/// distorted elements, such as those of the MacNeal–Harder distorted patch, have a negative one.
+pub fn min_jacobian(x0: &[[f64; 3]; 8]) -> f64 {
+    let (_, dn) = shape([0.0; 3]);
+    let mut m = jacobian(x0, &dn).determinant();
+    for g in 0..8 {
+        let (_, dn) = shape(gauss_point(g));
+        m = m.min(jacobian(x0, &dn).determinant());
+    }
+    m
+}
+
+/// Cauchy stress (Voigt, Pa) at the element centroid, for output.
+pub fn cauchy_stress_centroid(
+    x0: &[[f64; 3]; 8],
+    u: &[[f64; 3]; 8],
+    alpha: &Enhanced,
+    mat: &dyn Material,
+    form: Formulation,
+) -> Result<Voigt, ElementError> {
+    let (_, dn) = shape([0.0; 3]);
+    let j = jacobian(x0, &dn);
+    let det = j.determinant();
+    let jinv = j.try_inverse().ok_or(ElementError::NonPositiveJacobian { gauss_point: 8, det })?;
+    let mut f = Matrix3::identity();
+    for a in 0..8 {
+        let g = jinv.transpose() * Vector3::new(dn[a][0], dn[a][1], dn[a][2]);
+        f += Vector3::new(u[a][0], u[a][1], u[a][2]) * g.transpose();
+    }
+    let _ = (alpha, form); // the enhanced gradients vanish at the centroid (ξ = 0)
+    let (s, _) = mat.stress_tangent(&green_strain(&f));
+    let sigma = f * voigt_to_mat(&s) * f.transpose() / f.determinant();
+    Ok(Voigt::from_column_slice(&[
+        sigma[(0, 0)],
+        sigma[(1, 1)],
+        sigma[(2, 2)],
+        sigma[(0, 1)],
+        sigma[(1, 2)],
+        sigma[(2, 0)],
+    ]))
+}

@@ -1,0 +1,245 @@
+//! Element-level verification of the enhanced-strain brick (issue 3, "Single free element ...").
+//!
+//! Sources: the rank/zero-energy-mode, objectivity and patch criteria are the standard element tests
+//! (MacNeal & Harder 1985, FEAD 1:3 for the distorted patch; Simo & Armero 1992 for the EAS element).
+//! Tolerances are round-off multiples: the quantities tested are exactly zero (or exactly equal) in exact
+//! arithmetic, so each tolerance is a small multiple of machine epsilon times the problem's natural scale.
+
+use flapfsi::fem::assembly::Assembler;
+use flapfsi::fem::hex8::{self, ElemMat, ElementOutput, Enhanced, Formulation};
+use flapfsi::fem::linsolve::SparseSolver;
+use flapfsi::fem::material::StVenantKirchhoff;
+use flapfsi::fem::mesh::Mesh;
+use nalgebra::{Matrix3, Rotation3, SymmetricEigen, Unit, Vector3};
+
+/// A deterministic pseudo-random sequence in [-1, 1) (no extra crate needed).
+struct Lcg(u64);
+impl Lcg {
+    fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((self.0 >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    }
+}
+
+/// A distorted brick: unit cube corners (scaled to 2 x 1 x 0.5) moved by up to 15 % of the size.
+fn distorted() -> [[f64; 3]; 8] {
+    let mut r = Lcg(7);
+    std::array::from_fn(|a| {
+        let xi = hex8::NODE_XI[a];
+        [
+            1.0 * xi[0] + 0.15 * r.next(),
+            0.5 * xi[1] + 0.075 * r.next(),
+            0.25 * xi[2] + 0.04 * r.next(),
+        ]
+    })
+}
+
+fn mat() -> StVenantKirchhoff {
+    StVenantKirchhoff::new(200.0e9, 0.3, 7800.0).unwrap()
+}
+
+fn eval(x0: &[[f64; 3]; 8], u: &[[f64; 3]; 8], form: Formulation) -> (ElementOutput, Enhanced) {
+    let mut out = ElementOutput::default();
+    let mut alpha = Enhanced::zeros();
+    hex8::internal_force_tangent(x0, u, &mut alpha, &mat(), form, &mut out).unwrap();
+    (out, alpha)
+}
+
+#[test]
+fn single_free_element_has_exactly_six_zero_energy_modes() {
+    // source: rank condition of a correct 3-D element (6 rigid-body modes, no spurious mechanisms);
+    // zero means below 1e-10 of the largest eigenvalue (round-off ~1e-15, smallest physical ~1e-3)
+    for form in [Formulation::Enhanced, Formulation::Full] {
+        let x0 = distorted();
+        let (out, _) = eval(&x0, &[[0.0; 3]; 8], form);
+        let eig = SymmetricEigen::new(out.k).eigenvalues;
+        let max = eig.amax();
+        let zero = eig.iter().filter(|l| l.abs() < 1e-10 * max).count();
+        assert_eq!(zero, 6, "{form:?}: eigenvalues {eig:?}");
+        let min_nonzero = eig.iter().map(|l| l.abs()).filter(|l| *l >= 1e-10 * max).fold(f64::INFINITY, f64::min);
+        assert!(min_nonzero > 1e-6 * max, "{form:?}: smallest deformation mode {min_nonzero:e} vs {max:e}");
+        assert!(eig.iter().all(|l| *l > -1e-10 * max), "{form:?}: negative eigenvalue");
+    }
+}
+
+fn rotated(x0: &[[f64; 3]; 8], u: &[[f64; 3]; 8], r: &Matrix3<f64>) -> [[f64; 3]; 8] {
+    std::array::from_fn(|a| {
+        let x = Vector3::from(x0[a]) + Vector3::from(u[a]);
+        let y = r * x - Vector3::from(x0[a]);
+        [y[0], y[1], y[2]]
+    })
+}
+
+#[test]
+fn rigid_rotation_produces_no_internal_force() {
+    // source: objectivity of the total-Lagrangian formulation; a rigid rotation has E = 0 exactly, so the
+    // internal force is round-off: tolerance 1e-12 of E·h² (the force of a unit strain on the element)
+    let x0 = distorted();
+    let scale = 200.0e9 * 1.0 * 1.0;
+    let axis = Unit::new_normalize(Vector3::new(0.3, -0.5, 0.8));
+    for angle in [1.0, 2.0 * std::f64::consts::PI] {
+        let r = *Rotation3::from_axis_angle(&axis, angle).matrix();
+        let u = rotated(&x0, &[[0.0; 3]; 8], &r);
+        for form in [Formulation::Enhanced, Formulation::Full] {
+            let (out, alpha) = eval(&x0, &u, form);
+            assert!(out.f.amax() < 1e-12 * scale, "{form:?} angle {angle}: |f| = {:e}", out.f.amax());
+            assert!(alpha.amax() < 1e-12, "{form:?}: alpha = {alpha:?}");
+        }
+    }
+}
+
+#[test]
+fn deformed_state_rotates_objectively() {
+    // f(Rx) = R f(x) and K(Rx) = R K(x) Rᵀ (block-wise) for a strongly deformed state; relative 1e-9
+    // (the local enhanced iteration converges to ~1e-15 h; the rest is round-off)
+    let x0 = distorted();
+    let mut rng = Lcg(11);
+    let u: [[f64; 3]; 8] = std::array::from_fn(|_| [0.1 * rng.next(), 0.05 * rng.next(), 0.03 * rng.next()]);
+    let axis = Unit::new_normalize(Vector3::new(1.0, 2.0, -0.5));
+    let r = *Rotation3::from_axis_angle(&axis, 1.0).matrix();
+    let ur = rotated(&x0, &u, &r);
+    let (a, _) = eval(&x0, &u, Formulation::Enhanced);
+    let (b, _) = eval(&x0, &ur, Formulation::Enhanced);
+    let mut rbig = ElemMat::zeros();
+    for n in 0..8 {
+        rbig.fixed_view_mut::<3, 3>(3 * n, 3 * n).copy_from(&r);
+    }
+    let fr = rbig * a.f;
+    assert!((fr - b.f).amax() < 1e-9 * a.f.amax(), "force error {:e}", (fr - b.f).amax());
+    let kr = rbig * a.k * rbig.transpose();
+    assert!((kr - b.k).amax() < 1e-9 * a.k.amax(), "tangent error {:e}", (kr - b.k).amax());
+    assert!((a.energy - b.energy).abs() < 1e-10 * a.energy);
+}
+
+#[test]
+fn tangent_matches_finite_differences_at_a_strongly_deformed_state() {
+    // central differences of the condensed internal force, step 1e-6 of the element size: truncation
+    // error ~h² ≈ 1e-12 relative, round-off ~eps/h ≈ 1e-10 relative; tolerance 1e-7 of max|K|
+    let x0 = distorted();
+    let mut rng = Lcg(3);
+    // large rotation (0.8 rad) plus ~10 % strains
+    let r = *Rotation3::from_axis_angle(&Unit::new_normalize(Vector3::new(0.2, 1.0, 0.4)), 0.8).matrix();
+    let base: [[f64; 3]; 8] = std::array::from_fn(|_| [0.1 * rng.next(), 0.05 * rng.next(), 0.025 * rng.next()]);
+    let u = rotated(&x0, &base, &r);
+    for form in [Formulation::Enhanced, Formulation::Full] {
+        let (out, _) = eval(&x0, &u, form);
+        let h = 1e-6;
+        let mut fd = ElemMat::zeros();
+        for j in 0..24 {
+            let mut up = u;
+            let mut um = u;
+            up[j / 3][j % 3] += h;
+            um[j / 3][j % 3] -= h;
+            let (p, _) = eval(&x0, &up, form);
+            let (m, _) = eval(&x0, &um, form);
+            fd.set_column(j, &((p.f - m.f) / (2.0 * h)));
+        }
+        let err = (fd - out.k).amax() / out.k.amax();
+        assert!(err < 1e-7, "{form:?}: relative tangent error {err:e}");
+        // and the state is genuinely nonlinear: the tangent differs from the linear one by > 1 %
+        let (lin, _) = eval(&x0, &[[0.0; 3]; 8], form);
+        assert!((lin.k - out.k).amax() > 1e-2 * out.k.amax());
+    }
+}
+
+#[test]
+fn consistent_mass_sums_to_rho_times_volume() {
+    // exact: Σ_ab M_ab = ρ ∫ dV (partition of unity); 3-point Gauss integrates trilinear geometry exactly
+    let x0 = distorted();
+    let m = hex8::mass(&x0, 1200.0).unwrap();
+    let v = hex8::volume(&x0).unwrap();
+    assert!((m.sum() - 1200.0 * v).abs() < 1e-13 * 1200.0 * v);
+    // the paper's wing: 50 x 20 x 0.17 mm at 1200 kg/m³ = 2.04e-4 kg
+    let mesh = Mesh::wing(0.05, 0.02, 1.7e-4, [40, 16, 4]).unwrap();
+    let asm = Assembler::new(&mesh, &vec![false; mesh.n_dofs()], Formulation::Enhanced).unwrap();
+    let mm = asm.mass(&mesh, 1200.0).unwrap();
+    let total: f64 = mm.val().iter().sum::<f64>() / 3.0;
+    // tolerance 1e-10: ~10⁶ summed entries and decimal node coordinates
+    assert!((total - 2.04e-4).abs() < 1e-10 * 2.04e-4, "mass {total:e}");
+}
+
+/// MacNeal–Harder (1985) distorted solid patch: unit cube, 8 interior nodes, 7 elements.
+pub fn macneal_harder_patch() -> Mesh {
+    let outer: [[f64; 3]; 8] = std::array::from_fn(|a| {
+        let xi = hex8::NODE_XI[a];
+        [0.5 * (xi[0] + 1.0), 0.5 * (xi[1] + 1.0), 0.5 * (xi[2] + 1.0)]
+    });
+    let inner = [
+        [0.249, 0.342, 0.192],
+        [0.826, 0.288, 0.288],
+        [0.850, 0.649, 0.263],
+        [0.273, 0.750, 0.230],
+        [0.320, 0.186, 0.643],
+        [0.677, 0.305, 0.683],
+        [0.788, 0.693, 0.644],
+        [0.165, 0.745, 0.702],
+    ];
+    let mut nodes: Vec<[f64; 3]> = outer.to_vec();
+    nodes.extend_from_slice(&inner);
+    let mut elements = vec![[8, 9, 10, 11, 12, 13, 14, 15]];
+    for face in hex8::FACES {
+        let mut e = [face[0], face[1], face[2], face[3], face[0] + 8, face[1] + 8, face[2] + 8, face[3] + 8];
+        let x: [[f64; 3]; 8] = std::array::from_fn(|a| nodes[e[a]]);
+        if hex8::volume(&x).is_err() {
+            e = [e[4], e[5], e[6], e[7], e[0], e[1], e[2], e[3]];
+        }
+        elements.push(e);
+    }
+    let mut m = Mesh { nodes, elements, ..Default::default() };
+    m.derive_wing_sets();
+    m
+}
+
+#[test]
+fn distorted_patch_test_is_exact_to_round_off() {
+    // MacNeal & Harder (1985): u = 1e-3 (2x+y+z)/2, v = 1e-3 (x+2y+z)/2, w = 1e-3 (x+y+2z)/2 on the outer
+    // nodes; the interior nodes must reproduce the linear field and the stress must be uniform
+    // (σx = σy = σz = 2000, τ = 400 for E = 1e6, ν = 0.25). Tolerance 1e-10 relative (round-off).
+    let mesh = macneal_harder_patch();
+    mesh.validate().unwrap();
+    let material = StVenantKirchhoff::new(1.0e6, 0.25, 1.0).unwrap();
+    let exact = |p: [f64; 3]| {
+        [
+            1e-3 * (2.0 * p[0] + p[1] + p[2]) / 2.0,
+            1e-3 * (p[0] + 2.0 * p[1] + p[2]) / 2.0,
+            1e-3 * (p[0] + p[1] + 2.0 * p[2]) / 2.0,
+        ]
+    };
+    for form in [Formulation::Enhanced, Formulation::Full] {
+        let mut mask = vec![false; mesh.n_dofs()];
+        let mut ubar = vec![0.0; mesh.n_dofs()];
+        for n in 0..8 {
+            let e = exact(mesh.nodes[n]);
+            for i in 0..3 {
+                mask[3 * n + i] = true;
+                ubar[3 * n + i] = e[i];
+            }
+        }
+        let mut asm = Assembler::new(&mesh, &mask, form).unwrap();
+        asm.evaluate(&mesh, &material, &vec![0.0; mesh.n_dofs()]).unwrap();
+        let k = asm.tangent();
+        let mut rhs: Vec<f64> = asm.prescribed_coupling(&mesh, &ubar).iter().map(|v| -v).collect();
+        let mut solver = SparseSolver::new(asm.pattern());
+        solver.factor_spd(&k).unwrap();
+        solver.solve_in_place(&mut rhs).unwrap();
+        for n in 8..16 {
+            let e = exact(mesh.nodes[n]);
+            for i in 0..3 {
+                let got = rhs[asm.dofs.eq[3 * n + i]];
+                assert!((got - e[i]).abs() < 1e-10 * 1e-3, "{form:?} node {n} dof {i}: {got:e} vs {:e}", e[i]);
+            }
+        }
+        // uniform stress in every element (small strain: Cauchy ≈ the linear value to O(strain))
+        let mut u = ubar.clone();
+        asm.dofs.scatter_add(&rhs, &mut u);
+        for e in 0..mesh.elements.len() {
+            let c = mesh.elements[e];
+            let ue: [[f64; 3]; 8] = std::array::from_fn(|a| [u[3 * c[a]], u[3 * c[a] + 1], u[3 * c[a] + 2]]);
+            let s = hex8::cauchy_stress_centroid(&mesh.element_coords(e), &ue, asm.alpha(e), &material, form).unwrap();
+            for (got, want) in s.iter().zip([2000.0, 2000.0, 2000.0, 400.0, 400.0, 400.0]) {
+                assert!((got - want).abs() < 1e-2 * want, "{form:?} element {e}: stress {s:?}");
+            }
+            assert!(asm.alpha(e).amax() < 1e-14, "{form:?}: enhanced modes activated in a patch test");
+        }
+    }
+}
