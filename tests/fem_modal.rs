@@ -1,0 +1,124 @@
+//! Modal verification: cantilevered plate frequency parameters (Leissa 1969/1973) and the paper's wing
+//! (Sec. 2b/3a of the seed paper: 50 x 20 x 0.17 mm, ρ = 1200 kg/m³, E = 9.085 GPa, f1 = 31.6 Hz).
+
+use flapfsi::fem::hex8::Formulation;
+use flapfsi::fem::material::StVenantKirchhoff;
+use flapfsi::fem::mesh::Mesh;
+use flapfsi::fem::modal::{self, ModalOptions, ModeClass};
+
+const L: f64 = 0.05;
+const C: f64 = 0.02;
+const H: f64 = 1.7e-4;
+const RHO: f64 = 1200.0;
+const E: f64 = 9.085e9;
+
+fn wing_modes(div: [usize; 3], nu: f64, n: usize, form: Formulation) -> modal::ModalResult {
+    let mesh = Mesh::wing(L, C, H, div).unwrap();
+    let mat = StVenantKirchhoff::new(E, nu, RHO).unwrap();
+    let opts = ModalOptions { formulation: form, ..Default::default() };
+    modal::solve_with(&mesh, &mat, mesh.node_set("root").unwrap(), n, &opts).unwrap()
+}
+
+/// λ = ω a² sqrt(ρh/D), D = E h³ / (12 (1 − ν²)), a = 50 mm (normal to the clamped edge).
+fn lambda(f_hz: f64, nu: f64) -> f64 {
+    let d = E * H.powi(3) / (12.0 * (1.0 - nu * nu));
+    2.0 * std::f64::consts::PI * f_hz * L * L * (RHO * H / d).sqrt()
+}
+
+#[test]
+fn cantilever_plate_aspect_ratio_2_5_first_five_frequency_parameters() {
+    // Leissa (1973, J. Sound Vib. 31:257), a/b = 2.5, ν = 0.3, 36-term Ritz: 3.4562, 17.988, 21.563,
+    // 57.458, 60.582 (upper bounds, ~0.3–1 % above the converged Kirchhoff plate). Tolerance 1.5 % (issue 3).
+    // The plate is the paper's wing (a/b = 50/20 = 2.5), on the one-layer [40, 16, 1] mesh.
+    let leissa = [3.4562, 17.988, 21.563, 57.458, 60.582];
+    let kirchhoff = [3.4280, 17.962, 21.396, 57.217, 60.122];
+    let kinds = [ModeClass::Bending, ModeClass::Torsion, ModeClass::Bending, ModeClass::Torsion, ModeClass::Bending];
+    let r = wing_modes([40, 16, 1], 0.3, 5, Formulation::Enhanced);
+    for i in 0..5 {
+        let lam = lambda(r.frequencies_hz[i], 0.3);
+        let err = lam / leissa[i] - 1.0;
+        println!("mode {} f = {:.3} Hz  lambda = {:.4}  Leissa {:.4}  err {:+.3} %  {:?}", i + 1, r.frequencies_hz[i], lam, leissa[i], 100.0 * err, r.classes[i]);
+        assert!(err.abs() < 0.015, "mode {}: λ = {lam:.4} vs {}", i + 1, leissa[i]);
+        // also against the converged Kirchhoff plate (computed, BENCHMARKS.md); a 3-D brick model sits at
+        // or slightly above it (clamped anticlastic root), so require 0 ≤ excess < 1.5 %
+        let excess = lam / kirchhoff[i] - 1.0;
+        assert!((0.0..0.015).contains(&excess), "mode {}: {lam:.4} vs converged plate {}", i + 1, kirchhoff[i]);
+        assert_eq!(r.classes[i], kinds[i], "mode {} class", i + 1);
+    }
+}
+
+#[test]
+fn paper_wing_first_frequency_four_and_one_layer() {
+    // seed paper Sec. 3a: Abaqus, 2560 bricks [40, 16, 4], f1 = 31.6 Hz (ν not given). For ν = 0.3 the
+    // converged Kirchhoff plate gives 30.89 Hz and a 3-D model sits slightly above (BENCHMARKS.md):
+    // accept 30.6–31.6 Hz. One EAS element through the thickness must agree with four within 0.5 %
+    // (DESIGN.md: "within a fraction of a percent").
+    let r4 = wing_modes([40, 16, 4], 0.3, 6, Formulation::Enhanced);
+    let r1 = wing_modes([40, 16, 1], 0.3, 6, Formulation::Enhanced);
+    println!("4-layer: {:?} ({} Lanczos steps)", r4.frequencies_hz, r4.lanczos_steps);
+    println!("1-layer: {:?}", r1.frequencies_hz);
+    let (f4, f1) = (r4.frequencies_hz[0], r1.frequencies_hz[0]);
+    println!("f1: 4-layer {f4:.4} Hz, 1-layer {f1:.4} Hz, difference {:+.3} %", 100.0 * (f1 / f4 - 1.0));
+    assert!((30.6..31.6).contains(&f4), "4-layer f1 = {f4}");
+    assert!((f1 / f4 - 1.0).abs() < 0.005, "1-layer {f1} vs 4-layer {f4}");
+    for i in 0..3 {
+        assert!((r1.frequencies_hz[i] / r4.frequencies_hz[i] - 1.0).abs() < 0.01, "mode {}", i + 1);
+    }
+    assert_eq!(r4.classes[0], ModeClass::Bending);
+}
+
+#[test]
+fn plain_brick_locks_on_the_wing() {
+    // DESIGN.md: a fully integrated trilinear brick gives a first frequency near 140 Hz instead of 31 Hz on
+    // this wing; require at least 3x the EAS value so the test fails if the "plain" option stops locking.
+    let plain = wing_modes([40, 16, 1], 0.3, 1, Formulation::Full);
+    let eas = wing_modes([40, 16, 1], 0.3, 1, Formulation::Enhanced);
+    println!("plain {:.2} Hz vs EAS {:.2} Hz", plain.frequencies_hz[0], eas.frequencies_hz[0]);
+    assert!(plain.frequencies_hz[0] > 3.0 * eas.frequencies_hz[0]);
+}
+
+#[test]
+fn modal_solve_is_bitwise_deterministic_across_thread_counts() {
+    // DESIGN: results must not depend on the number of threads (parallel element loop, serial scatter)
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(|| wing_modes([20, 8, 1], 0.3, 4, Formulation::Enhanced))
+    };
+    let (a, b) = (run(1), run(2));
+    assert_eq!(a.frequencies_hz, b.frequencies_hz);
+    assert_eq!(a.modes, b.modes);
+}
+
+#[test]
+fn modal_rejects_bad_requests() {
+    let mesh = Mesh::wing(L, C, H, [4, 2, 1]).unwrap();
+    let mat = StVenantKirchhoff::new(E, 0.3, RHO).unwrap();
+    assert!(modal::solve(&mesh, &mat, &[], 3).is_err());
+    assert!(modal::solve(&mesh, &mat, mesh.node_set("root").unwrap(), 0).is_err());
+}
+
+/// The Poisson ratio the paper's 31.6 Hz implies on its own [40, 16, 4] mesh (bisection); the result is
+/// recorded in validation/fem.md. Ignored by default (about 10 modal solves).
+#[test]
+#[ignore]
+fn poisson_ratio_implied_by_paper_first_frequency() {
+    let f = |nu: f64| wing_modes([40, 16, 4], nu, 1, Formulation::Enhanced).frequencies_hz[0];
+    let (mut lo, mut hi) = (0.3, 0.49);
+    for _ in 0..14 {
+        let mid = 0.5 * (lo + hi);
+        if f(mid) < 31.6 { lo = mid } else { hi = mid }
+    }
+    let nu = 0.5 * (lo + hi);
+    println!("nu implied by f1 = 31.6 Hz: {nu:.4} (f1 = {:.4} Hz; 1-layer {:.4} Hz)", f(nu), wing_modes([40, 16, 1], nu, 1, Formulation::Enhanced).frequencies_hz[0]);
+    assert!((0.3..0.49).contains(&nu));
+}
+
+/// Mesh convergence of the first three frequencies (issue 3); ignored by default, numbers recorded in
+/// validation/fem.md.
+#[test]
+#[ignore]
+fn mesh_convergence_first_three_frequencies() {
+    for div in [[10, 4, 1], [20, 8, 1], [40, 16, 1], [80, 32, 1], [20, 8, 2], [40, 16, 2], [40, 16, 4], [80, 32, 4]] {
+        let r = wing_modes(div, 0.3, 3, Formulation::Enhanced);
+        println!("{div:?}: {:.3} {:.3} {:.3} Hz", r.frequencies_hz[0], r.frequencies_hz[1], r.frequencies_hz[2]);
+    }
+}
