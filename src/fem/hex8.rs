@@ -85,7 +85,7 @@ pub enum ElementError {
     #[error("singular enhanced-strain stiffness")]
     SingularEnhanced,
     /// The local enhanced-strain equilibrium did not converge.
-    #[error("enhanced-strain local iteration did not converge (last increment {0:.3e})")]
+    #[error("enhanced-strain local iteration did not converge (relative residual {0:.3e})")]
     LocalNoConvergence(f64),
 }
 
@@ -155,16 +155,19 @@ fn b_col(f: &Matrix3<f64>, i: usize, g: &Vector3<f64>) -> Voigt {
     ])
 }
 
+/// Green–Lagrange strain from the displacement gradient `H = F − I`, as `E = (H + Hᵀ + HᵀH)/2`: this
+/// avoids the cancellation in `FᵀF − I`, which would put a round-off floor of ~1e-16 absolute on strains
+/// that are themselves ~1e-6 in a thin wing at small load.
 #[inline]
-fn green_strain(f: &Matrix3<f64>) -> Voigt {
-    let c = f.transpose() * f;
+fn green_strain(h: &Matrix3<f64>) -> Voigt {
+    let c = h.transpose() * h;
     Voigt::from_column_slice(&[
-        0.5 * (c[(0, 0)] - 1.0),
-        0.5 * (c[(1, 1)] - 1.0),
-        0.5 * (c[(2, 2)] - 1.0),
-        c[(0, 1)],
-        c[(1, 2)],
-        c[(2, 0)],
+        h[(0, 0)] + 0.5 * c[(0, 0)],
+        h[(1, 1)] + 0.5 * c[(1, 1)],
+        h[(2, 2)] + 0.5 * c[(2, 2)],
+        h[(0, 1)] + h[(1, 0)] + c[(0, 1)],
+        h[(1, 2)] + h[(2, 1)] + c[(1, 2)],
+        h[(2, 0)] + h[(0, 2)] + c[(2, 0)],
     ])
 }
 
@@ -223,6 +226,8 @@ struct Sums {
     kda: SMatrix<f64, 24, 9>,
     kaa: SMatrix<f64, 9, 9>,
     energy: f64,
+    /// magnitude of the terms summed into f_α (its round-off scale)
+    fa_scale: f64,
 }
 
 fn integrate(
@@ -240,20 +245,22 @@ fn integrate(
         kda: SMatrix::zeros(),
         kaa: SMatrix::zeros(),
         energy: 0.0,
+        fa_scale: 0.0,
     };
     for gp in geo.iter() {
-        let mut f = Matrix3::identity();
+        let mut hgrad = Matrix3::zeros();
         for a in 0..8 {
             let ua = Vector3::new(u[a][0], u[a][1], u[a][2]);
-            f += ua * gp.g[a].transpose();
+            hgrad += ua * gp.g[a].transpose();
         }
         if enhanced {
             for k in 0..3 {
                 let ak = Vector3::new(alpha[3 * k], alpha[3 * k + 1], alpha[3 * k + 2]);
-                f += ak * gp.gt[k].transpose();
+                hgrad += ak * gp.gt[k].transpose();
             }
         }
-        let e = green_strain(&f);
+        let e = green_strain(&hgrad);
+        let f = hgrad + Matrix3::identity();
         let (st, c): (Voigt, Tangent) = mat.stress_tangent(&e);
         s.energy += mat.energy(&e) * gp.dv;
         let smat = voigt_to_mat(&st);
@@ -267,6 +274,10 @@ fn integrate(
                 }
             }
             s.fa += ba.transpose() * stdv;
+            // round-off scale of f_α: |B_α| (|S| + |ℂ| |H| (1 + |H|)) dV — the second term is the size of
+            // the stress round-off when large rotations cancel in E (a rigid rotation has S = 0 exactly)
+            let hm = hgrad.amax();
+            s.fa_scale += ba.amax() * (stdv.amax() + cdv.amax() * hm * (1.0 + hm));
             let cba = cdv * ba;
             s.kaa += ba.transpose() * cba;
             for k in 0..3 {
@@ -314,20 +325,6 @@ fn integrate(
     s
 }
 
-/// Largest edge extent of the element (a length scale for tolerances).
-fn size(x0: &[[f64; 3]; 8]) -> f64 {
-    let mut h: f64 = 0.0;
-    for i in 0..3 {
-        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-        for p in x0 {
-            lo = lo.min(p[i]);
-            hi = hi.max(p[i]);
-        }
-        h = h.max(hi - lo);
-    }
-    h
-}
-
 /// Condensed internal force and consistent tangent of one element at displacement `u`.
 ///
 /// `alpha` holds the enhanced parameters: it is used as the starting guess of the local equilibrium
@@ -349,29 +346,28 @@ pub fn internal_force_tangent(
         out.energy = s.energy;
         return Ok(());
     }
-    let h = size(x0);
-    let mut last = f64::INFINITY;
+    // local Newton on f_α(u, α) = 0: converged when |f_α| reaches round-off of the terms it sums, or
+    // when it stops decreasing at a level far below them
+    let mut prev = f64::INFINITY;
     let mut converged = false;
+    let mut last = f64::INFINITY;
     for _ in 0..30 {
         let s = integrate(&geo, u, alpha, mat, true, false);
-        if s.fa.iter().all(|v| *v == 0.0) {
+        let fa = s.fa.amax();
+        let scale = s.fa_scale.max(f64::MIN_POSITIVE);
+        last = fa / scale;
+        if fa == 0.0 || last <= 1e-14 || (fa >= 0.5 * prev && last < 1e-10) {
             converged = true;
             break;
         }
+        if !fa.is_finite() {
+            return Err(ElementError::LocalNoConvergence(fa));
+        }
+        prev = fa;
         let da = s.kaa.lu().solve(&s.fa).ok_or(ElementError::SingularEnhanced)?;
         *alpha -= da;
-        let prev = last;
-        last = da.amax();
-        if !last.is_finite() {
-            return Err(ElementError::LocalNoConvergence(last));
-        }
-        // converged, or stagnating at round-off level
-        if last <= 1e-15 * h || (last < 1e-11 * h && last > 0.25 * prev) {
-            converged = true;
-            break;
-        }
     }
-    if !converged && last > 1e-9 * h {
+    if !converged {
         return Err(ElementError::LocalNoConvergence(last));
     }
     let s = integrate(&geo, u, alpha, mat, true, true);
@@ -449,13 +445,14 @@ pub fn cauchy_stress_centroid(
     let j = jacobian(x0, &dn);
     let det = j.determinant();
     let jinv = j.try_inverse().ok_or(ElementError::NonPositiveJacobian { gauss_point: 8, det })?;
-    let mut f = Matrix3::identity();
+    let mut h = Matrix3::zeros();
     for a in 0..8 {
         let g = jinv.transpose() * Vector3::new(dn[a][0], dn[a][1], dn[a][2]);
-        f += Vector3::new(u[a][0], u[a][1], u[a][2]) * g.transpose();
+        h += Vector3::new(u[a][0], u[a][1], u[a][2]) * g.transpose();
     }
     let _ = (alpha, form); // the enhanced gradients vanish at the centroid (ξ = 0)
-    let (s, _) = mat.stress_tangent(&green_strain(&f));
+    let (s, _) = mat.stress_tangent(&green_strain(&h));
+    let f = h + Matrix3::identity();
     let sigma = f * voigt_to_mat(&s) * f.transpose() / f.determinant();
     Ok(Voigt::from_column_slice(&[
         sigma[(0, 0)],

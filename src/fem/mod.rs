@@ -7,3 +7,4 @@ pub mod linsolve;
 pub mod material;
 pub mod mesh;
 pub mod modal;
+pub mod statics;

@@ -1,0 +1,241 @@
+//! Nonlinear and linear static verification of the brick: large-deflection cantilever (Bisshopp &
+//! Drucker 1945; Sze, Liu & Lo 2004), quadratic Newton convergence, the large-strain patch test, and
+//! the MacNeal & Harder (1985) locking benchmarks.
+
+use flapfsi::fem::hex8::{self, Formulation};
+use flapfsi::fem::material::StVenantKirchhoff;
+use flapfsi::fem::mesh::Mesh;
+use flapfsi::fem::statics::{self, mean_displacement, Load, StaticLoad, StaticOptions};
+
+/// Cantilever L = 10, b = 1, h = 0.1, E = 1.2e6, ν = 0 (EI = 100), end shear P on the tip face.
+fn end_shear_cantilever(div: [usize; 3], p: f64, steps: usize) -> (Mesh, statics::StaticResult) {
+    let mesh = Mesh::wing(10.0, 1.0, 0.1, div).unwrap();
+    let mat = StVenantKirchhoff::new(1.2e6, 0.0, 1.0).unwrap();
+    let load = StaticLoad {
+        clamped_nodes: mesh.node_set("root").unwrap().to_vec(),
+        prescribed: vec![],
+        loads: vec![Load::Edge { node_set: "tip".into(), force_per_length: [0.0, 0.0, p / 1.0] }],
+    };
+    let r = statics::solve(&mesh, &mat, &load, steps, &StaticOptions::default()).unwrap();
+    (mesh, r)
+}
+
+#[test]
+fn large_deflection_cantilever_matches_bisshopp_drucker_elastica() {
+    // Bisshopp & Drucker (1945), α = P L²/EI: w/L = 0.16214, 0.30172, 0.49346, 0.66996 and
+    // u/L = 0.01592, 0.05643, 0.16064, 0.32894 at α = 0.5, 1, 2, 4. Tolerance 1 % of the tip deflection
+    // and 2 % of the (smaller, second-order) pull-in (issue 3: 1–2 %). Mesh 40 x 1 x 1 EAS bricks.
+    let (mesh, r) = end_shear_cantilever([40, 1, 1], 4.0, 8);
+    let tip = mesh.node_set("tip").unwrap().to_vec();
+    let _ = tip;
+    let table = [(0.5, 0.16214, 0.01592), (1.0, 0.30172, 0.05643), (2.0, 0.49346, 0.16064), (4.0, 0.66996, 0.32894)];
+    for (alpha, w_ref, u_ref) in table {
+        let rec = r.history.iter().find(|h| (h.load_factor * 4.0 - alpha).abs() < 1e-9).expect("load step at this α");
+        let (w, u) = (rec.tip_deflection / 10.0, -rec.tip_pull_in / 10.0);
+        println!("alpha {alpha}: w/L = {w:.5} (ref {w_ref}), u/L = {u:.5} (ref {u_ref}), {} iterations {:?}", rec.iterations, rec.residuals);
+        assert!((w / w_ref - 1.0).abs() < 0.01, "α = {alpha}: w/L = {w} vs {w_ref}");
+        assert!((u / u_ref - 1.0).abs() < 0.02, "α = {alpha}: u/L = {u} vs {u_ref}");
+    }
+}
+
+#[test]
+fn sze_liu_lo_cantilever_under_end_shear() {
+    // Sze, Liu & Lo (2004) FEAD 40, cantilever under end shear (their 16 x 1 shell mesh → 16 x 1 x 1
+    // bricks): tip W / −U at P/Pmax = 0.25: 3.015 / 0.563; 0.5: 4.933 / 1.604; 1.0: 6.698 / 3.286.
+    // Tolerance 2 % (issue 3: within 1–2 % of the published values).
+    let (_, r) = end_shear_cantilever([16, 1, 1], 4.0, 8);
+    for (frac, w_ref, u_ref) in [(0.25, 3.015, 0.563), (0.5, 4.933, 1.604), (1.0, 6.698, 3.286)] {
+        let rec = r.history.iter().find(|h| (h.load_factor - frac).abs() < 1e-9).unwrap();
+        let (w, u) = (rec.tip_deflection, -rec.tip_pull_in);
+        println!("P/Pmax {frac}: W = {w:.4} (ref {w_ref}), -U = {u:.4} (ref {u_ref})");
+        assert!((w / w_ref - 1.0).abs() < 0.02, "W = {w} vs {w_ref}");
+        assert!((u / u_ref - 1.0).abs() < 0.02, "-U = {u} vs {u_ref}");
+    }
+}
+
+/// Observed convergence orders log(r_{k+1}) / log(r_k) of a residual sequence, over the iterations in
+/// the asymptotic range (r_k < 1e-2) and clear of the round-off floor (r_{k+1} > 1e-8; the floor of these
+/// thin-solid problems is ~1e-10 relative).
+fn orders(res: &[f64]) -> Vec<f64> {
+    res.windows(2).filter(|w| w[0] < 1e-2 && w[1] > 1e-8).map(|w| w[1].ln() / w[0].ln()).collect()
+}
+
+#[test]
+fn newton_converges_quadratically() {
+    // consistent tangent ⇒ quadratic convergence: in the asymptotic range r_{k+1} ≈ C r_k², i.e.
+    // log r_{k+1} / log r_k ≈ 2 (linear convergence gives ≈ 1); require ≥ 1.6 for every asymptotic pair. A well-conditioned problem is
+    // used (a 4 x 1 x 1 block, 8 x 2 x 2 EAS bricks, E = 1e6, ν = 0.3, tip shear 5e3 giving a tip
+    // deflection ~30 % of the length, in one increment), because in a thin solid the residual norm is
+    // dominated by stiff through-thickness forces and is erratic before the asymptotic range.
+    // Work counter: at most 10 iterations.
+    let mesh = Mesh::wing(4.0, 1.0, 1.0, [8, 2, 2]).unwrap();
+    let mat = StVenantKirchhoff::new(1.0e6, 0.3, 1.0).unwrap();
+    let load = StaticLoad {
+        clamped_nodes: mesh.node_set("root").unwrap().to_vec(),
+        prescribed: vec![],
+        loads: vec![Load::Edge { node_set: "tip".into(), force_per_length: [0.0, 0.0, 5.0e3] }],
+    };
+    let opts = StaticOptions { tolerance: 1e-12, ..Default::default() };
+    let r = statics::solve(&mesh, &mat, &load, 1, &opts).unwrap();
+    let rec = &r.history[0];
+    println!("tip w = {:.4}, residuals {:?}", r.tip_deflection, rec.residuals);
+    assert!(r.tip_deflection > 0.8, "not a large deflection: {}", r.tip_deflection);
+    assert!(rec.iterations <= 10, "{} iterations", rec.iterations);
+    let p: Vec<f64> = rec.residuals.windows(2).filter(|w| w[0] < 1e-2 && w[1] > 1e-14).map(|w| w[1].ln() / w[0].ln()).collect();
+    assert!(!p.is_empty(), "no asymptotic iterations observed");
+    for q in p {
+        assert!(q > 1.6, "convergence order {q:.2} in {:?}", rec.residuals);
+    }
+}
+
+#[test]
+fn follower_pressure_on_the_wing_converges_quadratically_and_differs_from_dead() {
+    // the follower-load stiffness is part of the Newton matrix (unsymmetric, LU): its correctness shows as
+    // quadratic convergence (order ≥ 1.6, as above). The paper's wing under 50 Pa on [20, 8, 1]: the tip
+    // deflects towards −z; dead and follower differ at large rotation but agree to first order.
+    let mesh = Mesh::wing(0.05, 0.02, 1.7e-4, [20, 8, 1]).unwrap();
+    let mat = StVenantKirchhoff::new(9.085e9, 0.3, 1200.0).unwrap();
+    let mut res = Vec::new();
+    for follower in [false, true] {
+        let load = StaticLoad::wing_pressure(&mesh, 5.0, follower).unwrap();
+        let r = statics::solve(&mesh, &mat, &load, 4, &StaticOptions::default()).unwrap();
+        for rec in &r.history {
+            for p in orders(&rec.residuals) {
+                assert!(p > 1.6, "follower {follower}: order {p:.2} in {:?}", rec.residuals);
+            }
+        }
+        println!("follower {follower}: tip w = {:.6e} m, pull-in {:.6e} m, {} factorizations", r.tip_deflection, r.tip_pull_in, r.factorizations);
+        res.push((r.tip_deflection, r.tip_pull_in));
+    }
+    assert!(res[0].0 < 0.0 && res[1].0 < 0.0);
+    assert!((res[0].0 / res[1].0 - 1.0).abs() < 0.2);
+    assert!(res[0].0 != res[1].0);
+}
+
+#[test]
+fn large_homogeneous_deformation_patch_test_is_exact() {
+    // nonlinear patch test: on the MacNeal–Harder distorted patch, prescribe x = F X on the outer nodes
+    // with a large F (stretch 20 %, shear 30 %); the Newton solution must put the interior nodes at F X to
+    // round-off (1e-10 relative) with the enhanced parameters at zero (Taylor's centroid correction).
+    let mesh = patch();
+    let mat = StVenantKirchhoff::new(1.0e6, 0.25, 1.0).unwrap();
+    let f = [[1.2, 0.3, 0.0], [0.1, 0.9, 0.2], [0.0, 0.1, 1.1]];
+    let disp = |p: [f64; 3]| -> [f64; 3] { std::array::from_fn(|i| (0..3).map(|j| f[i][j] * p[j]).sum::<f64>() - p[i]) };
+    let mut prescribed = Vec::new();
+    for n in 0..8 {
+        let d = disp(mesh.nodes[n]);
+        for i in 0..3 {
+            prescribed.push((3 * n + i, d[i]));
+        }
+    }
+    let load = StaticLoad { clamped_nodes: vec![], prescribed, loads: vec![] };
+    let r = statics::solve(&mesh, &mat, &load, 2, &StaticOptions { tolerance: 1e-12, ..Default::default() }).unwrap();
+    for n in 8..16 {
+        let d = disp(mesh.nodes[n]);
+        for i in 0..3 {
+            assert!((r.u[3 * n + i] - d[i]).abs() < 1e-10, "node {n}: {} vs {}", r.u[3 * n + i], d[i]);
+        }
+    }
+    assert!(r.alpha.iter().all(|a| a.amax() < 1e-10));
+}
+
+fn patch() -> Mesh {
+    let outer: [[f64; 3]; 8] = std::array::from_fn(|a| {
+        let xi = hex8::NODE_XI[a];
+        [0.5 * (xi[0] + 1.0), 0.5 * (xi[1] + 1.0), 0.5 * (xi[2] + 1.0)]
+    });
+    let inner = [
+        [0.249, 0.342, 0.192],
+        [0.826, 0.288, 0.288],
+        [0.850, 0.649, 0.263],
+        [0.273, 0.750, 0.230],
+        [0.320, 0.186, 0.643],
+        [0.677, 0.305, 0.683],
+        [0.788, 0.693, 0.644],
+        [0.165, 0.745, 0.702],
+    ];
+    let mut nodes: Vec<[f64; 3]> = outer.to_vec();
+    nodes.extend_from_slice(&inner);
+    let mut elements = vec![[8, 9, 10, 11, 12, 13, 14, 15]];
+    for face in hex8::FACES {
+        let mut e = [face[0], face[1], face[2], face[3], face[0] + 8, face[1] + 8, face[2] + 8, face[3] + 8];
+        let x: [[f64; 3]; 8] = std::array::from_fn(|a| nodes[e[a]]);
+        if hex8::volume(&x).is_err() {
+            e = [e[4], e[5], e[6], e[7], e[0], e[1], e[2], e[3]];
+        }
+        elements.push(e);
+    }
+    Mesh { nodes, elements, ..Default::default() }
+}
+
+/// MacNeal–Harder tip results: unit total force (or unit moment about the axis) on the tip nodes; returns
+/// the mean tip displacement in the load direction (or the mean tip rotation).
+fn mh_tip(mesh: &Mesh, mat: &StVenantKirchhoff, form: Formulation, dir: usize) -> f64 {
+    let tip = mesh.node_set("tip").unwrap().to_vec();
+    let (_, hi) = mesh.bounds();
+    let centre = |n: usize| [mesh.nodes[n][0], mesh.nodes[n][2]];
+    let _ = hi;
+    let mut loads = Vec::new();
+    let r2: f64 = tip.iter().map(|&n| { let c = centre(n); c[0] * c[0] + c[1] * c[1] }).sum();
+    for &n in &tip {
+        let force = if dir < 3 {
+            let mut f = [0.0; 3];
+            f[dir] = 1.0 / tip.len() as f64;
+            f
+        } else {
+            // unit moment about +y: F = (e_y × r) / Σ r², r = (x, 0, z)
+            let c = centre(n);
+            [c[1] / r2, 0.0, -c[0] / r2]
+        };
+        loads.push(Load::Point { node: n, force });
+    }
+    let load = StaticLoad { clamped_nodes: mesh.node_set("root").unwrap().to_vec(), prescribed: vec![], loads };
+    let u = statics::solve_linear(mesh, mat, &load, form).unwrap();
+    if dir < 3 {
+        mean_displacement(&tip, &u)[dir]
+    } else {
+        tip.iter().map(|&n| { let c = centre(n); c[1] * u[3 * n] - c[0] * u[3 * n + 2] }).sum::<f64>() / r2
+    }
+}
+
+#[test]
+fn macneal_harder_straight_beam_and_plain_brick_locking() {
+    // MacNeal & Harder (1985): L = 6, width 0.2 (x), depth 0.1 (z), E = 1e7, ν = 0.3, 6 x 1 x 1 bricks.
+    // Theory: extension 3.0e-5, in-plane shear 0.1081, out-of-plane shear 0.4321, twist 0.03208.
+    // A correct EAS brick gives 0.988 / 0.978 / 0.973 / 0.892 of these (BENCHMARKS.md, as a commercial
+    // HEX8): tolerance ±1.5 % of the theory value around those. The plain brick locks: < 0.15 in shear.
+    let mesh = Mesh::wing(6.0, 0.2, 0.1, [6, 1, 1]).unwrap();
+    let mat = StVenantKirchhoff::new(1.0e7, 0.3, 1.0).unwrap();
+    let theory = [3.0e-5, 0.1081, 0.4321, 0.03208];
+    let expected = [0.988, 0.978, 0.973, 0.892];
+    let dirs = [1, 0, 2, 3];
+    for k in 0..4 {
+        let eas = mh_tip(&mesh, &mat, Formulation::Enhanced, dirs[k]) / theory[k];
+        let plain = mh_tip(&mesh, &mat, Formulation::Full, dirs[k]) / theory[k];
+        println!("MacNeal-Harder load {k}: EAS {eas:.4} (expected {}), plain {plain:.4}", expected[k]);
+        assert!((eas - expected[k]).abs() < 0.015, "load {k}: EAS ratio {eas}");
+        if k == 1 || k == 2 {
+            assert!(plain < 0.15, "plain brick did not lock: {plain}");
+        }
+    }
+}
+
+#[test]
+fn macneal_harder_twisted_beam() {
+    // MacNeal & Harder (1985) twisted beam: L = 12, width 1.1, depth 0.32, 90° twist, E = 29e6,
+    // ν = 0.22, 12 x 2 x 1 bricks; unit tip load in the root's width direction: 5.424e-3, in the root's
+    // depth direction: 1.754e-3 — with the root's width along x, the larger value belongs to the load
+    // along z (the root's weak axis, i.e. in the plane of the tip), the smaller to the load along x.
+    // Tolerance 3 % (a coarse 2-element-wide mesh; published solid and shell elements scatter by a few %).
+    let mut mesh = Mesh::wing(12.0, 1.1, 0.32, [12, 2, 1]).unwrap();
+    mesh.map_nodes(|p| {
+        let t = 0.5 * std::f64::consts::PI * p[1] / 12.0;
+        [p[0] * t.cos() - p[2] * t.sin(), p[1], p[0] * t.sin() + p[2] * t.cos()]
+    });
+    let mat = StVenantKirchhoff::new(29.0e6, 0.22, 1.0).unwrap();
+    let along_x = mh_tip(&mesh, &mat, Formulation::Enhanced, 0);
+    let along_z = mh_tip(&mesh, &mat, Formulation::Enhanced, 2);
+    println!("twisted beam: load along z {along_z:.4e} (ref 5.424e-3), along x {along_x:.4e} (ref 1.754e-3)");
+    assert!((along_z / 5.424e-3 - 1.0).abs() < 0.03, "{along_z}");
+    assert!((along_x / 1.754e-3 - 1.0).abs() < 0.03, "{along_x}");
+}
