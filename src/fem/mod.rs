@@ -8,3 +8,5 @@ pub mod material;
 pub mod mesh;
 pub mod modal;
 pub mod statics;
+pub mod import;
+pub mod vtk;
