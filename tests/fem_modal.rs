@@ -68,6 +68,16 @@ fn paper_wing_first_frequency_four_and_one_layer() {
 }
 
 #[test]
+fn paper_frequency_implies_a_poisson_ratio_near_0_39() {
+    // ν is not given in the paper. Bisection on the [40, 16, 4] EAS mesh (ignored test
+    // `poisson_ratio_implied_by_paper_first_frequency`) gives ν = 0.388 for f1 = 31.6 Hz; the converged
+    // plate gives 31.37 Hz at ν = 0.39 (BENCHMARKS.md). Check that value here: |f1 − 31.6| < 0.05 Hz.
+    let f = wing_modes([40, 16, 4], 0.388, 1, Formulation::Enhanced).frequencies_hz[0];
+    println!("nu = 0.388: f1 = {f:.4} Hz");
+    assert!((f - 31.6).abs() < 0.05, "f1 = {f}");
+}
+
+#[test]
 fn plain_brick_locks_on_the_wing() {
     // DESIGN.md: a fully integrated trilinear brick gives a first frequency near 140 Hz instead of 31 Hz on
     // this wing; require at least 3x the EAS value so the test fails if the "plain" option stops locking.

@@ -39,6 +39,43 @@ fn large_deflection_cantilever_matches_bisshopp_drucker_elastica() {
 }
 
 #[test]
+fn elastica_at_alpha_10() {
+    // Bisshopp & Drucker (1945) at α = 10: w/L = 0.81061, u/L = 0.55500; tolerance 1 % / 2 % as above.
+    // 40 x 1 x 1 bricks, 10 increments.
+    let (_, r) = end_shear_cantilever([40, 1, 1], 10.0, 10);
+    let (w, u) = (r.tip_deflection / 10.0, -r.tip_pull_in / 10.0);
+    println!("alpha 10: w/L = {w:.5} (ref 0.81061), u/L = {u:.5} (ref 0.55500), iterations {:?}", r.history.iter().map(|h| h.iterations).collect::<Vec<_>>());
+    assert!((w / 0.81061 - 1.0).abs() < 0.01, "w/L = {w}");
+    assert!((u / 0.55500 - 1.0).abs() < 0.02, "u/L = {u}");
+}
+
+#[test]
+fn static_solution_is_bitwise_deterministic_across_thread_counts() {
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(|| end_shear_cantilever([20, 2, 1], 2.0, 2).1)
+    };
+    let (a, b) = (run(1), run(2));
+    assert_eq!(a.u, b.u);
+    assert_eq!(a.history, b.history);
+}
+
+#[test]
+fn bad_loads_are_reported_not_panicked() {
+    let mesh = Mesh::wing(1.0, 0.2, 0.02, [4, 1, 1]).unwrap();
+    let mat = StVenantKirchhoff::new(1e9, 0.3, 1.0).unwrap();
+    let root = mesh.node_set("root").unwrap().to_vec();
+    for (loads, what) in [
+        (vec![Load::Pressure { face_set: "nope".into(), pressure: 1.0, follower: false }], "nope"),
+        (vec![Load::Point { node: 10_000, force: [0.0; 3] }], "10000"),
+        (vec![Load::Edge { node_set: "missing".into(), force_per_length: [0.0; 3] }], "missing"),
+    ] {
+        let load = StaticLoad { clamped_nodes: root.clone(), prescribed: vec![], loads };
+        let e = statics::solve(&mesh, &mat, &load, 1, &StaticOptions::default()).unwrap_err();
+        assert!(e.to_string().contains(what), "{e}");
+    }
+}
+
+#[test]
 fn sze_liu_lo_cantilever_under_end_shear() {
     // Sze, Liu & Lo (2004) FEAD 40, cantilever under end shear (their 16 x 1 shell mesh → 16 x 1 x 1
     // bricks): tip W / −U at P/Pmax = 0.25: 3.015 / 0.563; 0.5: 4.933 / 1.604; 1.0: 6.698 / 3.286.
@@ -238,4 +275,28 @@ fn macneal_harder_twisted_beam() {
     println!("twisted beam: load along z {along_z:.4e} (ref 5.424e-3), along x {along_x:.4e} (ref 1.754e-3)");
     assert!((along_z / 5.424e-3 - 1.0).abs() < 0.03, "{along_z}");
     assert!((along_x / 1.754e-3 - 1.0).abs() < 0.03, "{along_x}");
+}
+
+/// The contract's `flapfsi static` default: the paper wing under 50 Pa on the upper surface, [40, 16, 1],
+/// 20 increments, dead and follower. Ignored by default (a few seconds); numbers in validation/fem.md.
+/// Linear plate/beam estimate of the tip deflection: q L⁴ / 8EI = 10.5 mm (21 % of the span).
+#[test]
+#[ignore]
+fn paper_wing_under_50_pa() {
+    let mesh = Mesh::wing(0.05, 0.02, 1.7e-4, [40, 16, 1]).unwrap();
+    let mat = StVenantKirchhoff::new(9.085e9, 0.3, 1200.0).unwrap();
+    for follower in [false, true] {
+        let t = std::time::Instant::now();
+        let load = StaticLoad::wing_pressure(&mesh, 50.0, follower).unwrap();
+        let r = statics::solve(&mesh, &mat, &load, 20, &StaticOptions::default()).unwrap();
+        println!(
+            "follower {follower}: tip w = {:.4} mm, pull-in {:.4} mm, iterations {:?}, {} factorizations, {:.2} s",
+            1e3 * r.tip_deflection,
+            1e3 * r.tip_pull_in,
+            r.history.iter().map(|h| h.iterations).collect::<Vec<_>>(),
+            r.factorizations,
+            t.elapsed().as_secs_f64()
+        );
+        assert!(r.tip_deflection < -5e-3);
+    }
 }
