@@ -306,8 +306,8 @@ fn build_ext(mesh: &Mesh, load: &StaticLoad) -> Result<Ext, StaticError> {
     Ok(Ext { dead, follower })
 }
 
-/// External force at `u` (λ = 1) and, if follower loads exist, their stiffness added into `kvals` scaled
-/// by `-lambda`.
+/// External force at `u` for unit load factor and, if `kvals` is given, the follower-load stiffness
+/// `−λ ∂f_ext/∂u` added into that value array of the assembler's pattern.
 fn external(mesh: &Mesh, asm: &Assembler, ext: &Ext, u: &[f64], lambda: f64, kvals: Option<&mut [f64]>) -> Vec<f64> {
     let mut f = ext.dead.clone();
     let mut kvals = kvals;
@@ -377,12 +377,12 @@ pub fn solve(
     let mut last_increment: Option<(Vec<f64>, f64)> = None;
 
     // residual on the free DOFs and its reference scale at (u, λ) — needs an evaluated assembler
-    let residual = |asm: &Assembler, u: &[f64], lam: f64, kv: Option<&mut [f64]>| -> (Vec<f64>, f64) {
+    // residual R = f_int − λ f_ext on the free DOFs and its reference scale (the larger of the external
+    // force and reaction norms) at the last evaluated state; with `kfol`, the follower-load stiffness
+    // −λ ∂f_ext/∂u is added into that value array
+    let residual = |asm: &Assembler, u: &[f64], lam: f64, kfol: Option<&mut [f64]>| -> (Vec<f64>, f64) {
         let fi = asm.internal_force(mesh);
-        let fe = external(mesh, asm, &ext, u, 1.0, kv.map(|k| {
-            // follower stiffness scaled by λ
-            k
-        }));
+        let fe = external(mesh, asm, &ext, u, lam, kfol);
         let mut r = vec![0.0; n];
         let mut reac = 0.0;
         for d in 0..mesh.n_dofs() {
@@ -410,54 +410,40 @@ pub fn solve(
             }
         }
         // predictor: move the prescribed DOFs, and correct the free ones with the coupling stiffness
-        asm.evaluate(mesh, material, &u)?;
-        let mut du_p = vec![0.0; mesh.n_dofs()];
-        for d in 0..mesh.n_dofs() {
-            if eq[d] == PRESCRIBED {
-                du_p[d] = target[d] * (lam_new - lambda);
-            }
-        }
-        if du_p.iter().any(|v| *v != 0.0) {
-            let mut kv = asm.tangent_values();
-            let _ = external(mesh, &asm, &ext, &u, 1.0, Some(&mut kv));
-            let k = faer::sparse::SparseColMat::new(asm.pattern().clone(), kv);
-            solver.factor(&k, !has_follower)?;
-            let mut rhs: Vec<f64> = asm.prescribed_coupling(mesh, &du_p).iter().map(|v| -v).collect();
-            solver.solve_in_place(&mut rhs)?;
+        let mut predictor = || -> Result<(), StaticError> {
+            asm.evaluate(mesh, material, &u)?;
+            let mut du_p = vec![0.0; mesh.n_dofs()];
             for d in 0..mesh.n_dofs() {
                 if eq[d] == PRESCRIBED {
-                    u[d] += du_p[d];
-                } else {
-                    u[d] += rhs[eq[d]];
+                    du_p[d] = target[d] * (lam_new - lambda);
                 }
             }
-            asm.evaluate(mesh, material, &u)?;
-        }
+            if du_p.iter().any(|v| *v != 0.0) {
+                let mut kv = asm.tangent_values();
+                let _ = external(mesh, &asm, &ext, &u, lambda, Some(&mut kv));
+                let k = faer::sparse::SparseColMat::new(asm.pattern().clone(), kv);
+                solver.factor(&k, !has_follower)?;
+                let mut rhs: Vec<f64> = asm.prescribed_coupling(mesh, &du_p).iter().map(|v| -v).collect();
+                solver.solve_in_place(&mut rhs)?;
+                for d in 0..mesh.n_dofs() {
+                    if eq[d] == PRESCRIBED {
+                        u[d] += du_p[d];
+                    } else {
+                        u[d] += rhs[eq[d]];
+                    }
+                }
+                asm.evaluate(mesh, material, &u)?;
+            }
+            Ok(())
+        };
+        let predicted = predictor();
         let mut residuals = Vec::new();
         let mut converged = false;
         let mut it = 0;
-        let mut failure: Option<StaticError> = None;
-        loop {
+        let mut failure: Option<StaticError> = predicted.err();
+        while failure.is_none() {
             let mut kv = asm.tangent_values();
-            let (r, scale) = {
-                let fi = asm.internal_force(mesh);
-                let mut kfol = vec![0.0; kv.len()];
-                let fe = external(mesh, &asm, &ext, &u, 1.0, if has_follower { Some(&mut kfol) } else { None });
-                for (a, b) in kv.iter_mut().zip(&kfol) {
-                    *a += lam_new * b;
-                }
-                let mut r = vec![0.0; n];
-                let mut reac = 0.0;
-                for d in 0..mesh.n_dofs() {
-                    if eq[d] == PRESCRIBED {
-                        reac += (fi[d] - lam_new * fe[d]).powi(2);
-                    } else {
-                        r[eq[d]] = fi[d] - lam_new * fe[d];
-                    }
-                }
-                let scale = norm(asm.dofs.free.iter().map(|&d| lam_new * fe[d])).max(reac.sqrt()).max(f64::MIN_POSITIVE);
-                (r, scale)
-            };
+            let (r, scale) = residual(&asm, &u, lam_new, if has_follower { Some(&mut kv) } else { None });
             let rn = norm(r.iter().copied()) / scale;
             residuals.push(rn);
             if !rn.is_finite() {
@@ -512,9 +498,7 @@ pub fn solve(
                 break;
             }
         }
-        if let Some(StaticError::Solve(_)) | Some(StaticError::Assembly(_)) = &failure {
-            // treated like non-convergence: cut back
-        }
+        // a failed factorization or element evaluation is treated like non-convergence: cut back
         if converged {
             last_increment = Some((u_start.clone(), lam_new - lambda));
             lambda = lam_new;
