@@ -300,3 +300,44 @@ fn paper_wing_under_50_pa() {
         assert!(r.tip_deflection < -5e-3);
     }
 }
+
+/// Sze, Liu & Lo (2004) slit annular plate: R_i = 6, R_o = 10, h = 0.03, E = 21e6, ν = 0, clamped on
+/// one side of the slit, line force q (per unit length, z) on the other; W_A / W_B (inner / outer
+/// point of the loaded edge) = 13.891 / 17.528 at q_max = 0.8. Their 10 x 80 shell mesh → 10 x 80 x 1
+/// bricks.
+fn slit_annular_plate(div: [usize; 3], steps: usize) -> (f64, f64, statics::StaticResult) {
+    let mut mesh = Mesh::block([6.0, 0.0, -0.015], [4.0, 1.0, 0.03], div).unwrap();
+    let loaded = mesh.node_sets["tip"].clone();
+    mesh.map_nodes(|p| {
+        let t = 2.0 * std::f64::consts::PI * p[1];
+        [p[0] * t.cos(), p[0] * t.sin(), p[2]]
+    });
+    mesh.node_sets.insert("loaded".into(), loaded.clone());
+    let mat = StVenantKirchhoff::new(21.0e6, 0.0, 1.0).unwrap();
+    let load = StaticLoad {
+        clamped_nodes: mesh.node_sets["root"].clone(),
+        prescribed: vec![],
+        loads: vec![Load::Edge { node_set: "loaded".into(), force_per_length: [0.0, 0.0, 0.8] }],
+    };
+    let r = statics::solve(&mesh, &mat, &load, steps, &StaticOptions::default()).unwrap();
+    let at = |radius: f64| {
+        let nodes: Vec<usize> = loaded.iter().copied().filter(|&n| (mesh.nodes[n][0] - radius).abs() < 1e-9).collect();
+        mean_displacement(&nodes, &r.u)[2]
+    };
+    (at(6.0), at(10.0), r)
+}
+
+/// Ignored by default (~90 s). On the published 10 x 80 mesh this element is stiff: W_A = 13.257
+/// (−4.6 %), W_B = 16.855 (−3.8 %) (2 layers: the same); the reference values come from a shell element
+/// (S4R) that converges from the soft side. On 20 x 160 x 1 it gives 13.786 / 17.421 (−0.8 % / −0.6 %):
+/// tolerance 2 % (issue 3) on that mesh.
+#[test]
+#[ignore]
+fn sze_liu_lo_slit_annular_plate() {
+    let t = std::time::Instant::now();
+    let (wa, wb, r) = slit_annular_plate([20, 160, 1], 40);
+    println!("slit annular plate 20x160x1: W_A = {wa:.3} (ref 13.891), W_B = {wb:.3} (ref 17.528), {} increments, iterations {:?}, {:.1} s",
+        r.history.len(), r.history.iter().map(|h| h.iterations).collect::<Vec<_>>(), t.elapsed().as_secs_f64());
+    assert!((wa / 13.891 - 1.0).abs() < 0.02, "W_A = {wa}");
+    assert!((wb / 17.528 - 1.0).abs() < 0.02, "W_B = {wb}");
+}

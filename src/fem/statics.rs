@@ -1,5 +1,9 @@
 //! Nonlinear statics: Newton–Raphson with load stepping, line search and step cut-back.
 //!
+//! Convergence: relative residual `|R| / max(|λ f_ext|, |reactions|) ≤ tolerance`, or (for very thin
+//! structures, whose residual has a round-off floor ~ eps·cond(K)) a Newton correction below
+//! `displacement_tolerance` of the increment's displacement once the residual is below 1e-4.
+//!
 //! # Problem
 //! Find `u` with `u = λ ū` on the prescribed DOFs such that `R(u, λ) = f_int(u) − λ f_ext(u) = 0` for
 //! `λ = 1/n, 2/n, …, 1` (n load steps). `f_int` is the assembled condensed internal force of
@@ -122,6 +126,10 @@ pub struct StaticOptions {
     pub formulation: Formulation,
     /// Relative residual tolerance (residual over the external + reaction force norm).
     pub tolerance: f64,
+    /// Second convergence test, for very thin structures whose residual stalls at a round-off floor
+    /// above `tolerance`: converged when the last Newton correction is below this fraction of the
+    /// increment's displacement (max norms).
+    pub displacement_tolerance: f64,
     /// Newton iterations per increment before a cut-back.
     pub max_iterations: usize,
     /// Allowed halvings of a load increment.
@@ -132,7 +140,14 @@ pub struct StaticOptions {
 
 impl Default for StaticOptions {
     fn default() -> Self {
-        Self { formulation: Formulation::Enhanced, tolerance: 1e-9, max_iterations: 30, max_cutbacks: 8, line_search: true }
+        Self {
+            formulation: Formulation::Enhanced,
+            tolerance: 1e-9,
+            displacement_tolerance: 1e-10,
+            max_iterations: 30,
+            max_cutbacks: 8,
+            line_search: true,
+        }
     }
 }
 
@@ -495,6 +510,14 @@ pub fn solve(
             }
             if !ok_step {
                 failure = Some(StaticError::NoConvergence { load_factor: lam_new, residual: rn, iterations: it, cutbacks });
+                break;
+            }
+            let step = s * du.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let inc = asm.dofs.free.iter().fold(0.0f64, |m, &d| m.max((u[d] - u_start[d]).abs()));
+            if step <= options.displacement_tolerance * inc && rn < 1e-4 {
+                let (rt, sc) = residual(&asm, &u, lam_new, None);
+                residuals.push(norm(rt.iter().copied()) / sc);
+                converged = true;
                 break;
             }
         }
