@@ -132,3 +132,50 @@ fn mesh_convergence_first_three_frequencies() {
         println!("{div:?}: {:.3} {:.3} {:.3} Hz", r.frequencies_hz[0], r.frequencies_hz[1], r.frequencies_hz[2]);
     }
 }
+
+#[test]
+fn lanczos_matches_a_dense_generalized_eigensolver_and_modes_are_mass_orthonormal() {
+    // oracle: dense K φ = ω² M φ in inverse form, B = Lᵀ K⁻¹ L with M = L Lᵀ, and a dense symmetric
+    // eigensolver, on a small wing mesh (240 free DOFs). In a thin solid the through-thickness modes make
+    // cond(K) ~1e10, so any double-precision method fixes the lowest ω² only to ~eps·cond ≈ 1e-7 (the
+    // direct form L⁻¹ K L⁻ᵀ is off by 6e-6): tolerance 1e-6 relative on ω²; 1e-10 on φᵢᵀ M φⱼ = δᵢⱼ.
+    use flapfsi::fem::assembly::Assembler;
+    use nalgebra::DMatrix;
+    let mesh = Mesh::wing(L, C, H, [8, 4, 1]).unwrap();
+    let mat = StVenantKirchhoff::new(E, 0.3, RHO).unwrap();
+    let root = mesh.node_set("root").unwrap().to_vec();
+    let r = modal::solve(&mesh, &mat, &root, 8).unwrap();
+    let mut asm = Assembler::new(&mesh, &mesh.clamp_mask(&root), Formulation::Enhanced).unwrap();
+    asm.evaluate(&mesh, &mat, &vec![0.0; mesh.n_dofs()]).unwrap();
+    let dense = |a: &faer::sparse::SparseColMat<usize, f64>| {
+        let n = a.nrows();
+        let mut d = DMatrix::zeros(n, n);
+        let (sym, val) = a.parts();
+        for j in 0..n {
+            for p in sym.col_ptr()[j]..sym.col_ptr()[j + 1] {
+                d[(sym.row_idx()[p], j)] = val[p];
+            }
+        }
+        d
+    };
+    let k = dense(&asm.tangent());
+    let m = dense(&asm.mass(&mesh, RHO).unwrap());
+    let l = m.clone().cholesky().unwrap().l();
+    let kinv_l = k.clone().cholesky().unwrap().solve(&l);
+    let b = l.transpose() * kinv_l;
+    let b = (&b + b.transpose()) * 0.5;
+    let mut w2: Vec<f64> = b.symmetric_eigen().eigenvalues.iter().map(|t| 1.0 / t).collect();
+    w2.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    for i in 0..8 {
+        let lan = (2.0 * std::f64::consts::PI * r.frequencies_hz[i]).powi(2);
+        assert!((lan / w2[i] - 1.0).abs() < 1e-6, "mode {}: {lan} vs {}", i + 1, w2[i]);
+    }
+    let phi: Vec<Vec<f64>> = r.modes.iter().map(|v| asm.dofs.gather(v)).collect();
+    for i in 0..8 {
+        for j in 0..8 {
+            let mij: f64 = (0..phi[i].len()).map(|a| phi[i][a] * (0..phi[j].len()).map(|b| m[(a, b)] * phi[j][b]).sum::<f64>()).sum();
+            let want = if i == j { 1.0 } else { 0.0 };
+            assert!((mij - want).abs() < 1e-10, "phi{i}' M phi{j} = {mij}");
+        }
+    }
+}

@@ -1,3 +1,4 @@
+#![warn(missing_docs)]
 //! Structural finite elements: meshes, the enhanced-strain brick, assembly, sparse solvers, modal analysis
 //! and nonlinear statics (total Lagrangian, SI units, frames as in CONTRACT.md).
 //!
