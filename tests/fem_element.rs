@@ -4,6 +4,7 @@
 //! (MacNeal & Harder 1985, FEAD 1:3 for the distorted patch; Simo & Armero 1992 for the EAS element).
 //! Tolerances are round-off multiples: the quantities tested are exactly zero (or exactly equal) in exact
 //! arithmetic, so each tolerance is a small multiple of machine epsilon times the problem's natural scale.
+#![allow(clippy::needless_range_loop)]
 
 use flapfsi::fem::assembly::Assembler;
 use flapfsi::fem::hex8::{self, ElemMat, ElementOutput, Enhanced, Formulation};

@@ -2,6 +2,7 @@
 //! Sources: the format definitions (Abaqus keywords *NODE/*ELEMENT/*NSET/*ELSET; Gmsh 4.1 file format,
 //! sections $MeshFormat/$PhysicalNames/$Entities/$Nodes/$Elements). Equality checks are exact or to the
 //! 12 significant digits the files are written with.
+#![allow(clippy::needless_range_loop)]
 
 use flapfsi::fem::import::{self, ImportError};
 use flapfsi::fem::material::StVenantKirchhoff;
@@ -181,4 +182,26 @@ fn vtk_modes_and_pvd_are_written() {
     // no temporary files left behind
     assert!(std::fs::read_dir(&dir).unwrap().all(|e| !e.unwrap().file_name().to_string_lossy().contains(".tmp")));
     assert!(vtk::write_vtu(&dir.join("bad.vtu"), &mesh, &[("u", &[0.0; 3])], &[]).is_err());
+    // a deformed state with Cauchy stress per element
+    use flapfsi::fem::statics;
+    let load = statics::StaticLoad::wing_pressure(&mesh, 5.0, false).unwrap();
+    let opts = statics::StaticOptions::default();
+    let s = statics::solve(&mesh, &mat, &load, 1, &opts).unwrap();
+    let stress = statics::element_stresses(&mesh, &mat, opts.formulation, &s.u, &s.alpha).unwrap();
+    assert!(stress.iter().all(|v| v.iter().all(|x| x.is_finite())));
+    // nodal stress shows the bending: at the root the upper surface is in tension, the lower in
+    // compression, σ_yy ≈ ±6M/(bh²) with M = p b L²/2 → ±1.30e5 Pa at 5 Pa (beam theory; the clamped
+    // corner and the 2 % nonlinearity make it approximate: ±25 %)
+    let nodal = statics::nodal_stresses(&mesh, &mat, opts.formulation, &s.u, &s.alpha).unwrap();
+    let sig = 6.0 * (5.0 * 0.02 * 0.05 * 0.05 / 2.0) / (0.02 * 1.7e-4 * 1.7e-4);
+    let root_mid = |z_sign: f64| {
+        let n = (0..mesh.n_nodes()).find(|&n| { let p = mesh.nodes[n]; p[0].abs() < 1e-12 && p[1] == 0.0 && p[2] * z_sign > 0.0 }).unwrap();
+        nodal[n][1]
+    };
+    println!("root sigma_yy upper {:.4e}, lower {:.4e}, beam {sig:.4e}", root_mid(1.0), root_mid(-1.0));
+    assert!((root_mid(1.0) / sig - 1.0).abs() < 0.25 && (root_mid(-1.0) / -sig - 1.0).abs() < 0.25);
+    let path = dir.join("static.vtu");
+    vtk::write_state(&path, &mesh, &s.u, &stress, Some(&nodal)).unwrap();
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert!(text.contains("cauchy_stress") && text.contains("displacement") && text.contains("nodal_von_mises"));
 }

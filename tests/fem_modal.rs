@@ -1,5 +1,6 @@
 //! Modal verification: cantilevered plate frequency parameters (Leissa 1969/1973) and the paper's wing
 //! (Sec. 2b/3a of the seed paper: 50 x 20 x 0.17 mm, ρ = 1200 kg/m³, E = 9.085 GPa, f1 = 31.6 Hz).
+#![allow(clippy::needless_range_loop)]
 
 use flapfsi::fem::hex8::Formulation;
 use flapfsi::fem::material::StVenantKirchhoff;

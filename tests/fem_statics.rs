@@ -1,6 +1,7 @@
 //! Nonlinear and linear static verification of the brick: large-deflection cantilever (Bisshopp &
 //! Drucker 1945; Sze, Liu & Lo 2004), quadratic Newton convergence, the large-strain patch test, and
 //! the MacNeal & Harder (1985) locking benchmarks.
+#![allow(clippy::needless_range_loop)]
 
 use flapfsi::fem::hex8::{self, Formulation};
 use flapfsi::fem::material::StVenantKirchhoff;

@@ -441,16 +441,41 @@ pub fn cauchy_stress_centroid(
     mat: &dyn Material,
     form: Formulation,
 ) -> Result<Voigt, ElementError> {
-    let (_, dn) = shape([0.0; 3]);
+    cauchy_stress_at(x0, u, alpha, mat, form, [0.0; 3])
+}
+
+/// Cauchy stress (Voigt, Pa) at the reference point `xi` of the element, including the enhanced part of
+/// the deformation gradient (for nodal output, `xi` = a corner of [`NODE_XI`]).
+pub fn cauchy_stress_at(
+    x0: &[[f64; 3]; 8],
+    u: &[[f64; 3]; 8],
+    alpha: &Enhanced,
+    mat: &dyn Material,
+    form: Formulation,
+    xi: [f64; 3],
+) -> Result<Voigt, ElementError> {
+    let (_, dn0) = shape([0.0; 3]);
+    let j0 = jacobian(x0, &dn0);
+    let det0 = j0.determinant();
+    let (_, dn) = shape(xi);
     let j = jacobian(x0, &dn);
     let det = j.determinant();
+    if !(det > 0.0) || !(det0 > 0.0) {
+        return Err(ElementError::NonPositiveJacobian { gauss_point: 8, det: det.min(det0) });
+    }
     let jinv = j.try_inverse().ok_or(ElementError::NonPositiveJacobian { gauss_point: 8, det })?;
+    let j0inv = j0.try_inverse().ok_or(ElementError::NonPositiveJacobian { gauss_point: 8, det: det0 })?;
     let mut h = Matrix3::zeros();
     for a in 0..8 {
         let g = jinv.transpose() * Vector3::new(dn[a][0], dn[a][1], dn[a][2]);
         h += Vector3::new(u[a][0], u[a][1], u[a][2]) * g.transpose();
     }
-    let _ = (alpha, form); // the enhanced gradients vanish at the centroid (ξ = 0)
+    if form == Formulation::Enhanced {
+        for k in 0..3 {
+            let gt = j0inv.row(k).transpose() * (det0 / det * xi[k]);
+            h += Vector3::new(alpha[3 * k], alpha[3 * k + 1], alpha[3 * k + 2]) * gt.transpose();
+        }
+    }
     let (s, _) = mat.stress_tangent(&green_strain(&h));
     let f = h + Matrix3::identity();
     let sigma = f * voigt_to_mat(&s) * f.transpose() / f.determinant();

@@ -31,7 +31,7 @@ pub enum SolveError {
 enum Factor {
     None,
     Llt(Llt<usize, f64>),
-    Lu(Lu<usize, f64>),
+    Lu(Box<Lu<usize, f64>>),
 }
 
 /// A reusable sparse direct solver for one sparsity pattern.
@@ -83,7 +83,7 @@ impl SparseSolver {
         self.n_factorizations += 1;
         match Lu::try_new_with_symbolic(sym, a.as_ref()) {
             Ok(f) => {
-                self.factor = Factor::Lu(f);
+                self.factor = Factor::Lu(Box::new(f));
                 Ok(())
             }
             Err(e) => {

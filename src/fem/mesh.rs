@@ -81,7 +81,7 @@ impl Mesh {
                 return Err(MeshError::Dimension { name, value: v });
             }
         }
-        if divisions.iter().any(|&d| d == 0) {
+        if divisions.contains(&0) {
             return Err(MeshError::Divisions(divisions));
         }
         let [nx, ny, nz] = divisions;

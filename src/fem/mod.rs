@@ -1,4 +1,7 @@
 #![warn(missing_docs)]
+// `!(x > 0.0)` comparisons are deliberate (they also reject NaN); index loops mirror the index
+// notation of the formulas they implement.
+#![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
 //! Structural finite elements: meshes, the enhanced-strain brick, assembly, sparse solvers, modal analysis
 //! and nonlinear statics (total Lagrangian, SI units, frames as in CONTRACT.md).
 //!

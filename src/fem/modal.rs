@@ -144,6 +144,9 @@ pub fn solve_with(
     Ok(ModalResult { frequencies_hz, modes, classes, lanczos_steps: steps })
 }
 
+/// Eigenvalues, free-DOF eigenvectors and the number of Lanczos steps.
+type EigenPairs = (Vec<f64>, Vec<Vec<f64>>, usize);
+
 /// Shift-invert Lanczos with full re-orthogonalisation. `solve` applies `(K − σM)⁻¹` in place.
 /// Returns the eigenvalues `λ = ω² − σ` (ascending) and `M`-normalised vectors.
 fn lanczos(
@@ -152,7 +155,7 @@ fn lanczos(
     n: usize,
     n_modes: usize,
     opts: &ModalOptions,
-) -> Result<(Vec<f64>, Vec<Vec<f64>>, usize), ModalError> {
+) -> Result<EigenPairs, ModalError> {
     let max_steps = if opts.max_steps > 0 { opts.max_steps } else { (6 * n_modes + 60).max(100) }.min(n);
     let mut q: Vec<Vec<f64>> = Vec::with_capacity(max_steps);
     let mut mq: Vec<Vec<f64>> = Vec::with_capacity(max_steps);

@@ -600,3 +600,30 @@ pub fn solve_linear(mesh: &Mesh, material: &dyn Material, load: &StaticLoad, for
     asm.dofs.scatter_add(&rhs, &mut u);
     Ok(u)
 }
+
+/// Cauchy stress (Voigt, Pa) at each node: the stresses at the element corners (enhanced part included)
+/// averaged over the elements sharing the node. Shows bending stress on one-layer meshes, where the
+/// centroid values are membrane only.
+pub fn nodal_stresses(
+    mesh: &Mesh,
+    material: &dyn Material,
+    formulation: Formulation,
+    u: &[f64],
+    alpha: &[Enhanced],
+) -> Result<Vec<[f64; 6]>, StaticError> {
+    let mut sum = vec![[0.0; 6]; mesh.n_nodes()];
+    let mut count = vec![0usize; mesh.n_nodes()];
+    for (e, c) in mesh.elements.iter().enumerate() {
+        let ue: [[f64; 3]; 8] = std::array::from_fn(|a| [u[3 * c[a]], u[3 * c[a] + 1], u[3 * c[a] + 2]]);
+        let x0 = mesh.element_coords(e);
+        for a in 0..8 {
+            let s = hex8::cauchy_stress_at(&x0, &ue, &alpha[e], material, formulation, hex8::NODE_XI[a])
+                .map_err(|source| AssemblyError::Element { element: e, source })?;
+            for i in 0..6 {
+                sum[c[a]][i] += s[i];
+            }
+            count[c[a]] += 1;
+        }
+    }
+    Ok(sum.into_iter().zip(count).map(|(s, n)| s.map(|v| v / n.max(1) as f64)).collect())
+}

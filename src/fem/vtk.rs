@@ -65,7 +65,25 @@ pub fn write_vtu(
     point_vectors: &[(&str, &[f64])],
     cell_fields: &[(&str, u32, &[f64])],
 ) -> Result<(), VtkError> {
+    write_vtu_with_point_data(path, mesh, point_vectors, &[], cell_fields)
+}
+
+/// As [`write_vtu`], with further point fields of `ncomp` values per node.
+pub fn write_vtu_with_point_data(
+    path: &Path,
+    mesh: &Mesh,
+    point_vectors: &[(&str, &[f64])],
+    point_fields: &[(&str, u32, &[f64])],
+    cell_fields: &[(&str, u32, &[f64])],
+) -> Result<(), VtkError> {
     let mut attrs = Attributes::new();
+    for (name, ncomp, v) in point_fields {
+        let expected = mesh.n_nodes() * *ncomp as usize;
+        if v.len() != expected {
+            return Err(VtkError::Length { name: name.to_string(), got: v.len(), expected });
+        }
+        attrs.point.push(Attribute::generic(*name, *ncomp).with_data(v.to_vec()));
+    }
     for (name, v) in point_vectors {
         if v.len() != mesh.n_dofs() {
             return Err(VtkError::Length { name: name.to_string(), got: v.len(), expected: mesh.n_dofs() });
@@ -132,9 +150,33 @@ pub fn write_modes(dir: &Path, mesh: &Mesh, modal: &ModalResult) -> Result<Vec<P
     Ok(files)
 }
 
-/// Writes a deformed state: `displacement` point vectors and `cauchy_stress` cell data (6 components,
-/// xx yy zz xy yz zx) in `path` (`.vtu`).
-pub fn write_state(path: &Path, mesh: &Mesh, u: &[f64], stress: &[[f64; 6]]) -> Result<(), VtkError> {
-    let s: Vec<f64> = stress.iter().flat_map(|v| v.iter().copied()).collect();
-    write_vtu(path, mesh, &[("displacement", u)], &[("cauchy_stress", 6, &s)])
+/// Writes a deformed state in `path` (`.vtu`): `displacement` point vectors, `cauchy_stress` cell data
+/// (element centroids) and, if given, `nodal_cauchy_stress` point data (6 components each, xx yy zz xy
+/// yz zx), plus the von Mises stress of each.
+pub fn write_state(
+    path: &Path,
+    mesh: &Mesh,
+    u: &[f64],
+    cell_stress: &[[f64; 6]],
+    nodal_stress: Option<&[[f64; 6]]>,
+) -> Result<(), VtkError> {
+    let mises = |s: &[f64; 6]| {
+        (0.5 * ((s[0] - s[1]).powi(2) + (s[1] - s[2]).powi(2) + (s[2] - s[0]).powi(2))
+            + 3.0 * (s[3] * s[3] + s[4] * s[4] + s[5] * s[5]))
+            .sqrt()
+    };
+    let cs: Vec<f64> = cell_stress.iter().flat_map(|v| v.iter().copied()).collect();
+    let cm: Vec<f64> = cell_stress.iter().map(mises).collect();
+    let cells: Vec<(&str, u32, &[f64])> = vec![("cauchy_stress", 6, &cs), ("von_mises", 1, &cm)];
+    match nodal_stress {
+        None => write_vtu(path, mesh, &[("displacement", u)], &cells),
+        Some(ns) => {
+            if ns.len() != mesh.n_nodes() {
+                return Err(VtkError::Length { name: "nodal_cauchy_stress".into(), got: 6 * ns.len(), expected: 6 * mesh.n_nodes() });
+            }
+            let ps: Vec<f64> = ns.iter().flat_map(|v| v.iter().copied()).collect();
+            let pm: Vec<f64> = ns.iter().map(mises).collect();
+            write_vtu_with_point_data(path, mesh, &[("displacement", u)], &[("nodal_cauchy_stress", 6, &ps), ("nodal_von_mises", 1, &pm)], &cells)
+        }
+    }
 }
