@@ -189,17 +189,21 @@ fn vtk_modes_and_pvd_are_written() {
     let s = statics::solve(&mesh, &mat, &load, 1, &opts).unwrap();
     let stress = statics::element_stresses(&mesh, &mat, opts.formulation, &s.u, &s.alpha).unwrap();
     assert!(stress.iter().all(|v| v.iter().all(|x| x.is_finite())));
-    // nodal stress shows the bending: at the root the upper surface is in tension, the lower in
-    // compression, σ_yy ≈ ±6M/(bh²) with M = p b L²/2 → ±1.30e5 Pa at 5 Pa (beam theory; the clamped
-    // corner and the 2 % nonlinearity make it approximate: ±25 %)
+    // nodal stress (Gauss points extrapolated to corners) shows the bending: at mid-span (y = 25 mm) the
+    // upper surface is in tension and the lower in compression, σ_yy = ±6M/(bh²) with M = p b (L−y)²/2
+    // = ±3.244e5 Pa at 5 Pa (beam theory). Tolerance 5 %: the 8 x 4 mesh extrapolates a quadratic moment
+    // linearly and averages the two neighbours (measured +3 %); antisymmetry to 2 % (the nonlinearity is
+    // ~1e-3 and ν = 0.3 adds a little anticlastic coupling).
     let nodal = statics::nodal_stresses(&mesh, &mat, opts.formulation, &s.u, &s.alpha).unwrap();
-    let sig = 6.0 * (5.0 * 0.02 * 0.05 * 0.05 / 2.0) / (0.02 * 1.7e-4 * 1.7e-4);
-    let root_mid = |z_sign: f64| {
-        let n = (0..mesh.n_nodes()).find(|&n| { let p = mesh.nodes[n]; p[0].abs() < 1e-12 && p[1] == 0.0 && p[2] * z_sign > 0.0 }).unwrap();
+    let sig = 6.0 * (5.0 * 0.02 * 0.025 * 0.025 / 2.0) / (0.02 * 1.7e-4 * 1.7e-4);
+    let mid = |z_sign: f64| {
+        let n = (0..mesh.n_nodes()).find(|&n| { let p = mesh.nodes[n]; p[0].abs() < 1e-12 && (p[1] - 0.025).abs() < 1e-12 && p[2] * z_sign > 0.0 }).unwrap();
         nodal[n][1]
     };
-    println!("root sigma_yy upper {:.4e}, lower {:.4e}, beam {sig:.4e}", root_mid(1.0), root_mid(-1.0));
-    assert!((root_mid(1.0) / sig - 1.0).abs() < 0.25 && (root_mid(-1.0) / -sig - 1.0).abs() < 0.25);
+    let (up, lo) = (mid(1.0), mid(-1.0));
+    println!("mid-span sigma_yy upper {up:.4e}, lower {lo:.4e}, beam {sig:.4e}");
+    assert!((up / sig - 1.0).abs() < 0.05 && (lo / -sig - 1.0).abs() < 0.05);
+    assert!((up + lo).abs() < 0.02 * sig);
     let path = dir.join("static.vtu");
     vtk::write_state(&path, &mesh, &s.u, &stress, Some(&nodal)).unwrap();
     let text = std::fs::read_to_string(&path).unwrap();

@@ -601,9 +601,10 @@ pub fn solve_linear(mesh: &Mesh, material: &dyn Material, load: &StaticLoad, for
     Ok(u)
 }
 
-/// Cauchy stress (Voigt, Pa) at each node: the stresses at the element corners (enhanced part included)
-/// averaged over the elements sharing the node. Shows bending stress on one-layer meshes, where the
-/// centroid values are membrane only.
+/// Cauchy stress (Voigt, Pa) at each node: in each element the stresses at the 2×2×2 Gauss points
+/// (enhanced part included) are extrapolated trilinearly to the corners (the usual recovery: Gauss
+/// points are the accurate stress points), then averaged over the elements sharing the node. Shows the
+/// bending stress on one-layer meshes, where the centroid values are membrane only.
 pub fn nodal_stresses(
     mesh: &Mesh,
     material: &dyn Material,
@@ -611,16 +612,31 @@ pub fn nodal_stresses(
     u: &[f64],
     alpha: &[Enhanced],
 ) -> Result<Vec<[f64; 6]>, StaticError> {
+    let g = 1.0 / 3f64.sqrt();
+    // extrapolation weights N_g(√3 ξ_a): Gauss point g (at ξ_g / √3) to corner a
+    let mut w = [[0.0; 8]; 8];
+    for a in 0..8 {
+        let (n, _) = hex8::shape(hex8::NODE_XI[a].map(|x| x * 3f64.sqrt()));
+        w[a] = n;
+    }
     let mut sum = vec![[0.0; 6]; mesh.n_nodes()];
     let mut count = vec![0usize; mesh.n_nodes()];
     for (e, c) in mesh.elements.iter().enumerate() {
         let ue: [[f64; 3]; 8] = std::array::from_fn(|a| [u[3 * c[a]], u[3 * c[a] + 1], u[3 * c[a] + 2]]);
         let x0 = mesh.element_coords(e);
-        for a in 0..8 {
-            let s = hex8::cauchy_stress_at(&x0, &ue, &alpha[e], material, formulation, hex8::NODE_XI[a])
+        let mut sg = [[0.0; 6]; 8];
+        for (k, sk) in sg.iter_mut().enumerate() {
+            let s = hex8::cauchy_stress_at(&x0, &ue, &alpha[e], material, formulation, hex8::NODE_XI[k].map(|x| x * g))
                 .map_err(|source| AssemblyError::Element { element: e, source })?;
             for i in 0..6 {
-                sum[c[a]][i] += s[i];
+                sk[i] = s[i];
+            }
+        }
+        for a in 0..8 {
+            for (k, sk) in sg.iter().enumerate() {
+                for i in 0..6 {
+                    sum[c[a]][i] += w[a][k] * sk[i];
+                }
             }
             count[c[a]] += 1;
         }
