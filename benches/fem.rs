@@ -64,7 +64,10 @@ fn main() {
             asm.evaluate(&mesh, &mat, &u).unwrap();
             asm.tangent_values()
         });
+        let t_eval = time(5, || asm.evaluate(&mesh, &mat, &u).unwrap());
+        let t_scatter = time(5, || asm.tangent_values());
         asm.evaluate(&mesh, &mat, &vec![0.0; mesh.n_dofs()]).unwrap();
+        let t_eval0 = time(5, || asm.evaluate(&mesh, &mat, &vec![0.0; mesh.n_dofs()]).unwrap());
         let k = asm.tangent();
         let mut solver = SparseSolver::new(asm.pattern());
         solver.factor_spd(&k).unwrap(); // symbolic analysis once
@@ -77,6 +80,12 @@ fn main() {
             steps = r.lanczos_steps;
             r
         });
+        println!(
+            "mesh {div:?}: parallel evaluate deformed {:.1} ms, undeformed {:.1} ms, serial scatter {:.1} ms",
+            1e3 * t_eval,
+            1e3 * t_eval0,
+            1e3 * t_scatter
+        );
         println!(
             "mesh {div:?}: {} DOFs free, {} nnz | EAS element tangent {:.2} us (plain brick {:.2} us) | assembly (evaluate + scatter) {:.1} ms | numeric Cholesky {:.1} ms | solve {:.2} ms | modal 6 modes {:.3} s ({} Lanczos steps)",
             asm.dofs.n_free(),

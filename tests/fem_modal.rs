@@ -105,6 +105,8 @@ fn modal_rejects_bad_requests() {
     let mat = StVenantKirchhoff::new(E, 0.3, RHO).unwrap();
     assert!(modal::solve(&mesh, &mat, &[], 3).is_err());
     assert!(modal::solve(&mesh, &mat, mesh.node_set("root").unwrap(), 0).is_err());
+    assert!(modal::solve(&mesh, &mat, &[1_000_000], 2).is_err());
+    assert!(modal::solve(&mesh, &mat, mesh.node_set("root").unwrap(), 100_000).is_err());
 }
 
 /// The Poisson ratio the paper's 31.6 Hz implies on its own [40, 16, 4] mesh (bisection); the result is

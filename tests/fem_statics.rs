@@ -74,6 +74,9 @@ fn bad_loads_are_reported_not_panicked() {
         let e = statics::solve(&mesh, &mat, &load, 1, &StaticOptions::default()).unwrap_err();
         assert!(e.to_string().contains(what), "{e}");
     }
+    let load = StaticLoad { clamped_nodes: vec![99_999], prescribed: vec![], loads: vec![] };
+    assert!(statics::solve(&mesh, &mat, &load, 1, &StaticOptions::default()).is_err());
+    assert!(statics::solve_linear(&mesh, &mat, &load, Formulation::Enhanced).is_err());
 }
 
 #[test]

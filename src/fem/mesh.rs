@@ -308,10 +308,11 @@ impl Mesh {
         }
     }
 
-    /// All three DOFs of the nodes of a set, as a DOF mask (`true` = prescribed).
+    /// All three DOFs of the nodes of a set, as a DOF mask (`true` = prescribed); node indices out of
+    /// range are ignored (the solvers reject them before calling this).
     pub fn clamp_mask(&self, nodes: &[usize]) -> Vec<bool> {
         let mut m = vec![false; self.n_dofs()];
-        for &n in nodes {
+        for &n in nodes.iter().filter(|&&n| n < self.n_nodes()) {
             m[3 * n..3 * n + 3].iter_mut().for_each(|v| *v = true);
         }
         m

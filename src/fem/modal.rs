@@ -112,6 +112,10 @@ pub fn solve_with(
     if clamped_nodes.is_empty() {
         return Err(ModalError::Mesh(MeshError::MissingSet("root".into())));
     }
+    mesh.validate()?;
+    if let Some(&bad) = clamped_nodes.iter().find(|&&n| n >= mesh.n_nodes()) {
+        return Err(ModalError::Request(format!("clamped node {bad} does not exist ({} nodes)", mesh.n_nodes())));
+    }
     let mask = mesh.clamp_mask(clamped_nodes);
     let mut asm = Assembler::new(mesh, &mask, opts.formulation)?;
     let n = asm.dofs.n_free();
@@ -200,7 +204,7 @@ fn lanczos(
             let t = tridiag(&alpha, &beta[..steps - 1]);
             let eig = SymmetricEigen::new(t);
             let mut order: Vec<usize> = (0..steps).collect();
-            order.sort_by(|&x, &y| eig.eigenvalues[y].partial_cmp(&eig.eigenvalues[x]).unwrap());
+            order.sort_by(|&x, &y| eig.eigenvalues[y].total_cmp(&eig.eigenvalues[x]));
             let ok = order[..n_modes].iter().all(|&i| {
                 let th = eig.eigenvalues[i];
                 (b * eig.eigenvectors[(steps - 1, i)]).abs() <= opts.tol * th.abs()
@@ -239,7 +243,7 @@ fn lanczos(
     let (lams, vecs, steps) = result.ok_or(ModalError::NoConvergence { converged: 0, requested: n_modes, steps: q.len() })?;
     // ascending eigenvalues
     let mut idx: Vec<usize> = (0..lams.len()).collect();
-    idx.sort_by(|&x, &y| lams[x].partial_cmp(&lams[y]).unwrap());
+    idx.sort_by(|&x, &y| lams[x].total_cmp(&lams[y]));
     Ok((idx.iter().map(|&i| lams[i]).collect(), idx.iter().map(|&i| vecs[i].clone()).collect(), steps))
 }
 

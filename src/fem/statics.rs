@@ -296,18 +296,18 @@ fn build_ext(mesh: &Mesh, load: &StaticLoad) -> Result<Ext, StaticError> {
                         hi[i] = hi[i].max(mesh.nodes[n][i]);
                     }
                 }
-                let axis = (0..3).max_by(|&a, &b| (hi[a] - lo[a]).partial_cmp(&(hi[b] - lo[b])).unwrap()).unwrap();
+                let axis = (0..3).max_by(|&a, &b| (hi[a] - lo[a]).total_cmp(&(hi[b] - lo[b]))).unwrap_or(0);
                 let len = hi[axis] - lo[axis];
                 if !(len > 0.0) {
                     return Err(bad(format!("node set '{node_set}' has no length")));
                 }
                 let tol = 1e-9 * len;
                 let mut st: Vec<f64> = nodes.iter().map(|&n| mesh.nodes[n][axis]).collect();
-                st.sort_by(|a, b| a.partial_cmp(b).unwrap());
+                st.sort_by(|a, b| a.total_cmp(b));
                 st.dedup_by(|a, b| (*a - *b).abs() <= tol);
                 for &n in nodes {
                     let s = mesh.nodes[n][axis];
-                    let k = st.iter().position(|v| (v - s).abs() <= tol).unwrap();
+                    let k = st.iter().position(|v| (v - s).abs() <= tol).unwrap_or(0);
                     let left = if k > 0 { 0.5 * (st[k] - st[k - 1]) } else { 0.0 };
                     let right = if k + 1 < st.len() { 0.5 * (st[k + 1] - st[k]) } else { 0.0 };
                     let share = nodes.iter().filter(|&&m| (mesh.nodes[m][axis] - s).abs() <= tol).count() as f64;
@@ -354,6 +354,15 @@ fn external(mesh: &Mesh, asm: &Assembler, ext: &Ext, u: &[f64], lambda: f64, kva
     f
 }
 
+/// Validates the mesh and the clamped node indices before anything indexes with them.
+fn check_nodes(mesh: &Mesh, load: &StaticLoad) -> Result<(), StaticError> {
+    mesh.validate()?;
+    if let Some(&bad) = load.clamped_nodes.iter().find(|&&n| n >= mesh.n_nodes()) {
+        return Err(StaticError::BadLoad { index: 0, reason: format!("clamped node {bad} does not exist ({} nodes)", mesh.n_nodes()) });
+    }
+    Ok(())
+}
+
 fn norm(v: impl Iterator<Item = f64>) -> f64 {
     v.map(|x| x * x).sum::<f64>().sqrt()
 }
@@ -367,6 +376,7 @@ pub fn solve(
     options: &StaticOptions,
 ) -> Result<StaticResult, StaticError> {
     let steps = steps.max(1);
+    check_nodes(mesh, load)?;
     let mut mask = mesh.clamp_mask(&load.clamped_nodes);
     let mut target = vec![0.0; mesh.n_dofs()];
     for (k, &(d, v)) in load.prescribed.iter().enumerate() {
@@ -572,6 +582,7 @@ pub fn element_stresses(
 /// prescribed values; follower pressures are taken with their reference normal. For the classical
 /// linear benchmarks (MacNeal–Harder).
 pub fn solve_linear(mesh: &Mesh, material: &dyn Material, load: &StaticLoad, formulation: Formulation) -> Result<Vec<f64>, StaticError> {
+    check_nodes(mesh, load)?;
     let mut mask = mesh.clamp_mask(&load.clamped_nodes);
     let mut ubar = vec![0.0; mesh.n_dofs()];
     for (k, &(d, v)) in load.prescribed.iter().enumerate() {
