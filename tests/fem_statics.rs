@@ -14,6 +14,7 @@ fn end_shear_cantilever(div: [usize; 3], p: f64, steps: usize) -> (Mesh, statics
     let mat = StVenantKirchhoff::new(1.2e6, 0.0, 1.0).unwrap();
     let load = StaticLoad {
         clamped_nodes: mesh.node_set("root").unwrap().to_vec(),
+        root_rotation: 0.0,
         prescribed: vec![],
         loads: vec![Load::Edge { node_set: "tip".into(), force_per_length: [0.0, 0.0, p / 1.0] }],
     };
@@ -70,11 +71,11 @@ fn bad_loads_are_reported_not_panicked() {
         (vec![Load::Point { node: 10_000, force: [0.0; 3] }], "10000"),
         (vec![Load::Edge { node_set: "missing".into(), force_per_length: [0.0; 3] }], "missing"),
     ] {
-        let load = StaticLoad { clamped_nodes: root.clone(), prescribed: vec![], loads };
+        let load = StaticLoad { clamped_nodes: root.clone(), root_rotation: 0.0, prescribed: vec![], loads };
         let e = statics::solve(&mesh, &mat, &load, 1, &StaticOptions::default()).unwrap_err();
         assert!(e.to_string().contains(what), "{e}");
     }
-    let load = StaticLoad { clamped_nodes: vec![99_999], prescribed: vec![], loads: vec![] };
+    let load = StaticLoad { clamped_nodes: vec![99_999], root_rotation: 0.0, prescribed: vec![], loads: vec![] };
     assert!(statics::solve(&mesh, &mat, &load, 1, &StaticOptions::default()).is_err());
     assert!(statics::solve_linear(&mesh, &mat, &load, Formulation::Enhanced).is_err());
 }
@@ -113,6 +114,7 @@ fn newton_converges_quadratically() {
     let mat = StVenantKirchhoff::new(1.0e6, 0.3, 1.0).unwrap();
     let load = StaticLoad {
         clamped_nodes: mesh.node_set("root").unwrap().to_vec(),
+        root_rotation: 0.0,
         prescribed: vec![],
         loads: vec![Load::Edge { node_set: "tip".into(), force_per_length: [0.0, 0.0, 5.0e3] }],
     };
@@ -169,7 +171,7 @@ fn large_homogeneous_deformation_patch_test_is_exact() {
             prescribed.push((3 * n + i, d[i]));
         }
     }
-    let load = StaticLoad { clamped_nodes: vec![], prescribed, loads: vec![] };
+    let load = StaticLoad { clamped_nodes: vec![], root_rotation: 0.0, prescribed, loads: vec![] };
     let r = statics::solve(&mesh, &mat, &load, 2, &StaticOptions { tolerance: 1e-12, ..Default::default() }).unwrap();
     for n in 8..16 {
         let d = disp(mesh.nodes[n]);
@@ -230,7 +232,7 @@ fn mh_tip(mesh: &Mesh, mat: &StVenantKirchhoff, form: Formulation, dir: usize) -
         };
         loads.push(Load::Point { node: n, force });
     }
-    let load = StaticLoad { clamped_nodes: mesh.node_set("root").unwrap().to_vec(), prescribed: vec![], loads };
+    let load = StaticLoad { clamped_nodes: mesh.node_set("root").unwrap().to_vec(), root_rotation: 0.0, prescribed: vec![], loads };
     let u = statics::solve_linear(mesh, mat, &load, form).unwrap();
     if dir < 3 {
         mean_displacement(&tip, &u)[dir]
@@ -320,6 +322,7 @@ fn slit_annular_plate(div: [usize; 3], steps: usize) -> (f64, f64, statics::Stat
     let mat = StVenantKirchhoff::new(21.0e6, 0.0, 1.0).unwrap();
     let load = StaticLoad {
         clamped_nodes: mesh.node_sets["root"].clone(),
+        root_rotation: 0.0,
         prescribed: vec![],
         loads: vec![Load::Edge { node_set: "loaded".into(), force_per_length: [0.0, 0.0, 0.8] }],
     };
@@ -344,4 +347,45 @@ fn sze_liu_lo_slit_annular_plate() {
         r.history.len(), r.history.iter().map(|h| h.iterations).collect::<Vec<_>>(), t.elapsed().as_secs_f64());
     assert!((wa / 13.891 - 1.0).abs() < 0.02, "W_A = {wa}");
     assert!((wb / 17.528 - 1.0).abs() < 0.02, "W_B = {wb}");
+}
+
+#[test]
+fn prescribed_rigid_root_rotation_rotates_the_whole_wing_rigidly() {
+    // DESIGN.md drives the root by prescribing u = (R_x(α) − I) X on every root node. With no load the
+    // equilibrium is the rigid rotation of the whole wing (objectivity at system level): every node at
+    // (R − I) X to 1e-9 of the span, zero body-frame tip deflection. α = 1 rad in 4 increments (the root
+    // values are interpolated linearly in between, so the intermediate states are not rigid).
+    let mesh = Mesh::wing(0.05, 0.02, 1.7e-4, [10, 4, 1]).unwrap();
+    let mat = StVenantKirchhoff::new(9.085e9, 0.3, 1200.0).unwrap();
+    let (c, s) = (1.0f64.cos(), 1.0f64.sin());
+    let rot = |p: [f64; 3]| [p[0], c * p[1] - s * p[2], s * p[1] + c * p[2]];
+    let mut prescribed = Vec::new();
+    for &n in mesh.node_set("root").unwrap() {
+        let (x, r) = (mesh.nodes[n], rot(mesh.nodes[n]));
+        for i in 0..3 {
+            prescribed.push((3 * n + i, r[i] - x[i]));
+        }
+    }
+    let linear_path = StaticLoad { clamped_nodes: vec![], root_rotation: 0.0, prescribed, loads: vec![] };
+    let rotation_path = StaticLoad { clamped_nodes: mesh.node_set("root").unwrap().to_vec(), root_rotation: 1.0, ..Default::default() };
+    // Two load paths: the root values interpolated linearly (non-rigid intermediate states) and the root
+    // rotated by λ·1 rad (`root_rotation`); on the latter the rigid (Kabsch) predictor is exact.
+    for (path, load, rigid_predictor) in [("linear", &linear_path, false), ("rotation", &rotation_path, false), ("rotation", &rotation_path, true)] {
+        let opts = StaticOptions { rigid_predictor, ..Default::default() };
+        let r = statics::solve(&mesh, &mat, load, 4, &opts).unwrap();
+        let mut err: f64 = 0.0;
+        for (n, x) in mesh.nodes.iter().enumerate() {
+            let y = rot(*x);
+            for i in 0..3 {
+                err = err.max((r.u[3 * n + i] - (y[i] - x[i])).abs());
+            }
+        }
+        let its: Vec<usize> = r.history.iter().map(|h| h.iterations).collect();
+        println!("rigid root rotation ({path} root path, rigid predictor {rigid_predictor}): max error {err:.3e} m, iterations {its:?}");
+        assert!(err < 1e-9 * 0.05, "max deviation from the rigid rotation {err:e} m");
+        if rigid_predictor {
+            // every increment is predicted exactly: one correction, which is round-off
+            assert!(its.iter().all(|&i| i <= 2), "rigid predictor did not help: {its:?}");
+        }
+    }
 }

@@ -1,8 +1,11 @@
 //! Nonlinear statics: Newton–Raphson with load stepping, line search and step cut-back.
 //!
-//! Convergence: relative residual `|R| / max(|λ f_ext|, |reactions|) ≤ tolerance`, or (for very thin
-//! structures, whose residual has a round-off floor ~ eps·cond(K)) a Newton correction below
-//! `displacement_tolerance` of the increment's displacement once the residual is below 1e-4.
+//! Convergence: relative residual `|R| / max(|λ f_ext|, |reactions|) ≤ tolerance`, or a Newton
+//! correction below `displacement_tolerance` of the increment's displacement once the residual is below
+//! 1e-4 of `max(|λ f_ext|, |reactions|, |R₀|, |diag(K) Δu₀|)` (R₀, Δu₀: the increment's first residual
+//! and predicted displacement). The second test serves very thin structures, whose residual has a
+//! round-off floor ~eps·cond(K) above `tolerance`, and prescribed motions without load, whose exact
+//! solution has neither loads nor reactions to measure the residual against.
 //!
 //! # Problem
 //! Find `u` with `u = λ ū` on the prescribed DOFs such that `R(u, λ) = f_int(u) − λ f_ext(u) = 0` for
@@ -95,8 +98,11 @@ pub enum Load {
 /// Boundary conditions and loads of a static analysis.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct StaticLoad {
-    /// Nodes with all three displacements fixed at zero.
+    /// Nodes with all three displacements prescribed: zero, or the rigid root rotation below.
     pub clamped_nodes: Vec<usize>,
+    /// Rigid rotation (rad) of the clamped nodes about the x axis through the origin (the flapping axis of
+    /// CONTRACT.md), applied along the load path as `u = (R_x(λ·root_rotation) − I) X`; 0 clamps them.
+    pub root_rotation: f64,
     /// Further prescribed DOFs `(3·node + component, value at λ = 1)`.
     pub prescribed: Vec<(usize, f64)>,
     /// External loads.
@@ -113,6 +119,7 @@ impl StaticLoad {
         }
         Ok(Self {
             clamped_nodes: root,
+            root_rotation: 0.0,
             prescribed: Vec::new(),
             loads: vec![Load::Pressure { face_set: "upper".into(), pressure, follower }],
         })
@@ -134,8 +141,13 @@ pub struct StaticOptions {
     pub max_iterations: usize,
     /// Allowed halvings of a load increment.
     pub max_cutbacks: usize,
-    /// Backtracking line search on the residual norm.
+    /// Safeguarding line search (see the module notes).
     pub line_search: bool,
+    /// Predict each increment by moving the free nodes rigidly with the best-fit rotation and translation
+    /// (Kabsch) of the fully prescribed nodes' increment, instead of the linear coupling-stiffness
+    /// predictor. For a driven root (large prescribed rotations) this removes the spurious stretching of
+    /// a linearised rotation.
+    pub rigid_predictor: bool,
 }
 
 impl Default for StaticOptions {
@@ -147,6 +159,7 @@ impl Default for StaticOptions {
             max_iterations: 30,
             max_cutbacks: 8,
             line_search: true,
+            rigid_predictor: false,
         }
     }
 }
@@ -354,6 +367,36 @@ fn external(mesh: &Mesh, asm: &Assembler, ext: &Ext, u: &[f64], lambda: f64, kva
     f
 }
 
+/// Best-fit rigid motion (Kabsch) of the nodes whose three DOFs are all prescribed, from the current
+/// positions to those after the increment `du_p`: returns (old centroid, new centroid, rotation), or
+/// `None` with fewer than three such nodes.
+fn rigid_fit(mesh: &Mesh, eq: &[usize], u: &[f64], du_p: &[f64]) -> Option<(Vector3<f64>, Vector3<f64>, Matrix3<f64>)> {
+    let nodes: Vec<usize> = (0..mesh.n_nodes()).filter(|&n| (0..3).all(|i| eq[3 * n + i] == PRESCRIBED)).collect();
+    if nodes.len() < 3 {
+        return None;
+    }
+    let pos = |n: usize, extra: bool| {
+        let mut x = Vector3::from(mesh.nodes[n]) + Vector3::new(u[3 * n], u[3 * n + 1], u[3 * n + 2]);
+        if extra {
+            x += Vector3::new(du_p[3 * n], du_p[3 * n + 1], du_p[3 * n + 2]);
+        }
+        x
+    };
+    let k = nodes.len() as f64;
+    let c_old = nodes.iter().map(|&n| pos(n, false)).sum::<Vector3<f64>>() / k;
+    let c_new = nodes.iter().map(|&n| pos(n, true)).sum::<Vector3<f64>>() / k;
+    let mut h = Matrix3::zeros();
+    for &n in &nodes {
+        h += (pos(n, false) - c_old) * (pos(n, true) - c_new).transpose();
+    }
+    let svd = h.svd(true, true);
+    let (uu, vt) = (svd.u?, svd.v_t?);
+    let v = vt.transpose();
+    let d = (v * uu.transpose()).determinant().signum();
+    let rot = v * Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, d)) * uu.transpose();
+    Some((c_old, c_new, rot))
+}
+
 /// Validates the mesh and the clamped node indices before anything indexes with them.
 fn check_nodes(mesh: &Mesh, load: &StaticLoad) -> Result<(), StaticError> {
     mesh.validate()?;
@@ -378,14 +421,31 @@ pub fn solve(
     let steps = steps.max(1);
     check_nodes(mesh, load)?;
     let mut mask = mesh.clamp_mask(&load.clamped_nodes);
-    let mut target = vec![0.0; mesh.n_dofs()];
     for (k, &(d, v)) in load.prescribed.iter().enumerate() {
         if d >= mesh.n_dofs() || !v.is_finite() {
             return Err(StaticError::BadLoad { index: k, reason: format!("prescribed DOF {d} = {v} is invalid") });
         }
         mask[d] = true;
-        target[d] = v;
     }
+    if !load.root_rotation.is_finite() {
+        return Err(StaticError::BadLoad { index: 0, reason: format!("root rotation {} is not finite", load.root_rotation) });
+    }
+    // prescribed values along the load path
+    let prescribed_at = |lam: f64| -> Vec<f64> {
+        let mut v = vec![0.0; mesh.n_dofs()];
+        if load.root_rotation != 0.0 {
+            let (c, s) = ((lam * load.root_rotation).cos(), (lam * load.root_rotation).sin());
+            for &n in &load.clamped_nodes {
+                let x = mesh.nodes[n];
+                v[3 * n + 1] = c * x[1] - s * x[2] - x[1];
+                v[3 * n + 2] = s * x[1] + c * x[2] - x[2];
+            }
+        }
+        for &(d, val) in &load.prescribed {
+            v[d] = lam * val;
+        }
+        v
+    };
     let ext = build_ext(mesh, load)?;
     let has_follower = !ext.follower.is_empty();
     let mut asm = Assembler::new(mesh, &mask, options.formulation)?;
@@ -400,6 +460,15 @@ pub fn solve(
     let mut cutbacks = 0;
     let eq = asm.dofs.eq.clone();
     let mut last_increment: Option<(Vec<f64>, f64)> = None;
+    let diag_pos: Vec<usize> = {
+        let sym = asm.pattern();
+        (0..n)
+            .map(|j| {
+                let rows = &sym.row_idx()[sym.col_ptr()[j]..sym.col_ptr()[j + 1]];
+                sym.col_ptr()[j] + rows.binary_search(&j).unwrap_or(0)
+            })
+            .collect()
+    };
 
     // residual on the free DOFs and its reference scale at (u, λ) — needs an evaluated assembler
     // residual R = f_int − λ f_ext on the free DOFs and its reference scale (the larger of the external
@@ -424,8 +493,9 @@ pub fn solve(
     while lambda < 1.0 - 1e-12 {
         let lam_new = (lambda + dl).min(1.0);
         let u_start = u.clone();
-        // secant predictor: extrapolate the free DOFs along the last converged increment
-        if let Some((u_prev, dl_prev)) = &last_increment {
+        // secant predictor: extrapolate the free DOFs along the last converged increment (not with the
+        // rigid predictor, which replaces it)
+        if let Some((u_prev, dl_prev)) = last_increment.as_ref().filter(|_| !options.rigid_predictor) {
             let ratio = (lam_new - lambda) / dl_prev;
             for &d in &asm.dofs.free {
                 u[d] += ratio * (u_start[d] - u_prev[d]);
@@ -437,10 +507,25 @@ pub fn solve(
         // predictor: move the prescribed DOFs, and correct the free ones with the coupling stiffness
         let mut predictor = || -> Result<(), StaticError> {
             asm.evaluate(mesh, material, &u)?;
+            let (p_old, p_new) = (prescribed_at(lambda), prescribed_at(lam_new));
             let mut du_p = vec![0.0; mesh.n_dofs()];
             for d in 0..mesh.n_dofs() {
                 if eq[d] == PRESCRIBED {
-                    du_p[d] = target[d] * (lam_new - lambda);
+                    du_p[d] = p_new[d] - p_old[d];
+                }
+            }
+            if options.rigid_predictor && du_p.iter().any(|v| *v != 0.0) {
+                if let Some((c_old, c_new, rot)) = rigid_fit(mesh, &eq, &u, &du_p) {
+                    for node in 0..mesh.n_nodes() {
+                        let x_old = Vector3::from(mesh.nodes[node]) + Vector3::new(u[3 * node], u[3 * node + 1], u[3 * node + 2]);
+                        let x_new = c_new + rot * (x_old - c_old);
+                        for i in 0..3 {
+                            let d = 3 * node + i;
+                            u[d] = if eq[d] == PRESCRIBED { u[d] + du_p[d] } else { x_new[i] - mesh.nodes[node][i] };
+                        }
+                    }
+                    asm.evaluate(mesh, material, &u)?;
+                    return Ok(());
                 }
             }
             if du_p.iter().any(|v| *v != 0.0) {
@@ -466,10 +551,23 @@ pub fn solve(
         let mut converged = false;
         let mut it = 0;
         let mut failure: Option<StaticError> = predicted.err();
+        let mut r0_abs = 0.0;
         while failure.is_none() {
             let mut kv = asm.tangent_values();
             let (r, scale) = residual(&asm, &u, lam_new, if has_follower { Some(&mut kv) } else { None });
-            let rn = norm(r.iter().copied()) / scale;
+            // reference: external force or reactions, or the increment's first residual when both vanish
+            // (e.g. a prescribed rigid motion, whose exact solution has no reactions at all)
+            let r_abs = norm(r.iter().copied());
+            if it == 0 {
+                // |R₀| and the force of the predicted increment, |diag(K) Δu|: when the predictor is
+                // exact (a rigid root motion) R₀ is round-off and only the latter is a usable scale
+                let f_inc = norm(asm.dofs.free.iter().enumerate().map(|(i, &d)| kv[diag_pos[i]] * (u[d] - u_start[d])));
+                r0_abs = r_abs.max(f_inc);
+            }
+            let rn = r_abs / scale;
+            // the correction test below is only trusted once the residual is small against a scale that
+            // never vanishes
+            let rn_gate = r_abs / scale.max(r0_abs);
             residuals.push(rn);
             if !rn.is_finite() {
                 failure = Some(StaticError::NoConvergence { load_factor: lam_new, residual: rn, iterations: it, cutbacks });
@@ -524,7 +622,7 @@ pub fn solve(
             }
             let step = s * du.iter().fold(0.0f64, |m, v| m.max(v.abs()));
             let inc = asm.dofs.free.iter().fold(0.0f64, |m, &d| m.max((u[d] - u_start[d]).abs()));
-            if step <= options.displacement_tolerance * inc && rn < 1e-4 {
+            if step <= options.displacement_tolerance * inc && rn_gate < 1e-4 {
                 let (rt, sc) = residual(&asm, &u, lam_new, None);
                 residuals.push(norm(rt.iter().copied()) / sc);
                 converged = true;
