@@ -383,9 +383,31 @@ fn prescribed_rigid_root_rotation_rotates_the_whole_wing_rigidly() {
         let its: Vec<usize> = r.history.iter().map(|h| h.iterations).collect();
         println!("rigid root rotation ({path} root path, rigid predictor {rigid_predictor}): max error {err:.3e} m, iterations {its:?}");
         assert!(err < 1e-9 * 0.05, "max deviation from the rigid rotation {err:e} m");
+        // body-frame tip deflection and pull-in of a rigidly rotated wing: zero
+        if load.root_rotation != 0.0 {
+            assert!(r.tip_deflection.abs() < 1e-12 && r.tip_pull_in.abs() < 1e-12, "{} {}", r.tip_deflection, r.tip_pull_in);
+        }
         if rigid_predictor {
             // every increment is predicted exactly: one correction, which is round-off
             assert!(its.iter().all(|&i| i <= 2), "rigid predictor did not help: {its:?}");
         }
     }
+}
+
+#[test]
+fn follower_pressure_on_a_rotated_root_gives_the_same_body_frame_deflection() {
+    // objectivity with load: a follower pressure turns with the wing, so driving the root through
+    // 0.7 rad must leave the body-frame tip deflection and pull-in unchanged (CONTRACT.md's W_tip
+    // definition); tolerance 1e-7 relative (both solutions converged to 1e-9 in residual)
+    let mesh = Mesh::wing(0.05, 0.02, 1.7e-4, [10, 4, 1]).unwrap();
+    let mat = StVenantKirchhoff::new(9.085e9, 0.3, 1200.0).unwrap();
+    let clamped = StaticLoad::wing_pressure(&mesh, 20.0, true).unwrap();
+    let rotated = StaticLoad { root_rotation: 0.7, ..clamped.clone() };
+    let opts = StaticOptions { rigid_predictor: true, ..Default::default() };
+    let a = statics::solve(&mesh, &mat, &clamped, 4, &opts).unwrap();
+    let b = statics::solve(&mesh, &mat, &rotated, 4, &opts).unwrap();
+    println!("clamped: w = {:.6e}, pull-in {:.6e}; rotated root: w = {:.6e}, pull-in {:.6e}", a.tip_deflection, a.tip_pull_in, b.tip_deflection, b.tip_pull_in);
+    assert!(a.tip_deflection < -1e-3);
+    assert!((b.tip_deflection / a.tip_deflection - 1.0).abs() < 1e-7);
+    assert!((b.tip_pull_in / a.tip_pull_in - 1.0).abs() < 1e-6);
 }

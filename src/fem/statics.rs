@@ -173,9 +173,11 @@ pub struct StepRecord {
     pub iterations: usize,
     /// Relative residual after each iteration (the first entry is the predictor's).
     pub residuals: Vec<f64>,
-    /// z displacement of the tip mid-chord mid-surface point (m), if the mesh has a `tip_mid` set.
+    /// z displacement of the tip mid-chord mid-surface point (m) in the body frame (CONTRACT.md:
+    /// `[R_x(α)ᵀ (X + u)]_z − X_z`, α the root rotation reached; inertial when the root is clamped), if
+    /// the mesh has a `tip_mid` set.
     pub tip_deflection: f64,
-    /// y displacement of that point (m).
+    /// y displacement of that point (m), body frame.
     pub tip_pull_in: f64,
 }
 
@@ -186,9 +188,10 @@ pub struct StaticResult {
     pub u: Vec<f64>,
     /// Final element enhanced parameters (for stress output).
     pub alpha: Vec<Enhanced>,
-    /// Signed z displacement of the tip mid-chord mid-surface point (m).
+    /// Signed z displacement of the tip mid-chord mid-surface point (m), body frame (see
+    /// [`StepRecord::tip_deflection`]).
     pub tip_deflection: f64,
-    /// Its y displacement (m; negative when the tip is pulled in towards the root).
+    /// Its y displacement (m, body frame; negative when the tip is pulled in towards the root).
     pub tip_pull_in: f64,
     /// Converged increments.
     pub history: Vec<StepRecord>,
@@ -196,6 +199,16 @@ pub struct StaticResult {
     pub cutbacks: usize,
     /// Numeric factorizations done (work counter).
     pub factorizations: usize,
+}
+
+/// Body-frame displacement `R_x(α)ᵀ (X + u) − X` of the mean of a node set.
+fn tip_body(mesh: &Mesh, nodes: &[usize], u: &[f64], alpha: f64) -> [f64; 3] {
+    let d = mean_displacement(nodes, u);
+    let k = nodes.len().max(1) as f64;
+    let x0: [f64; 3] = std::array::from_fn(|i| nodes.iter().map(|&n| mesh.nodes[n][i]).sum::<f64>() / k);
+    let x = [x0[0] + d[0], x0[1] + d[1], x0[2] + d[2]];
+    let (c, s) = (alpha.cos(), alpha.sin());
+    [x[0] - x0[0], c * x[1] + s * x[2] - x0[1], -s * x[1] + c * x[2] - x0[2]]
 }
 
 /// Average displacement of a node set.
@@ -633,7 +646,7 @@ pub fn solve(
         if converged {
             last_increment = Some((u_start.clone(), lam_new - lambda));
             lambda = lam_new;
-            let tip = mean_displacement(&tip_mid, &u);
+            let tip = tip_body(mesh, &tip_mid, &u, lambda * load.root_rotation);
             history.push(StepRecord { load_factor: lambda, iterations: it, residuals, tip_deflection: tip[2], tip_pull_in: tip[1] });
             // grow the increment back towards the nominal one after a cut-back
             dl = (dl * 2.0).min(1.0 / steps as f64);
@@ -653,7 +666,7 @@ pub fn solve(
             dl *= 0.5;
         }
     }
-    let tip = mean_displacement(&tip_mid, &u);
+    let tip = tip_body(mesh, &tip_mid, &u, load.root_rotation);
     let alpha = (0..mesh.elements.len()).map(|e| *asm.alpha(e)).collect();
     Ok(StaticResult { u, alpha, tip_deflection: tip[2], tip_pull_in: tip[1], history, cutbacks, factorizations: solver.n_factorizations })
 }
