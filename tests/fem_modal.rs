@@ -106,6 +106,11 @@ fn modal_rejects_bad_requests() {
     assert!(modal::solve(&mesh, &mat, &[], 3).is_err());
     assert!(modal::solve(&mesh, &mat, mesh.node_set("root").unwrap(), 0).is_err());
     assert!(modal::solve(&mesh, &mat, &[1_000_000], 2).is_err());
+    // a 12-DOF model (one brick, root face clamped): the Krylov space exhausts the whole space
+    let one = Mesh::wing(L, C, H, [1, 1, 1]).unwrap();
+    let r = modal::solve(&one, &mat, one.node_set("root").unwrap(), 12).unwrap();
+    assert_eq!(r.frequencies_hz.len(), 12);
+    assert!(r.frequencies_hz.windows(2).all(|w| w[0] <= w[1]) && r.frequencies_hz[0] > 0.0);
     assert!(modal::solve(&mesh, &mat, mesh.node_set("root").unwrap(), 100_000).is_err());
 }
 

@@ -200,7 +200,7 @@ fn lanczos(
         r = w;
         beta.push(b);
         let steps = j + 1;
-        if steps >= n_modes && (steps % 5 == 0 || steps == max_steps || steps == n) {
+        if steps >= n_modes && (steps % 5 == 0 || steps == max_steps || steps == n || !(b > 0.0)) {
             let t = tridiag(&alpha, &beta[..steps - 1]);
             let eig = SymmetricEigen::new(t);
             let mut order: Vec<usize> = (0..steps).collect();
@@ -219,7 +219,7 @@ fn lanczos(
                 }
                 let mut lams = Vec::new();
                 let mut vecs = Vec::new();
-                for &i in order[..n_modes].iter().rev().rev() {
+                for &i in order[..n_modes].iter() {
                     let th = eig.eigenvalues[i];
                     lams.push(1.0 / th);
                     let mut v = vec![0.0; n];
