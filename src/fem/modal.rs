@@ -200,7 +200,7 @@ fn lanczos(
         r = w;
         beta.push(b);
         let steps = j + 1;
-        if steps >= n_modes && (steps % 5 == 0 || steps == max_steps || steps == n || !(b > 0.0)) {
+        if steps >= n_modes {
             let t = tridiag(&alpha, &beta[..steps - 1]);
             let eig = SymmetricEigen::new(t);
             let mut order: Vec<usize> = (0..steps).collect();
