@@ -26,8 +26,16 @@
 //!   f = f_d − K_dα K_αα⁻¹ f_α,       K = K_dd − K_dα K_αα⁻¹ K_αd,
 //!   K_xy = ∫ B_xᵀ ℂ B_y dV + ∫ (g_xᵀ S g_y) I dV      (material + geometric part)
 //! ```
-//! so `K` is the exact derivative of `f(u) = f_d(u, α(u))`. The consistent mass uses the compatible shape
-//! functions: `M_ab = ∫ ρ N_a N_b dV I`.
+//! so `K` is the exact derivative of `f(u) = f_d(u, α(u))`. The local iteration stops when `|f_α|`
+//! reaches the round-off of the terms it sums, so `f` is a converged function of `u` (the tangent test
+//! against finite differences relies on it). `E` is evaluated as `(H + Hᵀ + HᵀH)/2` from `H = F − I`,
+//! which keeps ~1e-6 strains in a thin wing accurate. The consistent mass uses the compatible shape
+//! functions: `M_ab = ∫ ρ N_a N_b dV I` (3×3×3 Gauss, exact).
+//!
+//! Known limits: the 9-mode element is stiff on coarse meshes of very thin curved or tapered plates
+//! (the Sze–Liu–Lo slit annular plate is 4 % stiff on the published 10 × 80 mesh, < 1 % on 20 × 160);
+//! St. Venant–Kirchhoff is unsuitable for large compressive strains; no hourglass control is needed at
+//! these strains, but EAS bricks are known to show spurious instabilities under very large compression.
 //!
 //! [`Formulation::Full`] drops the enhanced field: the plain fully integrated trilinear brick, which
 //! shear-locks in bending and is kept only for comparison.
