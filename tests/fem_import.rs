@@ -144,6 +144,9 @@ fn import_errors_name_the_line_or_element() {
     // unsupported element type
     let e = import::read_mesh(write("type.inp", &INP_OK.replace("C3D8R", "C3D4"))).unwrap_err();
     assert!(matches!(e, ImportError::Parse { line: 10, .. }) && e.to_string().contains("C3D4"), "{e}");
+    // *INCLUDE would silently lose data
+    let e = import::read_mesh(write("incl.inp", &format!("*INCLUDE, INPUT=nodes.inp\n{INP_OK}"))).unwrap_err();
+    assert!(matches!(e, ImportError::Parse { line: 1, .. }), "{e}");
     // no root set
     let e = import::read_mesh(write("noroot.inp", &INP_OK.replace("NSET=Root", "NSET=clamp"))).unwrap_err();
     assert!(matches!(e, ImportError::MissingRoot { .. }), "{e}");

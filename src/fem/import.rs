@@ -224,6 +224,9 @@ fn parse_inp(text: &str, path: &Path) -> Result<ImportedMesh, ImportError> {
                     let name = params.get("ELSET").ok_or_else(|| perr(path, ln, "*ELSET without ELSET= name"))?;
                     Mode::Elset(name.to_ascii_lowercase(), params.contains_key("GENERATE"))
                 }
+                "INCLUDE" => {
+                    return Err(perr(path, ln, "*INCLUDE is not supported: inline the included file"));
+                }
                 _ => Mode::Skip,
             };
             continue;
