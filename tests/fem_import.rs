@@ -133,6 +133,9 @@ fn import_errors_name_the_line_or_element() {
         Err(ImportError::Inverted { element: 7, line: 11, .. }) => {}
         other => panic!("{other:?}"),
     }
+    // degenerate (collapsed) brick: a repeated node
+    let deg = INP_OK.replace("7, 1,2,3,4,5,6,7,8", "7, 1,2,3,3,5,6,7,7");
+    assert!(matches!(import::read_mesh(write("deg.inp", &deg)), Err(ImportError::Inverted { element: 7, line: 11, .. })));
     // undefined node
     let bad = INP_OK.replace("7, 1,2,3,4,5,6,7,8", "7, 1,2,3,4,5,6,7,99");
     let e = import::read_mesh(write("node.inp", &bad)).unwrap_err();

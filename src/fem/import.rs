@@ -133,7 +133,8 @@ fn finish(raw: Raw, path: &Path) -> Result<ImportedMesh, ImportError> {
             })?;
         }
         let x: [[f64; 3]; 8] = std::array::from_fn(|a| raw.nodes[c[a]]);
-        let mj = hex8::min_jacobian(&x);
+        let repeated = (0..8).any(|a| (a + 1..8).any(|b| c[a] == c[b]));
+        let mj = if repeated { 0.0 } else { hex8::min_jacobian(&x) };
         let vol = hex8::volume(&x).unwrap_or(0.0).abs().max(f64::MIN_POSITIVE);
         if !(mj > 1e-10 * vol / 8.0) || !mj.is_finite() {
             return Err(ImportError::Inverted { path: path.into(), line: raw.element_lines[k], element: raw.element_ids[k], min_jacobian: mj });

@@ -181,6 +181,9 @@ impl Mesh {
             if let Some(&node) = c.iter().find(|&&a| a >= n) {
                 return Err(MeshError::NodeIndex { element: e, node, n_nodes: n });
             }
+            if (0..8).any(|a| (a + 1..8).any(|b| c[a] == c[b])) {
+                return Err(MeshError::Inverted { element: e, min_jacobian: 0.0 });
+            }
             let x = self.element_coords(e);
             let scale = hex8::volume(&x).unwrap_or(0.0).abs().max(f64::MIN_POSITIVE);
             let mj = hex8::min_jacobian(&x);
