@@ -266,9 +266,9 @@ fn macneal_harder_straight_beam_and_plain_brick_locking() {
 #[test]
 fn macneal_harder_twisted_beam() {
     // MacNeal & Harder (1985) twisted beam: L = 12, width 1.1, depth 0.32, 90° twist, E = 29e6,
-    // ν = 0.22, 12 x 2 x 1 bricks; unit tip load in the root's width direction: 5.424e-3, in the root's
-    // depth direction: 1.754e-3 — with the root's width along x, the larger value belongs to the load
-    // along z (the root's weak axis, i.e. in the plane of the tip), the smaller to the load along x.
+    // ν = 0.22, 12 x 2 x 1 bricks, unit tip load. MacNeal–Harder's "in-plane" load acts along the root's
+    // width (here x): 1.754e-3; the "out-of-plane" load along the root's depth (z): 5.424e-3 (as in the
+    // Altair OptiStruct verification OS-V 0700, whose HEX8 gives 0.986 / 1.005 of these).
     // Tolerance 3 % (a coarse 2-element-wide mesh; published solid and shell elements scatter by a few %).
     let mut mesh = Mesh::wing(12.0, 1.1, 0.32, [12, 2, 1]).unwrap();
     mesh.map_nodes(|p| {
