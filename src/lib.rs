@@ -7,11 +7,13 @@
 //! - [`case`]: the TOML case schema, validation and `--set` overrides;
 //! - [`kinematics`]: the prescribed flap angle alpha(t) (sine, Fourier series, measured table);
 //! - [`rom`]: DBET + assumed modes (paper Sec. 2a), with the Sec. 5 physics read-out;
+//! - [`fem`]: the structural finite elements (meshes, enhanced-strain brick, assembly, modal, statics);
 //! - [`post`]: Fourier analysis of the tip history, output files, plots;
 //! - [`app`]: the command-line subcommands as library functions.
 
 pub mod app;
 pub mod case;
+pub mod fem;
 pub mod kinematics;
 pub mod post;
 pub mod rom;
