@@ -38,6 +38,23 @@ enum Command {
         #[command(flatten)]
         common: Common,
     },
+    /// Natural frequencies and mode shapes of the clamped wing from the finite-element model.
+    Modal {
+        /// Case file (TOML).
+        case: PathBuf,
+        /// Number of modes.
+        #[arg(long, default_value_t = 6)]
+        modes: usize,
+        #[command(flatten)]
+        common: Common,
+    },
+    /// Nonlinear static deflection of the clamped wing under the case's [load].
+    Static {
+        /// Case file (TOML).
+        case: PathBuf,
+        #[command(flatten)]
+        common: Common,
+    },
     /// A parameter sweep of the ROM, cases run in parallel.
     Sweep {
         /// Case file (TOML).
@@ -72,9 +89,33 @@ fn run(cli: Cli) -> Result<()> {
             let r = app::rom_cmd::run(&c, &out)?;
             println!("{}", app::rom_cmd::describe(&c, &r));
             println!("wrote {}", out.path.display());
-            if let Some(w) = app::rom_cmd::steady_warning(&c, &r) {
-                eprintln!("{w}");
+            for w in app::rom_cmd::warnings(&c, &r) {
+                eprintln!("flapfsi: warning: {w}");
             }
+        }
+        Command::Modal { case, modes, common } => {
+            anyhow::ensure!((1..=100).contains(&modes), "--modes {modes}: ask for between 1 and 100 modes");
+            let c = app::load_case(&case, &common.set)?;
+            let out = OutputDir::create(&common.out.unwrap_or_else(|| default_out(&c.name, "modal")))?;
+            let r = app::fem_cmd::run_modal(&c, modes, &out)?;
+            for (i, (f, k)) in r.frequencies_hz.iter().zip(&r.classes).enumerate() {
+                println!("mode {:>2}: {:>10.3} Hz  {:?}", i + 1, f, k);
+            }
+            println!("wrote {}", out.path.display());
+        }
+        Command::Static { case, common } => {
+            let c = app::load_case(&case, &common.set)?;
+            let out = OutputDir::create(&common.out.unwrap_or_else(|| default_out(&c.name, "static")))?;
+            let r = app::fem_cmd::run_static(&c, &out)?;
+            println!(
+                "{}: tip deflection {:.4} mm, pull-in {:.4} mm under {} Pa ({})",
+                c.name,
+                1e3 * r.tip_deflection,
+                1e3 * r.tip_pull_in,
+                c.load.pressure,
+                if c.load.follower { "follower" } else { "dead" }
+            );
+            println!("wrote {}", out.path.display());
         }
         Command::Sweep { case, vary, plot, common } => {
             let overrides = app::parse_overrides(&common.set)?;

@@ -2,6 +2,7 @@
 //! them without a process.
 
 pub mod bench;
+pub mod fem_cmd;
 pub mod paper;
 pub mod rom_cmd;
 pub mod sweep;

@@ -244,6 +244,30 @@ pub fn run(overrides: &[Override], out: &OutputDir) -> Result<String> {
             }
         }
     }
+    // One offset for both frequencies with data (a fit, not a prediction): least squares of the
+    // relative errors, by golden-section search over [0, 50] mm.
+    if let (Some(i8), Some(i12), Some(e8), Some(e12)) = (by_f(8.0), by_f(12.0), exp_peak(8.0), exp_peak(12.0)) {
+        let cost = |e: f64| -> Result<f64> {
+            let p8 = rom_peak(&with(&cases[i8], "wing.root_offset", toml::Value::Float(e))?)?;
+            let p12 = rom_peak(&with(&cases[i12], "wing.root_offset", toml::Value::Float(e))?)?;
+            Ok(((p8 - e8) / e8).powi(2) + ((p12 - e12) / e12).powi(2))
+        };
+        let (mut a, mut b) = (0.0, 0.05);
+        let g = 0.5 * (5f64.sqrt() - 1.0);
+        for _ in 0..40 {
+            let (c, d) = (b - g * (b - a), a + g * (b - a));
+            if cost(c)? < cost(d)? {
+                b = d;
+            } else {
+                a = c;
+            }
+        }
+        let e = 0.5 * (a + b);
+        for (i, f) in [(i8, 8.0), (i12, 12.0)] {
+            let p = rom_peak(&with(&cases[i], "wing.root_offset", toml::Value::Float(e))?)?;
+            row(&mut md, "root offset fitted to 8 and 12 Hz together", f, &format!("wing.root_offset = {:.2} mm", 1e3 * e), p);
+        }
+    }
     out.write("calibration.csv", cal.as_bytes())?;
     out.write("comparison.md", md.as_bytes())?;
 
@@ -272,8 +296,8 @@ pub fn run(overrides: &[Override], out: &OutputDir) -> Result<String> {
     .save(&out.path, "fig6_peak_harmonics")?;
 
     for (c, r) in cases.iter().zip(&runs) {
-        if let Some(w) = rom_cmd::steady_warning(c, r) {
-            eprintln!("{w}");
+        for w in rom_cmd::warnings(c, r) {
+            eprintln!("flapfsi: warning: {w}");
         }
     }
     Ok(md)

@@ -46,6 +46,7 @@ pub fn summary(case: &Case, r: &RomRun) -> Value {
             "in_air_frequencies_hz": r.model.in_air_frequencies_hz(),
         },
     });
+    s["warnings"] = json!(warnings(case, r));
     if !r.force_peaks_tip_n.is_empty() {
         s["forces"] = json!(r.force_peaks_tip_n);
         s["forces_unit"] = json!("N: peak over the last beat of each mode-1 modal force divided by phi_1(L), i.e. the tip load doing the same modal work");
@@ -67,15 +68,26 @@ fn finite_or_null(v: f64) -> Value {
     }
 }
 
-/// A warning for a run that did not reach periodic steady state.
-pub fn steady_warning(case: &Case, r: &RomRun) -> Option<String> {
-    (!r.tip.steady).then(|| {
-        format!(
-            "warning: case {}: W_tip changed by {:.2e} of its peak between the last two of {} beats \
+/// Warnings about a run: not periodic yet, or outside the small-deflection model's validity.
+pub fn warnings(case: &Case, r: &RomRun) -> Vec<String> {
+    let mut w = Vec::new();
+    if !r.tip.steady {
+        w.push(format!(
+            "case {}: W_tip changed by {:.2e} of its peak between the last two of {} beats \
              (tolerance {:.1e}); the response is not yet periodic — raise run.beats or run.max_beats",
             case.name, r.tip.steady_change, r.trajectory.beats, case.run.steady_tolerance
-        )
-    })
+        ));
+    }
+    let beta = r.tip.peak_m / case.wing.length;
+    if beta > 0.5 {
+        w.push(format!(
+            "case {}: the peak tip deflection is {:.0}% of the wing length; the ROM assumes small \
+             deflection (the paper's experiment reaches 37%), so treat this result as qualitative",
+            case.name,
+            100.0 * beta
+        ));
+    }
+    w
 }
 
 /// Runs the ROM on a case and writes summary.json, tip.csv, forces.csv, force_terms.csv and plots.

@@ -87,7 +87,7 @@ impl Chart {
             let d = (r.1 - r.0).abs().max(1e-12 * r.1.abs().max(1e-300)).max(1e-30);
             (r.0 - f * d, r.1 + f * d)
         };
-        (pad(xr, 0.0).max_width(), pad(yr, 0.08))
+        (pad(xr, 0.02).max_width(), pad(yr, 0.08))
     }
 
     fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, plotters::coord::Shift>) -> Result<(), String> {
