@@ -16,11 +16,12 @@ use std::path::{Path, PathBuf};
 /// Anything that can go wrong reading a case.
 #[derive(Debug, thiserror::Error)]
 pub enum CaseError {
-    #[error("cannot read case file {path}: {source}")]
+    // The cause is in the message and deliberately not a `source`: `{:#}` (anyhow, the CLI) would
+    // print it twice.
+    #[error("cannot read case file {path}: {cause}")]
     Io {
         path: PathBuf,
-        #[source]
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     #[error("case file {path} is not a valid case: {message}")]
     Parse { path: String, message: String },
@@ -34,6 +35,12 @@ pub enum CaseError {
         location: Location,
         reason: String,
     },
+    #[error("case {path}: key `kinematics.table` {location}names an unusable table: {error}")]
+    Table {
+        path: String,
+        location: Location,
+        error: crate::kinematics::KinematicsError,
+    },
 }
 
 /// Where a value came from, for error messages.
@@ -42,6 +49,8 @@ pub enum Location {
     Line(usize),
     Override,
     Default,
+    /// A required value that is absent.
+    Missing,
 }
 
 impl fmt::Display for Location {
@@ -50,6 +59,7 @@ impl fmt::Display for Location {
             Location::Line(l) => write!(f, "(line {l}) "),
             Location::Override => write!(f, "(set by --set) "),
             Location::Default => write!(f, "(default) "),
+            Location::Missing => Ok(()),
         }
     }
 }
@@ -239,7 +249,7 @@ impl Default for Rom {
 #[serde(deny_unknown_fields)]
 pub struct Hf {
     /// Span, chord, thickness divisions of the structured mesh.
-    #[serde(default = "default_elements")]
+    #[serde(default = "default_elements", deserialize_with = "three_divisions")]
     pub elements: [usize; 3],
     /// Optional mesh file (Gmsh .msh or Abaqus .inp) instead of the structured mesh.
     #[serde(default)]
@@ -250,6 +260,14 @@ pub struct Hf {
 
 fn default_elements() -> [usize; 3] {
     [40, 16, 1]
+}
+
+/// Exactly three divisions: a plain `[usize; 3]` silently ignores extra entries.
+fn three_divisions<'de, D: serde::Deserializer<'de>>(d: D) -> Result<[usize; 3], D::Error> {
+    let v = Vec::<usize>::deserialize(d)?;
+    <[usize; 3]>::try_from(v.as_slice()).map_err(|_| {
+        serde::de::Error::invalid_length(v.len(), &"an array of length 3 (span, chord, thickness divisions)")
+    })
 }
 
 impl Default for Hf {
@@ -378,6 +396,9 @@ pub struct Case {
     pub base_dir: PathBuf,
 }
 
+/// The most dot-separated parts an override key may have.
+const MAX_KEY_PARTS: usize = 16;
+
 /// One `--set KEY=VALUE` override.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Override {
@@ -399,6 +420,13 @@ impl Override {
         let key = key.trim();
         if key.is_empty() || key.split('.').any(|p| p.trim().is_empty()) {
             return Err(bad("the key is empty or has an empty part between dots"));
+        }
+        // Case keys are `key` or `table.key`; a very deep key would only build (and recursively
+        // clone and drop) a nested table deep enough to overflow the stack.
+        if key.split('.').count() > MAX_KEY_PARTS {
+            return Err(bad(&format!(
+                "the key has more than {MAX_KEY_PARTS} parts between dots; case keys are `table.key`"
+            )));
         }
         let raw = raw.trim();
         let value = match format!("v = {raw}").parse::<toml::Table>() {
@@ -446,9 +474,9 @@ fn toml_message(e: &toml::de::Error) -> String {
 impl Case {
     /// Reads a case file, applies overrides, and validates it.
     pub fn load(path: &Path, overrides: &[Override]) -> Result<Case, CaseError> {
-        let text = std::fs::read_to_string(path).map_err(|source| CaseError::Io {
+        let text = std::fs::read_to_string(path).map_err(|cause| CaseError::Io {
             path: path.to_path_buf(),
-            source,
+            cause,
         })?;
         let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
         Case::from_str_with(&text, &path.display().to_string(), &base, overrides)
@@ -499,11 +527,31 @@ impl Case {
         let locator = Locator::new(text, overrides);
         case.validate().map_err(|v| CaseError::Invalid {
             path: origin.to_string(),
-            location: locator.locate(&v.key),
+            location: if v.value == "(missing)" { Location::Missing } else { locator.locate(&v.key) },
             key: v.key,
             value: v.value,
             reason: v.reason,
         })?;
+        if !case.hf.mesh.is_empty() && !case.resolve_path(&case.hf.mesh).is_file() {
+            return Err(CaseError::Invalid {
+                path: origin.to_string(),
+                location: locator.locate("hf.mesh"),
+                key: "hf.mesh".into(),
+                value: format!("\"{}\"", case.hf.mesh),
+                reason: format!("no such mesh file ({})", case.resolve_path(&case.hf.mesh).display()),
+            });
+        }
+        // The table is part of the case: a missing or malformed file is reported now, with the
+        // key's line, rather than when a model is first built.
+        if case.kinematics.waveform == Waveform::Table {
+            crate::kinematics::Kinematics::from_spec(&case.kinematics, &case.base_dir).map_err(|error| {
+                CaseError::Table {
+                    path: origin.to_string(),
+                    location: locator.locate("kinematics.table"),
+                    error,
+                }
+            })?;
+        }
         Ok(case)
     }
 
@@ -753,28 +801,25 @@ fn non_negative(key: &str, v: f64) -> Result<(), Violation> {
 }
 
 /// Finds the line of a dotted key in the case text, or says it came from an override.
-struct Locator {
-    doc: Option<toml_edit::Document<String>>,
-    text: String,
-    overridden: Vec<String>,
+/// The document is parsed (with spans) only when an error needs a line: valid cases, the common
+/// case in sweeps, never pay for it.
+struct Locator<'a> {
+    text: &'a str,
+    overrides: &'a [Override],
 }
 
-impl Locator {
-    fn new(text: &str, overrides: &[Override]) -> Locator {
-        Locator {
-            doc: toml_edit::Document::parse(text.to_string()).ok(),
-            text: text.to_string(),
-            overridden: overrides.iter().map(|o| o.key.clone()).collect(),
-        }
+impl<'a> Locator<'a> {
+    fn new(text: &'a str, overrides: &'a [Override]) -> Locator<'a> {
+        Locator { text, overrides }
     }
 
     fn locate(&self, key: &str) -> Location {
         // `kinematics.amplitudes[2]` is located by its array.
         let key = key.split('[').next().unwrap_or(key);
-        if self.overridden.iter().any(|o| o == key) {
+        if self.overrides.iter().any(|o| o.key == key) {
             return Location::Override;
         }
-        let Some(doc) = &self.doc else {
+        let Ok(doc) = toml_edit::Document::parse(self.text.to_string()) else {
             return Location::Default;
         };
         let mut item = doc.as_item();

@@ -25,12 +25,9 @@ pub struct FlapState {
 /// Errors building a waveform from a table.
 #[derive(Debug, thiserror::Error)]
 pub enum KinematicsError {
-    #[error("cannot read kinematics table {path}: {source}")]
-    Io {
-        path: String,
-        #[source]
-        source: std::io::Error,
-    },
+    // The cause is in the message, deliberately not a `source` (it would print twice).
+    #[error("cannot read kinematics table {path}: {cause}")]
+    Io { path: String, cause: std::io::Error },
     #[error("kinematics table {path}, line {line}: {message}")]
     Table {
         path: String,
@@ -218,9 +215,9 @@ impl Kinematics {
                     base_dir.join(&rel)
                 };
                 let shown = path.display().to_string();
-                let text = std::fs::read_to_string(&path).map_err(|source| KinematicsError::Io {
+                let text = std::fs::read_to_string(&path).map_err(|cause| KinematicsError::Io {
                     path: shown.clone(),
-                    source,
+                    cause,
                 })?;
                 let (t, a) = parse_table(&text, &shown)?;
                 let last = t.len();

@@ -156,8 +156,23 @@ pub fn run(case_path: &Path, base: &[Override], axes: &[Axis], plot: &[String], 
     let text = std::fs::read_to_string(case_path).map_err(|e| anyhow::anyhow!("cannot read case file {}: {e}", case_path.display()))?;
     let origin = case_path.display().to_string();
     let base_dir = case_path.parent().map(Path::to_path_buf).unwrap_or_default();
-    // The base case itself must be valid: report its error once, not at every point.
+    // The base case itself must be valid: report its error once, not at every point. A varied key
+    // the schema does not have, or a value of the wrong type, is an error of the whole sweep (as
+    // for --set); a value that is only physically invalid at some points is reported in its rows.
     Case::from_str_with(&text, &origin, &base_dir, base)?;
+    for axis in axes {
+        for v in &axis.values {
+            let mut ov = base.to_vec();
+            ov.push(Override {
+                key: axis.key.clone(),
+                value: v.clone(),
+                spec: format!("{}={}", axis.key, show(v)),
+            });
+            if let Err(e @ crate::case::CaseError::Override { .. }) = Case::from_str_with(&text, &origin, &base_dir, &ov) {
+                bail!("--vary {}: {e}", axis.key);
+            }
+        }
+    }
     let results = run_grid(&text, &origin, &base_dir, base, axes);
 
     let mut csv = String::new();

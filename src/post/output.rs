@@ -9,12 +9,10 @@ use std::path::{Path, PathBuf};
 /// Errors writing output.
 #[derive(Debug, thiserror::Error)]
 pub enum OutputError {
-    #[error("cannot write {path}: {source}")]
-    Io {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
+    // The cause is in the message and deliberately not a `source`: `{:#}` (anyhow, the CLI) would
+    // print it twice.
+    #[error("cannot write {path}: {cause}")]
+    Io { path: PathBuf, cause: std::io::Error },
     #[error("cannot encode {path}: {message}")]
     Encode { path: PathBuf, message: String },
 }
@@ -28,9 +26,9 @@ pub struct OutputDir {
 impl OutputDir {
     /// Creates the folder (and its parents) if needed.
     pub fn create(path: &Path) -> Result<OutputDir, OutputError> {
-        std::fs::create_dir_all(path).map_err(|source| OutputError::Io {
+        std::fs::create_dir_all(path).map_err(|cause| OutputError::Io {
             path: path.to_path_buf(),
-            source,
+            cause,
         })?;
         Ok(OutputDir {
             path: path.to_path_buf(),
@@ -78,9 +76,9 @@ impl OutputDir {
 
 /// Writes `bytes` to `path` through a temporary file in the same directory and a rename.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
-    let io = |source| OutputError::Io {
+    let io = |cause| OutputError::Io {
         path: path.to_path_buf(),
-        source,
+        cause,
     };
     let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
     std::fs::create_dir_all(dir).map_err(io)?;

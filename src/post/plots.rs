@@ -179,11 +179,11 @@ impl Chart {
                 encode(m)
             })?;
         }
-        std::fs::rename(&tmp, &png).map_err(|source| {
+        std::fs::rename(&tmp, &png).map_err(|cause| {
             let _ = std::fs::remove_file(&tmp);
             OutputError::Io {
                 path: png.clone(),
-                source,
+                cause,
             }
         })?;
         let mut svg = String::new();

@@ -1,0 +1,409 @@
+//! The real `flapfsi` binary on good and bad input (CONTRACT.md, "Command line" and "Outputs"):
+//! exit status 0 on success; non-zero with a message on standard error that starts with
+//! `flapfsi: error:` and names the cause, never a panic; output files appear whole or not at all,
+//! and a failed run does not destroy what an earlier run wrote.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn good_case() -> PathBuf {
+    root().join("cases").join("paper_10hz.toml")
+}
+
+/// A fresh, empty scratch folder unique to this test process and `tag`.
+fn scratch(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("flapfsi-cli-{}-{tag}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn flapfsi(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_flapfsi"))
+        .args(args)
+        .current_dir(root())
+        .env_remove("RUST_BACKTRACE")
+        .env_remove("RUST_LIB_BACKTRACE")
+        .output()
+        .expect("the flapfsi binary runs")
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// Asserts a failed run with a clean one-message error; returns standard error.
+fn assert_clean_failure(out: &Output, what: &str) -> String {
+    let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+    assert!(!out.status.success(), "{what}: exit status 0; stderr:\n{stderr}");
+    assert!(
+        stderr.starts_with("flapfsi: error:"),
+        "{what}: stderr does not start with `flapfsi: error:`:\n{stderr}"
+    );
+    assert!(
+        !stderr.contains("panicked"),
+        "{what}: a panic reached the user:\n{stderr}"
+    );
+    assert!(
+        !stderr.contains("RUST_BACKTRACE"),
+        "{what}: a backtrace note reached the user:\n{stderr}"
+    );
+    assert_eq!(
+        stderr.matches("flapfsi: error:").count(),
+        1,
+        "{what}: one message:\n{stderr}"
+    );
+    stderr
+}
+
+/// Files in `dir` (recursively) whose name marks a temporary.
+fn temporaries(dir: &Path) -> Vec<PathBuf> {
+    let mut found = Vec::new();
+    let Ok(rd) = std::fs::read_dir(dir) else { return found };
+    for e in rd {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            found.extend(temporaries(&p));
+        } else if p.file_name().unwrap().to_string_lossy().contains(".tmp") {
+            found.push(p);
+        }
+    }
+    found
+}
+
+fn ok_run(args: &[&str]) -> Output {
+    let out = flapfsi(args);
+    assert!(
+        out.status.success(),
+        "{args:?} failed:\nstdout:\n{}\nstderr:\n{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
+#[test]
+fn help_exits_zero() {
+    for args in [
+        &["--help"][..],
+        &["rom", "--help"],
+        &["sweep", "--help"],
+        &["paper", "--help"],
+        &["help"],
+    ] {
+        let out = ok_run(args);
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(text.contains("Usage:"), "{args:?}: {text}");
+    }
+    let out = ok_run(&["rom", "--help"]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("--out") && text.contains("--set"),
+        "rom --help lists --out and --set: {text}"
+    );
+}
+
+#[test]
+fn a_bad_case_fails_cleanly_naming_the_key_and_line() {
+    let dir = scratch("bad-case");
+    let case = root().join("tests/bad_cases/unknown_key_wing.toml");
+    let out_dir = dir.join("out");
+    let err = assert_clean_failure(&flapfsi(&["rom", s(&case), "--out", s(&out_dir)]), "unknown key");
+    assert!(
+        err.contains("unknown_key_wing.toml") && err.contains("span") && err.contains("line 6"),
+        "{err}"
+    );
+    assert!(!out_dir.exists(), "a case that does not load writes nothing");
+    let case = root().join("tests/bad_cases/poisson_half.toml");
+    let err = assert_clean_failure(&flapfsi(&["rom", s(&case), "--out", s(&out_dir)]), "bad value");
+    assert!(
+        err.contains("wing.poisson_ratio") && err.contains("0.5") && err.contains("line 11"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Every file of the corpus, through the binary: the same message as `Case::load` gives (the
+/// `# expect:` substrings), after `flapfsi: error:`, and nothing written.
+#[test]
+fn the_whole_bad_corpus_fails_cleanly_through_the_binary() {
+    let dir = scratch("corpus");
+    let out_dir = dir.join("out");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(root().join("tests/bad_cases"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 25);
+    for f in &files {
+        let name = f.file_name().unwrap().to_string_lossy().to_string();
+        let err = assert_clean_failure(&flapfsi(&["rom", s(f), "--out", s(&out_dir)]), &name);
+        let first = String::from_utf8_lossy(&std::fs::read(f).unwrap())
+            .lines()
+            .next()
+            .unwrap()
+            .to_string();
+        for want in first
+            .trim_start_matches("# expect:")
+            .split(" | ")
+            .map(str::trim)
+            .filter(|w| !w.is_empty())
+        {
+            assert!(err.contains(want), "{name}: `{want}` missing in:\n{err}");
+        }
+        assert!(!out_dir.exists(), "{name}: a case that does not load writes nothing");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_missing_case_file_fails_cleanly() {
+    let dir = scratch("missing");
+    let err = assert_clean_failure(
+        &flapfsi(&["rom", "cases/no_such_case.toml", "--out", s(&dir.join("out"))]),
+        "missing file",
+    );
+    assert!(
+        err.contains("no_such_case.toml") && err.contains("cannot read"),
+        "{err}"
+    );
+    assert_eq!(err.matches("No such file").count(), 1, "the cause is said once: {err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn an_unknown_set_key_fails_cleanly_naming_the_override() {
+    let dir = scratch("set");
+    let out_dir = dir.join("out");
+    let err = assert_clean_failure(
+        &flapfsi(&["rom", s(&good_case()), "--set", "wing.colour=red", "--out", s(&out_dir)]),
+        "unknown --set key",
+    );
+    assert!(err.contains("--set wing.colour=red") && err.contains("colour"), "{err}");
+    let err = assert_clean_failure(
+        &flapfsi(&["rom", s(&good_case()), "--set", "wing.length=-1", "--out", s(&out_dir)]),
+        "bad --set value",
+    );
+    assert!(err.contains("wing.length") && err.contains("set by --set"), "{err}");
+    let err = assert_clean_failure(
+        &flapfsi(&["rom", s(&good_case()), "--set", "wing.length", "--out", s(&out_dir)]),
+        "no =",
+    );
+    assert!(err.contains("KEY=VALUE"), "{err}");
+    assert!(!out_dir.exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn sweep_with_a_malformed_vary_fails_cleanly() {
+    let dir = scratch("sweep");
+    let out_dir = dir.join("out");
+    for vary in [
+        "kinematics.frequency=8:12",
+        "kinematics.frequency",
+        "kinematics.frequency=8:12:0",
+        "kinematics.frequency=12:8:1",
+        "kinematics.frequency=a:b:c",
+    ] {
+        let err = assert_clean_failure(
+            &flapfsi(&["sweep", s(&good_case()), "--vary", vary, "--out", s(&out_dir)]),
+            vary,
+        );
+        assert!(
+            err.contains("--vary") || err.contains("kinematics.frequency"),
+            "{vary}: {err}"
+        );
+    }
+    assert!(temporaries(&dir).is_empty(), "{:?}", temporaries(&dir));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// CONTRACT.md: "An override of a key the schema does not have is an error, like an unknown key in
+/// the file" — a `--vary` is a list of overrides: an unknown key or a value of the wrong type fails
+/// the whole sweep (a value only physically invalid at some points is reported in its rows).
+#[test]
+fn sweep_of_an_unknown_key_or_an_unusable_value_is_an_error() {
+    let dir = scratch("sweep-unknown");
+    let out_dir = dir.join("out");
+    for (vary, needle) in [
+        ("wing.colour=1:3:1", "colour"),
+        ("kinematics.frequency=", "kinematics.frequency"),
+    ] {
+        let err = assert_clean_failure(
+            &flapfsi(&["sweep", s(&good_case()), "--vary", vary, "--out", s(&out_dir)]),
+            vary,
+        );
+        assert!(err.contains(needle), "{vary}: {err}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// The keys CONTRACT.md's "Outputs" promises in a ROM run's summary.json.
+fn check_summary(summary: &serde_json::Value) {
+    let num = |path: &str| -> f64 {
+        let mut v = summary;
+        for p in path.split('.') {
+            v = v
+                .get(p)
+                .unwrap_or_else(|| panic!("summary.json has no `{path}`:\n{summary:#}"));
+        }
+        v.as_f64().unwrap_or_else(|| panic!("`{path}` is not a number: {v}"))
+    };
+    assert_eq!(summary["case"], "paper-10hz");
+    assert_eq!(summary["model"], "rom");
+    assert_eq!(num("flap_frequency_hz"), 10.0);
+    assert!((num("amplitude_rad") - 0.96).abs() < 1e-12);
+    let f = summary["natural_frequencies_hz"]
+        .as_array()
+        .expect("natural_frequencies_hz is an array");
+    assert!(!f.is_empty());
+    let f: Vec<f64> = f.iter().map(|v| v.as_f64().unwrap()).collect();
+    assert!(
+        f.windows(2).all(|w| w[0] <= w[1]) && f[0] > 0.0,
+        "ascending and positive: {f:?}"
+    );
+    assert!(num("tip.peak_m") > 0.0);
+    let h = summary["tip"]["harmonics_m"]
+        .as_array()
+        .expect("tip.harmonics_m is an array");
+    assert_eq!(h.len(), 5, "harmonics 1..5");
+    assert!(h.iter().all(|v| v.as_f64().is_some_and(|x| x >= 0.0)), "{h:?}");
+    assert!(num("beats") >= 1.0);
+    assert!(num("wall_time_s") >= 0.0);
+    assert!(num("wall_time_per_beat_s") >= 0.0);
+    for name in [
+        "inertial",
+        "centrifugal_softening",
+        "rigid_body_drag",
+        "aerodynamic_damping",
+        "rigid_body_added_mass",
+        "added_mass_stiffness",
+        "added_mass_inertia",
+    ] {
+        assert!(num(&format!("forces.{name}")).is_finite());
+    }
+    assert!(num("fluid.peak_normal_force_n") > 0.0);
+    assert!(num("fluid.peak_root_moment_nm") > 0.0);
+}
+
+fn csv_header(path: &Path) -> String {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut lines = text.lines();
+    let header = lines.next().unwrap().to_string();
+    let cols = header.split(',').count();
+    let mut rows = 0;
+    for l in lines {
+        let v: Vec<f64> = l
+            .split(',')
+            .map(|x| x.parse().unwrap_or_else(|_| panic!("{}: `{l}`", path.display())))
+            .collect();
+        assert_eq!(v.len(), cols, "{}: `{l}`", path.display());
+        rows += 1;
+    }
+    assert!(rows > 20, "{}: {rows} rows", path.display());
+    header
+}
+
+#[test]
+fn rom_on_a_good_case_writes_the_contracts_files() {
+    let dir = scratch("rom");
+    let out_dir = dir.join("out");
+    let out = ok_run(&["rom", s(&good_case()), "--out", s(&out_dir)]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("error") && !stderr.contains("panicked"), "{stderr}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("summary.json")).unwrap())
+            .expect("summary.json is JSON");
+    check_summary(&summary);
+    assert_eq!(csv_header(&out_dir.join("tip.csv")), "t,alpha,w_tip");
+    assert_eq!(
+        csv_header(&out_dir.join("forces.csv")),
+        "t,alpha,normal_force,root_moment"
+    );
+    let pngs: Vec<PathBuf> = std::fs::read_dir(&out_dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "png"))
+        .collect();
+    assert!(pngs.len() >= 2, "tip and force plots: {pngs:?}");
+    for p in &pngs {
+        let bytes = std::fs::read(p).unwrap();
+        assert!(bytes.starts_with(b"\x89PNG\r\n\x1a\n"), "{} is not a PNG", p.display());
+    }
+    assert!(temporaries(&dir).is_empty(), "{:?}", temporaries(&dir));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_failing_run_keeps_the_previous_runs_files() {
+    let dir = scratch("keep");
+    let out_dir = dir.join("out");
+    ok_run(&["rom", s(&good_case()), "--out", s(&out_dir)]);
+    let summary = std::fs::read(out_dir.join("summary.json")).unwrap();
+    let tip = std::fs::read(out_dir.join("tip.csv")).unwrap();
+    let listing = |d: &Path| {
+        let mut v: Vec<String> = std::fs::read_dir(d)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
+            .collect();
+        v.sort();
+        v
+    };
+    let before = listing(&out_dir);
+
+    // A bad case, a bad override and a missing file into the same folder.
+    let bad = root().join("tests/bad_cases/rom_time_step_aliases_mode_3.toml");
+    assert_clean_failure(&flapfsi(&["rom", s(&bad), "--out", s(&out_dir)]), "bad case");
+    assert_clean_failure(
+        &flapfsi(&["rom", s(&good_case()), "--set", "rom.modes=0", "--out", s(&out_dir)]),
+        "bad --set",
+    );
+    assert_clean_failure(&flapfsi(&["rom", "nope.toml", "--out", s(&out_dir)]), "missing case");
+    assert_eq!(
+        std::fs::read(out_dir.join("summary.json")).unwrap(),
+        summary,
+        "summary.json intact"
+    );
+    assert_eq!(std::fs::read(out_dir.join("tip.csv")).unwrap(), tip, "tip.csv intact");
+    assert_eq!(listing(&out_dir), before);
+
+    // A run that fails while writing: tip.csv (the first file written) cannot be replaced.
+    std::fs::remove_file(out_dir.join("tip.csv")).unwrap();
+    std::fs::create_dir(out_dir.join("tip.csv")).unwrap();
+    std::fs::write(out_dir.join("tip.csv").join("keep"), b"x").unwrap();
+    let err = assert_clean_failure(
+        &flapfsi(&["rom", s(&good_case()), "--out", s(&out_dir)]),
+        "unwritable tip.csv",
+    );
+    assert!(err.contains("tip.csv"), "{err}");
+    // summary.json is the earlier run's, or (if the writer's order changes) a whole new one
+    let now = std::fs::read(out_dir.join("summary.json")).unwrap();
+    if now != summary {
+        check_summary(&serde_json::from_slice(&now).expect("summary.json is whole JSON"));
+    }
+    assert!(
+        temporaries(&dir).is_empty(),
+        "temporaries left: {:?}",
+        temporaries(&dir)
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn an_output_folder_that_cannot_be_created_fails_cleanly() {
+    let dir = scratch("outfile");
+    let blocker = dir.join("file");
+    std::fs::write(&blocker, b"not a folder").unwrap();
+    let err = assert_clean_failure(
+        &flapfsi(&["rom", s(&good_case()), "--out", s(&blocker.join("sub"))]),
+        "--out under a file",
+    );
+    assert!(err.contains("file"), "{err}");
+    assert_eq!(std::fs::read(&blocker).unwrap(), b"not a folder");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
