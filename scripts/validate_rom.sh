@@ -21,4 +21,6 @@ $bin sweep cases/paper_10hz.toml --vary kinematics.frequency=6:14:0.25 --vary ro
     --plot peak_m,h1_m,h3_m,lag_phase --out "$out/drag" > /dev/null
 mkdir -p "$out/bench"; $bin bench --out "$out/bench" > "$out/bench/bench.txt"
 python3 scripts/rom_report.py "$out" > validation/rom_report.md
+# Keep the committed report small: the PNGs and tables, not the SVG twins or per-step histories.
+find "$out" \( -name '*.svg' -o -name 'force_terms.csv' -o -name 'forces.csv' -o -name 'tip.csv' \) -delete
 echo "wrote validation/rom_report.md"
