@@ -8,6 +8,9 @@
 //! - [`integrate`]: the sub-stepped RK4 integrator at the case's output step;
 //! - [`run`] here: one case end to end, with the physics read-out of Sec. 5.
 
+// Index loops mirror the index notation of the modal equations.
+#![allow(clippy::needless_range_loop)]
+
 pub mod beam;
 pub mod drag;
 pub mod fixed;

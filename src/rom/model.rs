@@ -62,6 +62,9 @@ pub struct ForceTerms {
     pub values: [f64; 11],
 }
 
+/// (omega^2, 2 zeta omega, lambda + tau, I + mu - S, (I + mu)^-1), the last two row-major.
+pub(crate) type Coefficients<'a> = (&'a [f64], &'a [f64], &'a [f64], Vec<f64>, &'a [f64]);
+
 /// The DBET model of one case, ready to integrate.
 #[derive(Debug, Clone)]
 pub struct DbetModel {
@@ -207,7 +210,7 @@ impl DbetModel {
 
     /// The matrices of the modal equations, for the fixed-size fast path: omega^2, structural
     /// damping 2 zeta omega, forcing lambda + tau, and row-major (I + mu - S) and (I + mu)^-1.
-    pub(crate) fn coefficients(&self) -> (&[f64], &[f64], &[f64], Vec<f64>, &[f64]) {
+    pub(crate) fn coefficients(&self) -> Coefficients<'_> {
         let n = self.n;
         let soft = (0..n * n).map(|i| self.mass[i] - self.southwell[i]).collect();
         (&self.omega2[..n], &self.c_struct[..n], &self.forcing[..n], soft, &self.mass_inv)
