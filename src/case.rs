@@ -474,7 +474,7 @@ fn toml_message(e: &toml::de::Error) -> String {
 impl Case {
     /// Reads a case file, applies overrides, and validates it.
     pub fn load(path: &Path, overrides: &[Override]) -> Result<Case, CaseError> {
-        let text = std::fs::read_to_string(path).map_err(|cause| CaseError::Io {
+        let text = crate::post::output::read_input(path).map_err(|cause| CaseError::Io {
             path: path.to_path_buf(),
             cause,
         })?;

@@ -215,7 +215,7 @@ impl Kinematics {
                     base_dir.join(&rel)
                 };
                 let shown = path.display().to_string();
-                let text = std::fs::read_to_string(&path).map_err(|cause| KinematicsError::Io {
+                let text = crate::post::output::read_input(&path).map_err(|cause| KinematicsError::Io {
                     path: shown.clone(),
                     cause,
                 })?;

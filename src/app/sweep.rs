@@ -153,7 +153,7 @@ pub fn run(case_path: &Path, base: &[Override], axes: &[Axis], plot: &[String], 
     if axes.is_empty() {
         bail!("a sweep needs at least one --vary KEY=START:STOP:STEP");
     }
-    let text = std::fs::read_to_string(case_path).map_err(|e| anyhow::anyhow!("cannot read case file {}: {e}", case_path.display()))?;
+    let text = crate::post::output::read_input(case_path).map_err(|e| anyhow::anyhow!("cannot read case file {}: {e}", case_path.display()))?;
     let origin = case_path.display().to_string();
     let base_dir = case_path.parent().map(Path::to_path_buf).unwrap_or_default();
     // The base case itself must be valid: report its error once, not at every point. A varied key

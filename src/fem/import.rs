@@ -99,7 +99,7 @@ pub fn read_mesh(path: impl AsRef<Path>) -> Result<Mesh, ImportError> {
 /// As [`read_mesh`], also returning the file's element ids and lines.
 pub fn read_mesh_detailed(path: impl AsRef<Path>) -> Result<ImportedMesh, ImportError> {
     let path = path.as_ref();
-    let text = std::fs::read_to_string(path).map_err(|source| ImportError::Io { path: path.into(), source })?;
+    let text = crate::post::output::read_input(path).map_err(|source| ImportError::Io { path: path.into(), source })?;
     let ext = path.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase());
     match ext.as_deref() {
         Some("inp") => parse_inp(&text, path),

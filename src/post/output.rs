@@ -74,6 +74,26 @@ impl OutputDir {
     }
 }
 
+/// The largest input text file read (case, table, mesh), bytes: a guard against being pointed at a
+/// device or a huge unrelated file.
+pub const MAX_INPUT_BYTES: u64 = 512 * 1024 * 1024;
+
+/// Reads a text input file, refusing anything that is not a regular file or is larger than
+/// [`MAX_INPUT_BYTES`] (so `/dev/zero` or a FIFO gives an error instead of blocking forever).
+pub fn read_input(path: &Path) -> std::io::Result<String> {
+    let meta = std::fs::metadata(path)?;
+    if !meta.is_file() {
+        return Err(std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a regular file"));
+    }
+    if meta.len() > MAX_INPUT_BYTES {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            format!("{} bytes is larger than the {} MiB an input file may have", meta.len(), MAX_INPUT_BYTES >> 20),
+        ));
+    }
+    std::fs::read_to_string(path)
+}
+
 /// Writes `bytes` to `path` through a temporary file in the same directory and a rename.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
     let io = |cause| OutputError::Io {
