@@ -14,6 +14,7 @@
 pub mod app;
 pub mod case;
 pub mod fem;
+pub mod fluid;
 pub mod kinematics;
 pub mod post;
 pub mod rom;

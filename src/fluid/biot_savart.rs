@@ -1,0 +1,112 @@
+//! Biot–Savart kernels of straight vortex segments with a regularised core.
+//!
+//! A straight segment from `a` to `b` with circulation Γ induces at `x`
+//! (Katz & Plotkin, *Low-Speed Aerodynamics*, eq. 10.115)
+//!
+//! u = Γ/(4π) · (r1 × r2)/|r1 × r2|² · r0 · (r1/|r1| − r2/|r2|),   r1 = x − a, r2 = x − b, r0 = b − a.
+//!
+//! The singular 1/h (h = distance from the segment's line) is regularised with the **Vatistas n = 2**
+//! core: the swirl velocity of an infinite line becomes Γ h / (2π (h⁴ + r_c⁴)^{1/2}), i.e. |r1 × r2|² = h² l²
+//! is replaced by l² (h⁴ + r_c⁴)^{1/2}. Why this model: it is algebraic (no exponential, as cheap as the
+//! singular kernel), smooth and monotone in h, fits measured tip-vortex swirl profiles better than the
+//! Rankine or Scully (n = 1) cores, and its far field converges to the singular kernel as (r_c/h)⁴ — so
+//! the core only touches close encounters (wake–wake, wake–wing) and leaves the bound-lattice influence
+//! matrix, whose collocation points are half a panel away from every segment, practically unchanged.
+//! A segment's velocity on its own line (h → 0) is zero, which is what the Kutta–Joukowski force
+//! evaluation at segment midpoints needs.
+
+use nalgebra::Vector3;
+
+/// 1/(4π).
+pub const INV_4PI: f64 = 0.25 / std::f64::consts::PI;
+
+/// Velocity induced at `x` by a segment `a → b` of unit circulation, Vatistas n = 2 core of radius `rc`
+/// (`rc = 0` gives the singular kernel, with a zero cut-off on the segment's line).
+#[inline]
+pub fn segment(x: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>, rc: f64) -> Vector3<f64> {
+    let r1 = x - a;
+    let r2 = x - b;
+    let r0 = b - a;
+    let l2 = r0.norm_squared();
+    let n1 = r1.norm();
+    let n2 = r2.norm();
+    let c = r1.cross(&r2);
+    let c2 = c.norm_squared();
+    if l2 == 0.0 || n1 == 0.0 || n2 == 0.0 {
+        return Vector3::zeros();
+    }
+    // h² l² = |r1 × r2|²
+    let h2 = c2 / l2;
+    let den = l2 * (h2 * h2 + rc.powi(4)).sqrt();
+    if den <= 1e-300 || c2 <= 1e-24 * l2 * l2 {
+        return Vector3::zeros();
+    }
+    let proj = r0.dot(&(r1 / n1 - r2 / n2));
+    c * (INV_4PI * proj / den)
+}
+
+/// Velocity induced at `x` by a closed quadrilateral ring `p[0] → p[1] → p[2] → p[3] → p[0]` of unit
+/// circulation.
+#[inline]
+pub fn ring(x: &Vector3<f64>, p: &[Vector3<f64>; 4], rc: f64) -> Vector3<f64> {
+    segment(x, &p[0], &p[1], rc) + segment(x, &p[1], &p[2], rc) + segment(x, &p[2], &p[3], rc) + segment(x, &p[3], &p[0], rc)
+}
+
+/// A vortex segment with its circulation, the element the wake sums run over.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Segment {
+    pub a: Vector3<f64>,
+    pub b: Vector3<f64>,
+    pub gamma: f64,
+}
+
+impl Segment {
+    /// Midpoint.
+    pub fn mid(&self) -> Vector3<f64> {
+        0.5 * (self.a + self.b)
+    }
+    /// Vector strength Γ (b − a): the segment's far field is that of a vortex particle of this strength.
+    pub fn alpha(&self) -> Vector3<f64> {
+        self.gamma * (self.b - self.a)
+    }
+}
+
+/// Direct sum of the velocities induced at `x` by `segs`, in their order (deterministic).
+pub fn direct_sum(x: &Vector3<f64>, segs: &[Segment], rc: f64) -> Vector3<f64> {
+    let mut u = Vector3::zeros();
+    for s in segs {
+        u += s.gamma * segment(x, &s.a, &s.b, rc);
+    }
+    u
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Infinite-line limit: a long segment gives Γ/(2π h) far outside the core (Biot–Savart law).
+    #[test]
+    fn long_segment_matches_line_vortex() {
+        let a = Vector3::new(0.0, -1e4, 0.0);
+        let b = Vector3::new(0.0, 1e4, 0.0);
+        let x = Vector3::new(0.0, 0.0, 0.5);
+        let u = segment(&x, &a, &b, 1e-3);
+        let exact = 1.0 / (2.0 * std::f64::consts::PI * 0.5);
+        assert!((u.norm() - exact).abs() < 1e-6 * exact);
+        // right-hand rule: Γ along +y, point above (+z): velocity along +x
+        assert!(u.x > 0.0);
+    }
+
+    /// Inside the core the swirl follows Vatistas n = 2: Γ h / (2π (h⁴ + rc⁴)^½).
+    #[test]
+    fn core_profile_is_vatistas() {
+        let a = Vector3::new(0.0, -1e4, 0.0);
+        let b = Vector3::new(0.0, 1e4, 0.0);
+        let rc: f64 = 0.1;
+        for h in [0.0, 0.02, 0.1, 0.3] {
+            let u = segment(&Vector3::new(0.0, 0.0, h), &a, &b, rc).norm();
+            let exact = h / (2.0 * std::f64::consts::PI * (h.powi(4) + rc.powi(4)).sqrt());
+            assert!((u - exact).abs() < 1e-9, "h {h}: {u} vs {exact}");
+        }
+    }
+}

@@ -1,0 +1,44 @@
+//! Steady lift-curve slope of flat rectangular wings (vortex-lattice, quarter-chord rings).
+//!
+//! Source: BENCHMARKS.md "Steady lift-curve slope of flat rectangular wings" (converged lifting-surface
+//! values, AR 1–20). Tolerance: 3% (issue 5). Panel-count convergence is shown by the ignored test
+//! `lift_slope_convergence` (figures in validation/fluid.md).
+
+use flapfsi::fluid::lattice::Lattice;
+use flapfsi::fluid::uvlm::steady;
+use nalgebra::Vector3;
+
+const REFERENCE: [(f64, f64); 7] = [(1.0, 1.460), (2.0, 2.474), (2.5, 2.841), (4.0, 3.611), (5.0, 3.953), (8.0, 4.586), (20.0, 5.431)];
+
+/// C_L / alpha at alpha = 1 degree for a wing of aspect ratio `ar` (chord 1, span ar), `ns × nc` panels.
+pub fn lift_slope(ar: f64, ns: usize, nc: usize) -> f64 {
+    let l = Lattice::rectangular(ar, 1.0, ns, nc, 0.25).unwrap().with_span_inset(0.25, 0.25).unwrap();
+    let a = 1f64.to_radians();
+    let u = Vector3::new(a.cos(), 0.0, a.sin());
+    let (_, loads) = steady(&l, u, 1.0, 1e-8, 1e3);
+    let lift = loads.force.z * a.cos() - loads.force.x * a.sin();
+    lift / (0.5 * ar) / a
+}
+
+#[test]
+fn lift_slope_against_lifting_surface_values() {
+    for (ar, reference) in REFERENCE {
+        let ns = ((6.0 * ar).round() as usize).clamp(12, 100);
+        let cl = lift_slope(ar, ns, 10);
+        let err = cl / reference - 1.0;
+        println!("AR {ar:>4}: C_La {cl:.4} /rad vs {reference} ({:+.2}%), {ns} x 10 panels", 100.0 * err);
+        assert!(err.abs() < 0.03, "AR {ar}: {cl} vs {reference}");
+    }
+}
+
+#[test]
+#[ignore]
+fn lift_slope_convergence() {
+    for (ar, reference) in REFERENCE {
+        for (fs, nc) in [(2.0, 4usize), (4.0, 8), (8.0, 16)] {
+            let ns = ((fs * ar).round() as usize).max(nc);
+            let cl = lift_slope(ar, ns, nc);
+            println!("AR {ar:>4}: {ns:>4} x {nc:>2}: C_La {cl:.4} ({:+.2}%)", 100.0 * (cl / reference - 1.0));
+        }
+    }
+}
