@@ -162,8 +162,10 @@ pub struct Uvlm {
     pub sheets: Vec<WakeSheet>,
     /// Bound circulations of the last step.
     pub gamma: Vec<f64>,
-    /// dΓ/dt of the last step.
+    /// dΓ/dt of the last step (second-order backward difference from the third step on).
     pub gamma_dot: Vec<f64>,
+    /// Bound circulations of the step before the last.
+    gamma_prev: Vec<f64>,
     /// Steps taken.
     pub step: usize,
     /// Time of the last step.
@@ -175,6 +177,8 @@ pub struct Uvlm {
     pub normals_inertial: Vec<Vector3<f64>>,
     /// Loads of the last step.
     pub loads: Loads,
+    /// Vortex impulse at the last solve (before the wake was convected), for the force cross-check.
+    pub impulse_at_solve: Vector3<f64>,
 }
 
 /// What the caller hands the UVLM at each step.
@@ -257,12 +261,14 @@ impl Uvlm {
             sheets,
             gamma: vec![0.0; n],
             gamma_dot: vec![0.0; n],
+            gamma_prev: vec![0.0; n],
             step: 0,
             t: 0.0,
             rings_inertial: Vec::new(),
             colloc_inertial: Vec::new(),
             normals_inertial: Vec::new(),
             loads: Loads::default(),
+            impulse_at_solve: Vector3::zeros(),
         })
     }
 
@@ -379,8 +385,12 @@ impl Uvlm {
             return Err(UvlmError::Diverged { step, t: input.t, what: format!("circulation of panel {k} is not finite") });
         }
         let dt = self.config.dt;
-        self.gamma_dot = gamma.iter().zip(&self.gamma).map(|(a, b)| (a - b) / dt).collect();
-        self.gamma = gamma;
+        self.gamma_dot = if step >= 3 {
+            (0..n).map(|k| (3.0 * gamma[k] - 4.0 * self.gamma[k] + self.gamma_prev[k]) / (2.0 * dt)).collect()
+        } else {
+            gamma.iter().zip(&self.gamma).map(|(a, b)| (a - b) / dt).collect()
+        };
+        self.gamma_prev = std::mem::replace(&mut self.gamma, gamma);
 
         // loads
         let btree = SegmentTree::build(&self.bound_segments(), self.config.theta, rc);
@@ -426,6 +436,7 @@ impl Uvlm {
             return Err(UvlmError::Diverged { step, t: input.t, what: "the total force is not finite".into() });
         }
 
+        self.impulse_at_solve = self.impulse();
         // convect every wake point with the local velocity
         let pts: Vec<Vector3<f64>> = self.sheets.iter().flat_map(|s| s.rows.iter().flatten().copied()).collect();
         let moved: Vec<Vector3<f64>> = pts.par_iter().map(|p| p + dt * vel(p)).collect();

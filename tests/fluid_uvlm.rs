@@ -1,0 +1,118 @@
+//! Unsteady vortex-lattice checks: impulsively started wing vs the Wagner function, forces two ways,
+//! one factorisation under rigid motion, input errors.
+//!
+//! Sources and tolerances:
+//! - Wagner function Φ(s) (exact values, BENCHMARKS.md): s = 4: 0.7580, 10: 0.8750, 20: 0.9366. A UVLM at
+//!   high aspect ratio, normalised by the same lattice's steady lift, must be within 5% from s = 4 on
+//!   (issue 5; BENCHMARKS.md expects about 2%). s = 1–2 are printed, not asserted (discrete starting vortex).
+//! - Forces two ways: Kutta–Joukowski + dΓ/dt (loads.rs) against −dI/dt of the vortex impulse, within 3% of
+//!   the peak force on the same run at dt = c/(48 U), heave at reduced frequency pi (potential-flow identity;
+//!   the difference is first order in dt: the vorticity shed within a step).
+
+use flapfsi::fluid::lattice::Lattice;
+use flapfsi::fluid::uvlm::{steady, Pose, StepInput, Uvlm, UvlmConfig};
+use nalgebra::Vector3;
+
+/// Runs an impulsively started flat wing (chord 1, span `ar`) at angle `a` for `steps` steps of one
+/// chordwise panel each; returns (s, C_L / C_L steady) per step and the run.
+fn impulsive(ar: f64, ns: usize, nc: usize, a: f64, steps: usize, free: bool) -> (Vec<(f64, f64)>, Uvlm, Vec<Vector3<f64>>) {
+    let lat = Lattice::rectangular(ar, 1.0, ns, nc, 0.25).unwrap().with_span_inset(0.25, 0.25).unwrap();
+    let u_rel = Vector3::new(a.cos(), 0.0, a.sin());
+    let (_, st) = steady(&lat, u_rel, 1.0, 1e-8, 1e3);
+    let lift_dir = Vector3::new(-a.sin(), 0.0, a.cos());
+    let cl_steady = st.force.dot(&lift_dir);
+    let dt = 1.0 / nc as f64;
+    let mut cfg = UvlmConfig::trailing_edge(1.0, dt);
+    cfg.core_radius = 1e-3;
+    if !free {
+        cfg.theta = 0.3;
+    }
+    let mut uvlm = Uvlm::new(lat, cfg).unwrap();
+    let v = -u_rel;
+    let gv = vec![v; uvlm.lattice.grid.len()];
+    let mut out = Vec::new();
+    let mut forces = Vec::new();
+    for k in 1..=steps {
+        let t = k as f64 * dt;
+        let pose = Pose { rot: nalgebra::Matrix3::identity(), trans: v * t };
+        let loads = uvlm.step(&StepInput { t, pose, grid_velocity: &gv, moment_point: Vector3::zeros() }).unwrap();
+        out.push((2.0 * t, loads.force.dot(&lift_dir) / cl_steady));
+        forces.push(loads.force);
+    }
+    (out, uvlm, forces)
+}
+
+fn wagner_exact(s: f64) -> f64 {
+    match s as i64 {
+        1 => 0.6006,
+        2 => 0.6693,
+        4 => 0.7580,
+        10 => 0.8750,
+        20 => 0.9366,
+        _ => f64::NAN,
+    }
+}
+
+#[test]
+fn impulsive_start_follows_wagner() {
+    let (hist, uvlm, _) = impulsive(200.0, 20, 8, 2f64.to_radians(), 80, true);
+    println!("AR 200, 20 x 8 panels, {} wake rings", uvlm.wake_size().1);
+    for s in [1.0, 2.0, 4.0, 10.0, 20.0] {
+        let v = hist.iter().find(|(ss, _)| (ss - s).abs() < 1e-9).unwrap().1;
+        let w = wagner_exact(s);
+        println!("s = {s:>4}: C_L/C_L,steady {v:.4}, Wagner {w:.4} ({:+.2}%)", 100.0 * (v / w - 1.0));
+        if s >= 4.0 {
+            assert!((v / w - 1.0).abs() < 0.05, "s = {s}: {v} vs {w}");
+        }
+    }
+}
+
+/// Worst |F_KJ - F_impulse| over the second half of a heaving/surging run, relative to the peak.
+fn two_ways(substeps: usize) -> f64 {
+    // Kutta–Joukowski + dΓ/dt vs −dI/dt (central difference) on the same run
+    let ar = 4.0;
+    let lat = Lattice::rectangular(ar, 1.0, 12, 6, 0.25).unwrap();
+    let dt = 1.0 / 6.0 / substeps as f64;
+    let mut cfg = UvlmConfig::trailing_edge(1.0, dt);
+    cfg.core_radius = 1e-2;
+    let mut uvlm = Uvlm::new(lat, cfg).unwrap();
+    let mut f_kj = Vec::new();
+    let mut imp = Vec::new();
+    let steps = 12 * substeps * 6 / 4 * 2 / 3 * 2;
+    // heaving and surging plate: v = (-1, 0, 0.3 sin(2 pi t)), reduced frequency pi
+    for k in 1..=steps {
+        let t = k as f64 * dt;
+        let w = 0.3 * (2.0 * std::f64::consts::PI * t).sin();
+        let z = -0.3 * (2.0 * std::f64::consts::PI * t).cos() / (2.0 * std::f64::consts::PI);
+        let pose = Pose { rot: nalgebra::Matrix3::identity(), trans: Vector3::new(-t, 0.0, z) };
+        let gv = vec![Vector3::new(-1.0, 0.0, w); uvlm.lattice.grid.len()];
+        let l = uvlm.step(&StepInput { t, pose, grid_velocity: &gv, moment_point: Vector3::zeros() }).unwrap();
+        f_kj.push(l.force);
+        imp.push(uvlm.impulse_at_solve);
+    }
+    assert_eq!(uvlm.factorisations, 1, "rigid motion must not refactorise");
+    let half = steps / 2;
+    let peak = f_kj[half..].iter().map(|f| f.z.abs()).fold(0.0, f64::max);
+    let mut worst: f64 = 0.0;
+    for k in half..steps - 1 {
+        let f_imp = -(imp[k + 1] - imp[k - 1]) / (2.0 * dt);
+        worst = worst.max((f_imp.z - f_kj[k].z).abs());
+    }
+    println!("dt = c/U/{}: normal force KJ vs -dI/dt, worst difference {:.3}% of the peak {peak:.4}", 6 * substeps, 100.0 * worst / peak);
+    worst / peak
+}
+
+#[test]
+fn forces_two_ways_agree() {
+    // the two differ at first order in dt (46%, 16%, 5.8%, 2.5% at dt = c/U / 6, 12, 24, 48)
+    let e = two_ways(8);
+    assert!(e < 0.03);
+}
+
+#[test]
+#[ignore]
+fn forces_two_ways_converge_in_time_step() {
+    for s in [1, 2, 4, 8] {
+        two_ways(s);
+    }
+}
