@@ -65,6 +65,9 @@ pub struct Lattice {
     /// (Hough 1973: a quarter-panel inset at free side edges removes the first-order tip error of a uniform
     /// lattice; 0 = rings end on the edge).
     pub span_inset: [f64; 2],
+    /// Chordwise inset of the ring lattice at the leading and trailing edges, as a fraction of the end
+    /// panel's chord (used with `placement = 0` for the added-mass solve, where both edges are free).
+    pub chord_inset: [f64; 2],
     /// Mid-surface grid points, body frame, index `j (nc+1) + i`.
     pub grid: Vec<Vector3<f64>>,
     /// Ring vertices, same indexing as `grid`.
@@ -75,8 +78,6 @@ pub struct Lattice {
     pub normals: Vec<Vector3<f64>>,
     /// Mid-surface panel areas.
     pub areas: Vec<f64>,
-    /// Bilinear weights of each collocation point on its panel's 4 grid points (for velocities).
-    colloc_w: [f64; 2],
 }
 
 impl Lattice {
@@ -121,12 +122,12 @@ impl Lattice {
             nc,
             placement,
             span_inset: [0.0, 0.0],
+            chord_inset: [0.0, 0.0],
             grid: Vec::new(),
             rings: vec![Vector3::zeros(); (ns + 1) * (nc + 1)],
             colloc: vec![Vector3::zeros(); ns * nc],
             normals: vec![Vector3::zeros(); ns * nc],
             areas: vec![0.0; ns * nc],
-            colloc_w: [0.5 + placement, 0.5],
         };
         l.set_shape(grid)?;
         Ok(l)
@@ -175,7 +176,11 @@ impl Lattice {
     /// Interpolates a per-grid-point field (positions or velocities) to the collocation point of
     /// panel (i, j) with the collocation point's bilinear weights.
     pub fn bilinear_point(&self, i: usize, j: usize, field: &[Vector3<f64>]) -> Vector3<f64> {
-        let xi = self.colloc_w[0];
+        // chordwise: the centre of the ring, which spans [f + lo, 1 + f - hi] of the panel
+        let f = self.placement;
+        let clo = if i == 0 { self.chord_inset[0] } else { 0.0 };
+        let chi = if i + 1 == self.nc { self.chord_inset[1] } else { 0.0 };
+        let xi = f + 0.5 * (1.0 + clo - chi);
         // mid-span of the ring, which is inset at the end rows
         let lo = if j == 0 { self.span_inset[0] } else { 0.0 };
         let hi = if j + 1 == self.ns { 1.0 - self.span_inset[1] } else { 1.0 };
@@ -204,6 +209,13 @@ impl Lattice {
         let [r, t] = self.span_inset;
         let nc = self.nc;
         let ns = self.ns;
+        let [le, te] = self.chord_inset;
+        for j in 0..=ns {
+            let (a0, a1) = (out[self.gi(0, j)], out[self.gi(1, j)]);
+            let (b0, b1) = (out[self.gi(nc, j)], out[self.gi(nc - 1, j)]);
+            out[self.gi(0, j)] = a0 + le * (a1 - a0);
+            out[self.gi(nc, j)] = b0 + te * (b1 - b0);
+        }
         for i in 0..=nc {
             let (a0, a1) = (out[self.gi(i, 0)], out[self.gi(i, 1)]);
             let (b0, b1) = (out[self.gi(i, ns)], out[self.gi(i, ns - 1)]);
@@ -211,6 +223,17 @@ impl Lattice {
             out[self.gi(i, ns)] = b0 + t * (b1 - b0);
         }
         out
+    }
+
+    /// Sets the chordwise inset of the rings at the leading and trailing edges.
+    pub fn with_chord_inset(mut self, le: f64, te: f64) -> Result<Lattice, LatticeError> {
+        if !(0.0..=0.5).contains(&le) || !(0.0..=0.5).contains(&te) {
+            return Err(LatticeError::Placement(le.max(te)));
+        }
+        self.chord_inset = [le, te];
+        let g = std::mem::take(&mut self.grid);
+        self.set_shape(g)?;
+        Ok(self)
     }
 
     /// Sets the spanwise inset of the rings at the root and tip edges (see [`Lattice::span_inset`]).

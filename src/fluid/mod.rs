@@ -11,5 +11,6 @@
 pub mod biot_savart;
 pub mod lattice;
 pub mod loads;
+pub mod quasi_steady;
 pub mod tree;
 pub mod uvlm;
