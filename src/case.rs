@@ -158,6 +158,46 @@ pub struct Fluid {
     pub drag_coefficient: f64,
     #[serde(default)]
     pub model: FluidModel,
+    /// Vortex-lattice panels along the span and the chord (UVLM and quasi-steady models).
+    #[serde(default = "default_fluid_panels")]
+    pub panels: [usize; 2],
+    /// Which edges shed wake in the UVLM.
+    #[serde(default)]
+    pub shedding: Shedding,
+    /// Vatistas vortex-core radius, m; default a tenth of a chordwise panel.
+    #[serde(default)]
+    pub core_radius: Option<f64>,
+    /// Keep at most this many wake rows (time steps) per edge; 0 keeps the whole wake.
+    #[serde(default)]
+    pub wake_truncation: usize,
+    /// Barnes–Hut opening angle of the wake sums; 0 = direct sums.
+    #[serde(default = "default_tree_opening")]
+    pub tree_opening: f64,
+    /// Steps between VTK outputs of the lattice and wake (`flapfsi aero`); 0 = none.
+    #[serde(default = "default_output_interval")]
+    pub output_interval: usize,
+}
+
+/// Edges of the plate that shed wake in the UVLM.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Shedding {
+    /// Leading edge, tip and trailing edge: the paper's plate moves normal to itself and separates at all
+    /// its free edges.
+    #[default]
+    AllFreeEdges,
+    /// The trailing edge only (conventional attached flow).
+    TrailingEdge,
+}
+
+fn default_fluid_panels() -> [usize; 2] {
+    [16, 8]
+}
+fn default_tree_opening() -> f64 {
+    0.3
+}
+fn default_output_interval() -> usize {
+    10
 }
 
 fn default_air_density() -> f64 {
@@ -173,6 +213,12 @@ impl Default for Fluid {
             density: default_air_density(),
             drag_coefficient: default_cd(),
             model: FluidModel::default(),
+            panels: default_fluid_panels(),
+            shedding: Shedding::default(),
+            core_radius: None,
+            wake_truncation: 0,
+            tree_opening: default_tree_opening(),
+            output_interval: default_output_interval(),
         }
     }
 }
@@ -602,6 +648,29 @@ impl Case {
 
         non_negative("fluid.density", self.fluid.density)?;
         non_negative("fluid.drag_coefficient", self.fluid.drag_coefficient)?;
+        for (axis, n) in ["span", "chord"].iter().zip(self.fluid.panels) {
+            if !(1..=200).contains(&n) {
+                return Err(Violation::text(
+                    "fluid.panels",
+                    &format!("{:?}", self.fluid.panels),
+                    &format!("the {axis} panel count must lie between 1 and 200"),
+                ));
+            }
+        }
+        if let Some(rc) = self.fluid.core_radius {
+            positive("fluid.core_radius", rc)?;
+            if rc >= 0.5 * self.wing.chord {
+                return Err(Violation::new("fluid.core_radius", rc, "a vortex core must be much smaller than the chord"));
+            }
+        }
+        finite("fluid.tree_opening", self.fluid.tree_opening)?;
+        if !(0.0..1.0).contains(&self.fluid.tree_opening) {
+            return Err(Violation::new(
+                "fluid.tree_opening",
+                self.fluid.tree_opening,
+                "the Barnes-Hut opening angle must lie in [0, 1) (0 = direct sums)",
+            ));
+        }
 
         let r = &self.rom;
         if r.modes == 0 || r.modes > crate::rom::beam::MAX_MODES {

@@ -55,6 +55,13 @@ enum Command {
         #[command(flatten)]
         common: Common,
     },
+    /// The fluid model alone on the wing moving rigidly with the case's kinematics.
+    Aero {
+        /// Case file (TOML).
+        case: PathBuf,
+        #[command(flatten)]
+        common: Common,
+    },
     /// A parameter sweep of the ROM, cases run in parallel.
     Sweep {
         /// Case file (TOML).
@@ -114,6 +121,22 @@ fn run(cli: Cli) -> Result<()> {
                 1e3 * r.tip_pull_in,
                 c.load.pressure,
                 if c.load.follower { "follower" } else { "dead" }
+            );
+            println!("wrote {}", out.path.display());
+        }
+        Command::Aero { case, common } => {
+            let c = app::load_case(&case, &common.set)?;
+            let out = OutputDir::create(&common.out.unwrap_or_else(|| default_out(&c.name, "aero")))?;
+            let r = app::aero_cmd::run(&c, &out)?;
+            println!(
+                "{}: {:?} fluid on the rigid wing, {} beats: peak normal force {:.4} mN, root moment {:.4} N mm over the last beat; {:.2} s ({:.2} ms/step)",
+                c.name,
+                c.fluid.model,
+                r.beats,
+                1e3 * r.peak_normal_force_n,
+                1e3 * r.peak_root_moment_nm,
+                r.wall_time_s,
+                1e3 * r.wall_time_s / r.t.len().max(1) as f64
             );
             println!("wrote {}", out.path.display());
         }

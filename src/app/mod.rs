@@ -1,6 +1,7 @@
 //! The subcommands of the `flapfsi` binary as library functions, so tests and benchmarks can run
 //! them without a process.
 
+pub mod aero_cmd;
 pub mod bench;
 pub mod fem_cmd;
 pub mod paper;

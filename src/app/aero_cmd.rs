@@ -1,0 +1,277 @@
+//! `flapfsi aero CASE`: the fluid model alone on the rigid wing moving with the case's kinematics.
+//!
+//! The wing rotates by alpha(t) about the x axis through y = −root_offset (CONTRACT.md). With
+//! `fluid.model = "uvlm"` the unsteady vortex lattice sheds wake from `fluid.shedding`; with
+//! `"quasi-steady"` the paper's drag law per panel plus the 3-D added-mass operator is used. Writes
+//! `forces.csv` (t, alpha, body-frame normal force, moment about the rotation axis), `forces.png/svg`,
+//! `summary.json`, and (UVLM) VTK polydata of the lattice (pressure jump, circulation, force) and the wake
+//! every `fluid.output_interval` steps with `lattice.pvd` and `wake.pvd`. A diverging run stops with an
+//! error naming the step, after writing what it has computed so far.
+
+use crate::case::{Case, FluidModel, Shedding};
+use crate::fem::vtk::{write_atomic, write_pvd};
+use crate::fluid::lattice::{Edge, Lattice};
+use crate::fluid::quasi_steady::{added_mass_lattice, QuasiSteady};
+use crate::fluid::uvlm::{Pose, StepInput, Uvlm, UvlmConfig};
+use crate::kinematics::Kinematics;
+use crate::post::output::OutputDir;
+use crate::post::plots::{Chart, Series, Style};
+use anyhow::{bail, Context, Result};
+use nalgebra::Vector3;
+use serde_json::json;
+use std::path::Path;
+use vtkio::model::{Attribute, Attributes, ByteOrder, DataSet, PolyDataPiece, Version, VertexNumbers, Vtk};
+
+/// The histories of an aero run.
+#[derive(Debug, Clone, Default)]
+pub struct AeroRun {
+    pub t: Vec<f64>,
+    pub alpha: Vec<f64>,
+    pub normal_force: Vec<f64>,
+    pub root_moment: Vec<f64>,
+    pub wall_time_s: f64,
+    pub beats: usize,
+    pub peak_normal_force_n: f64,
+    pub peak_root_moment_nm: f64,
+    /// Wake points and rings at the end (UVLM).
+    pub wake_points: usize,
+    pub wake_rings: usize,
+    /// The error that stopped the run early, if any.
+    pub stopped: Option<String>,
+}
+
+/// Rest-frame grid of the planform, indexed as in [`Lattice`].
+fn planform_grid(case: &Case) -> Vec<Vector3<f64>> {
+    let [ns, nc] = case.fluid.panels;
+    let (len, c) = (case.wing.length, case.wing.chord);
+    let mut g = Vec::with_capacity((ns + 1) * (nc + 1));
+    for j in 0..=ns {
+        for i in 0..=nc {
+            g.push(Vector3::new(-0.5 * c + c * i as f64 / nc as f64, len * j as f64 / ns as f64, 0.0));
+        }
+    }
+    g
+}
+
+/// The UVLM settings a case asks for.
+pub fn uvlm_config(case: &Case) -> UvlmConfig {
+    let f = &case.fluid;
+    let dt = case.hf.time_step;
+    let mut cfg = match f.shedding {
+        Shedding::AllFreeEdges => UvlmConfig::all_free_edges(f.density, dt),
+        Shedding::TrailingEdge => UvlmConfig::trailing_edge(f.density, dt),
+    };
+    cfg.core_radius = f.core_radius.unwrap_or(0.1 * case.wing.chord / f.panels[1] as f64);
+    cfg.wake_rows = (f.wake_truncation > 0).then_some(f.wake_truncation);
+    cfg.theta = f.tree_opening;
+    cfg
+}
+
+/// Runs the fluid model on the rigidly flapping wing and writes the outputs.
+pub fn run(case: &Case, out: &OutputDir) -> Result<AeroRun> {
+    if case.fluid.model == FluidModel::Vacuum {
+        bail!("case {}: `flapfsi aero` needs a fluid: fluid.model is \"vacuum\" (use \"uvlm\" or \"quasi-steady\")", case.name);
+    }
+    if !(case.fluid.density > 0.0) {
+        bail!("case {}: `flapfsi aero` needs fluid.density > 0, got {}", case.name, case.fluid.density);
+    }
+    let kin = Kinematics::from_spec(&case.kinematics, &case.base_dir).with_context(|| format!("case {}: kinematics", case.name))?;
+    let dt = case.hf.time_step;
+    let period = kin.period();
+    let beats = case.run.beats.max(1);
+    let steps = ((beats as f64 * period) / dt).round() as usize;
+    let axis = Vector3::new(0.0, -case.wing.root_offset, 0.0);
+    let mut r = AeroRun { beats, ..Default::default() };
+    let t0 = std::time::Instant::now();
+    let mut lattice_pvd = Vec::new();
+    let mut wake_pvd = Vec::new();
+    let vtk_dir = out.path.join("vtk");
+    match case.fluid.model {
+        FluidModel::Uvlm => {
+            let [ns, nc] = case.fluid.panels;
+            let lat = Lattice::from_grid(planform_grid(case), ns, nc, 0.25)?.with_span_inset(0.0, 0.25)?;
+            let mut uvlm = Uvlm::new(lat, uvlm_config(case))?;
+            for k in 1..=steps {
+                let t = k as f64 * dt;
+                let s = kin.at(t);
+                let pose = Pose::flap(s.alpha, axis);
+                let omega = Vector3::new(s.alpha_dot, 0.0, 0.0);
+                let gv: Vec<Vector3<f64>> = uvlm.lattice.grid.iter().map(|p| omega.cross(&(pose.apply(p) - axis))).collect();
+                match uvlm.step(&StepInput { t, pose, grid_velocity: &gv, moment_point: axis }) {
+                    Ok(l) => {
+                        let nz = pose.rot * Vector3::z();
+                        r.t.push(t);
+                        r.alpha.push(s.alpha);
+                        r.normal_force.push(l.force.dot(&nz));
+                        r.root_moment.push(l.moment.x);
+                    }
+                    Err(e) => {
+                        r.stopped = Some(e.to_string());
+                        break;
+                    }
+                }
+                let every = case.fluid.output_interval;
+                if every > 0 && (k % every == 0 || k == steps) {
+                    let name = format!("lattice_{k:06}.vtp");
+                    write_lattice_vtp(&vtk_dir.join(&name), &uvlm)?;
+                    lattice_pvd.push((t, name));
+                    let name = format!("wake_{k:06}.vtp");
+                    write_wake_vtp(&vtk_dir.join(&name), &uvlm)?;
+                    wake_pvd.push((t, name));
+                }
+            }
+            let (p, w) = uvlm.wake_size();
+            r.wake_points = p;
+            r.wake_rings = w;
+        }
+        FluidModel::QuasiSteady => {
+            let [ns, nc] = case.fluid.panels;
+            let lat = added_mass_lattice(planform_grid(case), ns, nc)?;
+            let qs = QuasiSteady::new(lat, case.fluid.density, case.fluid.drag_coefficient);
+            let lever: Vec<f64> = qs.lattice.colloc.iter().map(|p| p.y - axis.y).collect();
+            for k in 1..=steps {
+                let t = k as f64 * dt;
+                let s = kin.at(t);
+                let v: Vec<f64> = lever.iter().map(|y| s.alpha_dot * y).collect();
+                let a: Vec<f64> = lever.iter().map(|y| s.alpha_ddot * y).collect();
+                let l = qs.loads(&v, &a);
+                let f: Vec<f64> = l.drag.iter().zip(&l.added_mass).map(|(d, m)| d + m).collect();
+                r.t.push(t);
+                r.alpha.push(s.alpha);
+                r.normal_force.push(f.iter().sum());
+                r.root_moment.push(f.iter().zip(&lever).map(|(f, y)| f * y).sum());
+            }
+        }
+        FluidModel::Vacuum => unreachable!("checked above"),
+    }
+    r.wall_time_s = t0.elapsed().as_secs_f64();
+    let t_end = r.t.last().copied().unwrap_or(0.0);
+    let last = |v: &[f64]| r.t.iter().zip(v).filter(|(t, _)| **t > t_end - period + 1e-12).map(|(_, v)| v.abs()).fold(0.0, f64::max);
+    r.peak_normal_force_n = last(&r.normal_force);
+    r.peak_root_moment_nm = last(&r.root_moment);
+
+    out.write_csv(
+        "forces.csv",
+        &["t", "alpha", "normal_force", "root_moment"],
+        (0..r.t.len()).map(|i| vec![r.t[i], r.alpha[i], r.normal_force[i], r.root_moment[i]]),
+    )?;
+    if !lattice_pvd.is_empty() {
+        write_pvd(&vtk_dir.join("lattice.pvd"), &lattice_pvd)?;
+        write_pvd(&vtk_dir.join("wake.pvd"), &wake_pvd)?;
+    }
+    let model = match case.fluid.model {
+        FluidModel::Uvlm => "uvlm",
+        _ => "quasi-steady",
+    };
+    let summary = json!({
+        "case": case.name,
+        "model": "aero",
+        "fluid_model": model,
+        "flap_frequency_hz": case.kinematics.frequency,
+        "amplitude_rad": kin.peak_amplitude(),
+        "beats": beats,
+        "steps": r.t.len(),
+        "time_step_s": dt,
+        "wall_time_s": r.wall_time_s,
+        "wall_time_per_beat_s": r.wall_time_s / beats as f64,
+        "wall_time_per_step_s": r.wall_time_s / r.t.len().max(1) as f64,
+        "fluid": {
+            "peak_normal_force_n": r.peak_normal_force_n,
+            "peak_root_moment_nm": r.peak_root_moment_nm,
+            "panels": case.fluid.panels,
+            "shedding": case.fluid.shedding,
+            "core_radius_m": uvlm_config(case).core_radius,
+            "wake_truncation": case.fluid.wake_truncation,
+            "tree_opening": case.fluid.tree_opening,
+            "wake_points": r.wake_points,
+            "wake_rings": r.wake_rings,
+            "density": case.fluid.density,
+            "drag_coefficient": case.fluid.drag_coefficient,
+        },
+        "root_offset_m": case.wing.root_offset,
+        "stopped": r.stopped,
+    });
+    out.write_json("summary.json", &summary)?;
+    let pts = |v: &[f64]| r.t.iter().zip(v).map(|(t, v)| (*t, *v)).collect::<Vec<_>>();
+    Chart {
+        title: format!("Fluid loads on the rigid wing, {} ({model})", case.name),
+        x_label: "t (s)".into(),
+        y_label: "normal force (mN), root moment (N mm)".into(),
+        y_scale: 1000.0,
+        bands: Vec::new(),
+        series: vec![Series::new("normal force", pts(&r.normal_force), Style::Line), Series::new("root moment", pts(&r.root_moment), Style::Dashed)],
+    }
+    .save(&out.path, "forces")?;
+    if let Some(e) = &r.stopped {
+        bail!("case {}: {e} (outputs up to that step written to {})", case.name, out.path.display());
+    }
+    Ok(r)
+}
+
+fn vtp(points: Vec<f64>, quads: usize, cell: Vec<(&str, u32, Vec<f64>)>) -> Vtk {
+    let mut attrs = Attributes::new();
+    for (name, nc, v) in cell {
+        attrs.cell.push(Attribute::generic(name, nc).with_data(v));
+    }
+    let connectivity: Vec<u64> = (0..4 * quads as u64).collect();
+    let offsets: Vec<u64> = (1..=quads as u64).map(|k| 4 * k).collect();
+    Vtk {
+        version: Version::new_xml(1, 0),
+        title: String::from("flapfsi fluid"),
+        byte_order: ByteOrder::LittleEndian,
+        file_path: None,
+        data: DataSet::inline(PolyDataPiece {
+            points: points.into(),
+            verts: None,
+            lines: None,
+            polys: Some(VertexNumbers::XML { connectivity, offsets }),
+            strips: None,
+            data: attrs,
+        }),
+    }
+}
+
+fn save(path: &Path, vtk: Vtk) -> Result<()> {
+    let mut buf = Vec::new();
+    vtk.write_xml(&mut buf).map_err(|e| anyhow::anyhow!("cannot encode VTK file {}: {e}", path.display()))?;
+    write_atomic(path, &buf).with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// The bound rings as quads with pressure jump, circulation and panel force.
+fn write_lattice_vtp(path: &Path, u: &Uvlm) -> Result<()> {
+    let l = &u.lattice;
+    let mut pts = Vec::new();
+    for j in 0..l.ns {
+        for i in 0..l.nc {
+            for p in u.ring_inertial(i, j) {
+                pts.extend_from_slice(&[p.x, p.y, p.z]);
+            }
+        }
+    }
+    let force: Vec<f64> = u.loads.panel_force.iter().flat_map(|f| [f.x, f.y, f.z]).collect();
+    save(path, vtp(pts, l.n(), vec![("pressure", 1, u.loads.pressure.clone()), ("circulation", 1, u.gamma.clone()), ("force", 3, force)]))
+}
+
+/// The wake rings as quads with their circulation and the edge that shed them.
+fn write_wake_vtp(path: &Path, u: &Uvlm) -> Result<()> {
+    let mut pts = Vec::new();
+    let mut g = Vec::new();
+    let mut edge = Vec::new();
+    for sh in &u.sheets {
+        let e = match sh.edge {
+            Edge::Leading => 0.0,
+            Edge::Tip => 1.0,
+            Edge::Trailing => 2.0,
+            Edge::Root => 3.0,
+        };
+        for (r, s) in sh.rings() {
+            for p in r {
+                pts.extend_from_slice(&[p.x, p.y, p.z]);
+            }
+            g.push(s);
+            edge.push(e);
+        }
+    }
+    let n = g.len();
+    save(path, vtp(pts, n, vec![("circulation", 1, g), ("edge", 1, edge)]))
+}
