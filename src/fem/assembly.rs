@@ -185,6 +185,17 @@ impl Assembler {
         &self.slots[e].alpha
     }
 
+    /// The enhanced parameters of every element (for checkpoints and step retries).
+    pub fn enhanced_state(&self) -> Vec<Enhanced> {
+        self.slots.iter().map(|s| s.alpha).collect()
+    }
+
+    /// Restores the enhanced parameters saved by [`Self::enhanced_state`] (extra or missing entries
+    /// are ignored / left unchanged).
+    pub fn set_enhanced_state(&mut self, alpha: &[Enhanced]) {
+        self.slots.iter_mut().zip(alpha).for_each(|(s, a)| s.alpha = *a);
+    }
+
     /// Evaluates every element at the global displacement `u` (length `mesh.n_dofs()`, prescribed
     /// values included), in parallel. The results stay in the per-element slots until the next call.
     pub fn evaluate(&mut self, mesh: &Mesh, mat: &dyn Material, u: &[f64]) -> Result<(), AssemblyError> {

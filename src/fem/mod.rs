@@ -30,6 +30,7 @@ pub mod hex8;
 pub mod linsolve;
 pub mod material;
 pub mod mesh;
+pub mod dynamics;
 pub mod modal;
 pub mod statics;
 pub mod import;

@@ -1,0 +1,1005 @@
+//! Nonlinear structural dynamics: the wing driven by a prescribed root rotation, integrated in time with
+//! the generalized-α method (Chung & Hulbert 1993), HHT-α and the trapezoidal rule as special cases.
+//!
+//! # Equations
+//! Semi-discrete total-Lagrangian equations of motion on the free DOFs (subscript f; prescribed root
+//! DOFs p):
+//!
+//! ```text
+//!   [M a]_f + f_d(u, v) + f_int(u) = 0,          M the consistent mass (free and prescribed columns)
+//! ```
+//! `f_int` is the condensed internal force of the enhanced-strain brick ([`super::hex8`]; the enhanced
+//! parameters are condensed element by element at every evaluation, as in statics). Time discretisation
+//! (force-averaged generalized-α, the form Abaqus and CalculiX use for HHT):
+//!
+//! ```text
+//!   u₁ = u₀ + Δt v₀ + Δt² [(½ − β) a₀ + β a₁]
+//!   v₁ = v₀ + Δt [(1 − γ) a₀ + γ a₁]
+//!   R(u₁) = [M ((1 − α_m) a₁ + α_m a₀)]_f + (1 − α_f) (f_int + f_d)(u₁, v₁) + α_f (f_int + f_d)(u₀, v₀) = 0
+//! ```
+//! with, for a spectral radius at infinity ρ∞ ∈ [0, 1],
+//! `α_m = (2ρ∞ − 1)/(ρ∞ + 1)`, `α_f = ρ∞/(ρ∞ + 1)`, `γ = ½ − α_m + α_f`, `β = ¼ (1 − α_m + α_f)²`
+//! (second order, unconditionally stable for linear problems, optimal high-frequency dissipation).
+//! HHT-α (α ∈ [−⅓, 0]) is `α_m = 0`, `α_f = −α`, `β = ¼ (1 − α)²`, `γ = ½ − α`; its spectral radius at
+//! infinity is `(1 + α)/(1 − α)`, so the default α = −0.05 is ρ∞ = 0.905 of the HHT family
+//! (β = 0.275625, γ = 0.55). The trapezoidal rule is `α_m = α_f = 0`, `β = ¼`, `γ = ½` (ρ∞ = 1, no
+//! dissipation).
+//!
+//! Newton on `u₁` with the consistent tangent
+//! `S = (1 − α_f) K_t + (1 − α_f) γ/(β Δt) C + (1 − α_m)/(β Δt²) M`.
+//!
+//! # Prescribed flapping
+//! Every node of the driven set follows the rigid rotation about the axis through `p = (0, −root_offset, 0)`
+//! parallel to x: `x = p + R_x(α)(X − p)`, `v = α̇ e_x × (x − p)`, `a = α̈ e_x × (x − p) + α̇² e_x × (e_x × (x − p))`,
+//! exactly (not through the Newmark formulas).
+//!
+//! # Damping
+//! Rayleigh damping acts on the deformation velocity seen in the body frame, so that the rigid flapping
+//! itself is not damped: `f_d = R (a₀ M + a₁ K₀) Rᵀ (v − α̇ e_x × (x − p))` with K₀ the tangent of the
+//! undeformed wing (M is rotation invariant). The tangent uses `C = a₀ M + a₁ K₀` unrotated (exact for
+//! the mass part; the small stiffness part only slows Newton, the residual is exact).
+//!
+//! # Solution strategy (cost)
+//! * The sparsity pattern and the symbolic factorization are made once.
+//! * Predictor: the body-frame displacement `w = R_x(α)ᵀ (x − p) − (X − p)` is extrapolated (quadratically
+//!   from the last three steps, linearly or constant at the start) and the wing is placed rigidly at the new
+//!   angle; for a rigid start the first predictor is the exact rigid motion.
+//! * Modified Newton with factorization reuse across iterations and steps. A stored factorization of
+//!   `S` at angle α_F is reused at angle α through the rotation `R_Δ = R_x(α − α_F)`:
+//!   `S(α)⁻¹ ≈ R_Δ S(α_F)⁻¹ R_Δᵀ` (node-block rotation), exact for a rigidly rotated state since the
+//!   total-Lagrangian tangent is objective. The matrix is refactorized (full Newton) when an iteration
+//!   with the old factor contracts the residual by less than [`DynamicsOptions::reuse_rate`], when the
+//!   step size changed, or on request ([`Integrator::force_refactor`]).
+//! * A safeguarding line search (halving) rejects corrections that invert an element or give a
+//!   non-finite or strongly growing residual; a step that does not converge is cut in half, recursively,
+//!   up to [`DynamicsOptions::max_cutbacks`] times, before [`DynamicsError::NoConvergence`] names the time.
+
+use super::assembly::{spmv, Assembler, AssemblyError, PRESCRIBED};
+use super::hex8::{self, Enhanced, Formulation};
+use super::linsolve::{SolveError, SparseSolver};
+use super::material::Material;
+use super::mesh::{Mesh, MeshError};
+use crate::kinematics::FlapState;
+use faer::sparse::SparseColMat;
+use nalgebra::SMatrix;
+use thiserror::Error;
+
+/// Dynamics failures.
+#[derive(Debug, Error)]
+pub enum DynamicsError {
+    /// Mesh problem (missing set, bad element).
+    #[error(transparent)]
+    Mesh(#[from] MeshError),
+    /// Assembly or element failure outside a time step (set-up).
+    #[error(transparent)]
+    Assembly(#[from] AssemblyError),
+    /// Linear solver failure outside a time step (set-up).
+    #[error(transparent)]
+    Solve(#[from] SolveError),
+    /// An input is out of range.
+    #[error("invalid dynamics input: {0}")]
+    Input(String),
+    /// A time step did not converge even after the allowed cut-backs.
+    #[error(
+        "time step {step} (t = {time:.6e} s -> {target:.6e} s) did not converge: {reason} \
+         (last relative residual {residual:.3e}, {iterations} Newton iterations, step cut {cutbacks} times \
+         down to dt = {dt_min:.3e} s)"
+    )]
+    NoConvergence {
+        /// Index of the failing step (1-based, in steps of the requested size).
+        step: usize,
+        /// Time at the start of the failing step (s).
+        time: f64,
+        /// Time the step was to reach (s).
+        target: f64,
+        /// Smallest sub-step tried (s).
+        dt_min: f64,
+        /// Last relative residual.
+        residual: f64,
+        /// Newton iterations in the last attempt.
+        iterations: usize,
+        /// Cut-backs used.
+        cutbacks: usize,
+        /// Why the last attempt failed.
+        reason: String,
+    },
+}
+
+/// Time-integration scheme.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Scheme {
+    /// Trapezoidal rule (Newmark β = ¼, γ = ½): second order, no numerical dissipation.
+    Trapezoidal,
+    /// Hilber–Hughes–Taylor α ∈ [−⅓, 0] (default −0.05, as Abaqus and CalculiX).
+    Hht {
+        /// The HHT α (≤ 0).
+        alpha: f64,
+    },
+    /// Generalized-α with spectral radius at infinite frequency ρ∞ ∈ [0, 1].
+    GeneralizedAlpha {
+        /// ρ∞.
+        rho_infinity: f64,
+    },
+}
+
+impl Default for Scheme {
+    fn default() -> Self {
+        Scheme::Hht { alpha: -0.05 }
+    }
+}
+
+/// The four parameters of a generalized-α scheme.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Coefficients {
+    /// Weight of the old acceleration in the inertia term.
+    pub alpha_m: f64,
+    /// Weight of the old forces.
+    pub alpha_f: f64,
+    /// Newmark β.
+    pub beta: f64,
+    /// Newmark γ.
+    pub gamma: f64,
+}
+
+impl Scheme {
+    /// The scheme's coefficients (module notes), or an error for an out-of-range parameter.
+    pub fn coefficients(&self) -> Result<Coefficients, DynamicsError> {
+        match *self {
+            Scheme::Trapezoidal => Ok(Coefficients { alpha_m: 0.0, alpha_f: 0.0, beta: 0.25, gamma: 0.5 }),
+            Scheme::Hht { alpha } => {
+                if !(-1.0 / 3.0 - 1e-12..=0.0).contains(&alpha) {
+                    return Err(DynamicsError::Input(format!("HHT alpha {alpha} must lie in [-1/3, 0]")));
+                }
+                Ok(Coefficients { alpha_m: 0.0, alpha_f: -alpha, beta: 0.25 * (1.0 - alpha).powi(2), gamma: 0.5 - alpha })
+            }
+            Scheme::GeneralizedAlpha { rho_infinity: r } => {
+                if !(0.0..=1.0).contains(&r) {
+                    return Err(DynamicsError::Input(format!("rho_infinity {r} must lie in [0, 1]")));
+                }
+                let am = (2.0 * r - 1.0) / (r + 1.0);
+                let af = r / (r + 1.0);
+                Ok(Coefficients { alpha_m: am, alpha_f: af, beta: 0.25 * (1.0 - am + af).powi(2), gamma: 0.5 - am + af })
+            }
+        }
+    }
+
+    /// Spectral radius at infinite frequency.
+    pub fn rho_infinity(&self) -> f64 {
+        match *self {
+            Scheme::Trapezoidal => 1.0,
+            Scheme::Hht { alpha } => (1.0 + alpha) / (1.0 - alpha),
+            Scheme::GeneralizedAlpha { rho_infinity } => rho_infinity,
+        }
+    }
+}
+
+/// How the free part of the wing starts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Start {
+    /// Undeformed and moving with the root's rigid velocity (no velocity jump at the root; default).
+    #[default]
+    RigidMotion,
+    /// Undeformed and at rest while the root already moves (an impulsive start when α̇(0) ≠ 0).
+    Rest,
+}
+
+/// Options of the dynamic analysis.
+#[derive(Debug, Clone, Copy)]
+pub struct DynamicsOptions {
+    /// Integration scheme.
+    pub scheme: Scheme,
+    /// Element formulation.
+    pub formulation: Formulation,
+    /// Rayleigh coefficients `(a₀, a₁)`: `C = a₀ M + a₁ K₀` (see [`rayleigh_coefficients`]).
+    pub rayleigh: (f64, f64),
+    /// Relative residual tolerance: `|R| ≤ tolerance · max(|M a|, |f_int|)` (full vectors).
+    pub tolerance: f64,
+    /// Second test: converged when the last correction is below this fraction of the mesh size and the
+    /// relative residual below 1e-5 (the round-off floor of very thin solids).
+    pub displacement_tolerance: f64,
+    /// Newton iterations per attempt.
+    pub max_iterations: usize,
+    /// Allowed halvings of a step.
+    pub max_cutbacks: usize,
+    /// Line search on/off.
+    pub line_search: bool,
+    /// Reuse factorizations across iterations and steps (modified Newton); false: full Newton.
+    pub reuse_factorization: bool,
+    /// Also reuse a factorization from an earlier step (rotated, module notes); false: every step starts
+    /// with a fresh factorization at its predictor and reuses it only within the step.
+    pub reuse_across_steps: bool,
+    /// A reused factorization is dropped when an iteration reduces the residual by less than this factor.
+    pub reuse_rate: f64,
+    /// Order of the body-frame extrapolation of the predictor: 0 (last deformation), 1 (linear) or 2
+    /// (quadratic).
+    pub predictor_order: usize,
+}
+
+impl Default for DynamicsOptions {
+    fn default() -> Self {
+        Self {
+            scheme: Scheme::default(),
+            formulation: Formulation::Enhanced,
+            rayleigh: (0.0, 0.0),
+            tolerance: 1e-8,
+            displacement_tolerance: 1e-12,
+            max_iterations: 25,
+            max_cutbacks: 6,
+            line_search: true,
+            reuse_factorization: true,
+            reuse_rate: 0.2,
+            reuse_across_steps: false,
+            predictor_order: 1,
+        }
+    }
+}
+
+/// Rayleigh coefficients giving the damping ratio `zeta` at the angular frequencies `w1` and `w2`
+/// (rad/s): `a₀ = 2ζ w1 w2/(w1 + w2)`, `a₁ = 2ζ/(w1 + w2)`; between them the ratio dips slightly below ζ,
+/// above `w2` it grows linearly (the high, unresolved modes are damped more).
+pub fn rayleigh_coefficients(zeta: f64, w1: f64, w2: f64) -> (f64, f64) {
+    if zeta == 0.0 {
+        return (0.0, 0.0);
+    }
+    (2.0 * zeta * w1 * w2 / (w1 + w2), 2.0 * zeta / (w1 + w2))
+}
+
+/// Work counters of a run.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct Stats {
+    /// Accepted (sub-)steps.
+    pub steps: usize,
+    /// Newton iterations (linear solves) over all accepted and rejected attempts.
+    pub iterations: usize,
+    /// Numeric factorizations of the iteration matrix.
+    pub factorizations: usize,
+    /// Element evaluations of the whole mesh.
+    pub evaluations: usize,
+    /// Step halvings.
+    pub cutbacks: usize,
+    /// Wall time in element evaluations (s).
+    pub time_evaluate_s: f64,
+    /// Wall time in numeric factorizations (s).
+    pub time_factor_s: f64,
+    /// Wall time in triangular solves (s).
+    pub time_solve_s: f64,
+    /// Factorizations that fell back from Cholesky to LU (S not positive definite).
+    pub lu_factorizations: usize,
+}
+
+/// Everything needed to continue a run exactly (a checkpoint).
+#[derive(Debug, Clone, PartialEq)]
+pub struct State {
+    /// Time (s).
+    pub t: f64,
+    /// Displacement, velocity, acceleration (global, 3 per node).
+    pub u: Vec<f64>,
+    /// Velocity.
+    pub v: Vec<f64>,
+    /// Acceleration.
+    pub a: Vec<f64>,
+    /// Internal plus damping force at `t` on the free DOFs (the α_f-weighted old force).
+    pub f_old: Vec<f64>,
+    /// Enhanced parameters of every element.
+    pub enhanced: Vec<Enhanced>,
+    /// Body-frame displacements of the last steps (newest last) and their step sizes, for the predictor.
+    pub w_hist: Vec<Vec<f64>>,
+    /// Step sizes between the entries of `w_hist`.
+    pub dt_hist: Vec<f64>,
+}
+
+impl State {
+    /// Serialises the state to little-endian bytes (exact round trip).
+    pub fn to_bytes(&self) -> Vec<u8> {
+        let mut b = Vec::new();
+        let put = |b: &mut Vec<u8>, v: &[f64]| {
+            b.extend_from_slice(&(v.len() as u64).to_le_bytes());
+            v.iter().for_each(|x| b.extend_from_slice(&x.to_le_bytes()));
+        };
+        b.extend_from_slice(b"FFSIDYN1");
+        put(&mut b, &[self.t]);
+        put(&mut b, &self.u);
+        put(&mut b, &self.v);
+        put(&mut b, &self.a);
+        put(&mut b, &self.f_old);
+        let e: Vec<f64> = self.enhanced.iter().flat_map(|a| a.iter().copied()).collect();
+        put(&mut b, &e);
+        put(&mut b, &self.dt_hist);
+        put(&mut b, &[self.w_hist.len() as f64]);
+        for w in &self.w_hist {
+            put(&mut b, w);
+        }
+        b
+    }
+
+    /// Reads [`Self::to_bytes`] output.
+    pub fn from_bytes(bytes: &[u8]) -> Result<State, DynamicsError> {
+        let bad = || DynamicsError::Input("checkpoint file is truncated or not a flapfsi dynamics checkpoint".into());
+        if bytes.len() < 8 || &bytes[..8] != b"FFSIDYN1" {
+            return Err(bad());
+        }
+        let mut pos = 8;
+        let mut get = || -> Result<Vec<f64>, DynamicsError> {
+            let n = u64::from_le_bytes(bytes.get(pos..pos + 8).ok_or_else(bad)?.try_into().unwrap()) as usize;
+            pos += 8;
+            let end = pos.checked_add(n.checked_mul(8).ok_or_else(bad)?).ok_or_else(bad)?;
+            let s = bytes.get(pos..end).ok_or_else(bad)?;
+            pos = end;
+            Ok(s.chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().unwrap())).collect())
+        };
+        let t = get()?[0];
+        let (u, v, a, f_old) = (get()?, get()?, get()?, get()?);
+        let e = get()?;
+        let enhanced = e.chunks_exact(9).map(Enhanced::from_column_slice).collect();
+        let dt_hist = get()?;
+        let nw = get()?.first().copied().unwrap_or(0.0) as usize;
+        let mut w_hist = Vec::new();
+        for _ in 0..nw {
+            w_hist.push(get()?);
+        }
+        Ok(State { t, u, v, a, f_old, enhanced, w_hist, dt_hist })
+    }
+}
+
+/// The prescribed root motion: flap angle and its rates as a function of time.
+pub type Motion<'a> = &'a (dyn Fn(f64) -> FlapState + Sync);
+
+/// A nonlinear dynamic analysis of one mesh with a driven node set (module notes).
+pub struct Integrator<'a> {
+    mesh: &'a Mesh,
+    material: &'a dyn Material,
+    motion: Motion<'a>,
+    /// Options.
+    pub options: DynamicsOptions,
+    coef: Coefficients,
+    axis: [f64; 3],
+    asm: Assembler,
+    solver: SparseSolver,
+    mass_blocks: Vec<SMatrix<f64, 8, 8>>,
+    m_vals: Vec<f64>,
+    c_vals: Vec<f64>,
+    damped: bool,
+    /// Current state.
+    pub state: State,
+    factor: Option<(f64, f64)>, // (angle, dt) of the stored factorization
+    refactor_next: bool,
+    /// Work counters.
+    pub stats: Stats,
+    length_scale: f64,
+}
+
+#[inline]
+fn rot_block(v: &mut [f64], c: f64, s: f64, transpose: bool) {
+    // v ← R_x v (or R_xᵀ v) for each node block
+    let s = if transpose { -s } else { s };
+    for b in v.chunks_exact_mut(3) {
+        let (y, z) = (b[1], b[2]);
+        b[1] = c * y - s * z;
+        b[2] = s * y + c * z;
+    }
+}
+
+/// Largest residual growth accepted for a full Newton correction with a fresh factorization: in a thin
+/// solid a good correction can raise the residual norm at first (the stiff thickness and membrane
+/// components), and cutting it multiplies the iterations (the statics found the same).
+const LS_GROWTH: f64 = 1e6;
+
+fn debug() -> bool {
+    static D: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *D.get_or_init(|| std::env::var_os("FLAPFSI_DEBUG_NEWTON").is_some())
+}
+
+fn norm(v: &[f64]) -> f64 {
+    v.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+impl<'a> Integrator<'a> {
+    /// Sets up the analysis: the nodes `driven` follow the rigid rotation about the axis through
+    /// `(0, −root_offset, 0)` parallel to x given by `motion`; the run starts at `t0` as `start` says,
+    /// with the initial acceleration from the equations of motion.
+    pub fn new(
+        mesh: &'a Mesh,
+        material: &'a dyn Material,
+        driven: &[usize],
+        root_offset: f64,
+        motion: Motion<'a>,
+        t0: f64,
+        start: Start,
+        options: DynamicsOptions,
+    ) -> Result<Self, DynamicsError> {
+        mesh.validate()?;
+        if driven.is_empty() {
+            return Err(DynamicsError::Input("the driven (root) node set is empty".into()));
+        }
+        if let Some(&bad) = driven.iter().find(|&&n| n >= mesh.n_nodes()) {
+            return Err(DynamicsError::Input(format!("driven node {bad} does not exist ({} nodes)", mesh.n_nodes())));
+        }
+        if !root_offset.is_finite() || !t0.is_finite() {
+            return Err(DynamicsError::Input(format!("root offset {root_offset} and start time {t0} must be finite")));
+        }
+        let (a0, a1) = options.rayleigh;
+        if !(a0 >= 0.0 && a1 >= 0.0) {
+            return Err(DynamicsError::Input(format!("Rayleigh coefficients ({a0}, {a1}) must be non-negative")));
+        }
+        let coef = options.scheme.coefficients()?;
+        let mask = mesh.clamp_mask(driven);
+        let mut asm = Assembler::new(mesh, &mask, options.formulation)?;
+        let n_dofs = mesh.n_dofs();
+        let density = material.density();
+        let mass_blocks = (0..mesh.elements.len())
+            .map(|e| hex8::mass(&mesh.element_coords(e), density).map_err(|source| AssemblyError::Element { element: e, source }))
+            .collect::<Result<Vec<_>, _>>()?;
+        let m_vals = asm.mass(mesh, density)?.val().to_vec();
+        let damped = a0 > 0.0 || a1 > 0.0;
+        let c_vals = if damped {
+            asm.evaluate(mesh, material, &vec![0.0; n_dofs])?;
+            let k0 = asm.tangent_values();
+            asm.reset_state();
+            m_vals.iter().zip(&k0).map(|(m, k)| a0 * m + a1 * k).collect()
+        } else {
+            Vec::new()
+        };
+        let (lo, hi) = mesh.bounds();
+        let length_scale = (0..3).map(|i| hi[i] - lo[i]).fold(0.0, f64::max);
+        let solver = SparseSolver::new(asm.pattern());
+        let nf = asm.dofs.n_free();
+        let state = State {
+            t: t0,
+            u: vec![0.0; n_dofs],
+            v: vec![0.0; n_dofs],
+            a: vec![0.0; n_dofs],
+            f_old: vec![0.0; nf],
+            enhanced: asm.enhanced_state(),
+            w_hist: Vec::new(),
+            dt_hist: Vec::new(),
+        };
+        let mut me = Self {
+            mesh,
+            material,
+            motion,
+            options,
+            coef,
+            axis: [0.0, -root_offset, 0.0],
+            asm,
+            solver,
+            mass_blocks,
+            m_vals,
+            c_vals,
+            damped,
+            state,
+            factor: None,
+            refactor_next: true,
+            stats: Stats::default(),
+            length_scale,
+        };
+        me.initialise(start)?;
+        Ok(me)
+    }
+
+    /// Mass matrix (free and prescribed) times a global vector, restricted to... all DOFs.
+    fn mass_times(&self, x: &[f64], out: &mut [f64]) {
+        out.iter_mut().for_each(|v| *v = 0.0);
+        for (e, c) in self.mesh.elements.iter().enumerate() {
+            let m = &self.mass_blocks[e];
+            for a in 0..8 {
+                let mut acc = [0.0; 3];
+                for b in 0..8 {
+                    let mab = m[(a, b)];
+                    let k = 3 * c[b];
+                    acc[0] += mab * x[k];
+                    acc[1] += mab * x[k + 1];
+                    acc[2] += mab * x[k + 2];
+                }
+                let k = 3 * c[a];
+                out[k] += acc[0];
+                out[k + 1] += acc[1];
+                out[k + 2] += acc[2];
+            }
+        }
+    }
+
+    /// Prescribes the rigid root motion at `fs` into u, v, a (driven DOFs only).
+    fn prescribe(&self, fs: &FlapState, u: &mut [f64], v: &mut [f64], a: &mut [f64]) {
+        let (c, s) = (fs.alpha.cos(), fs.alpha.sin());
+        let p = self.axis;
+        for (d, &q) in self.asm.dofs.eq.iter().enumerate().step_by(3) {
+            if q != PRESCRIBED {
+                continue;
+            }
+            let n = d / 3;
+            let x0 = self.mesh.nodes[n];
+            let (ry, rz) = (x0[1] - p[1], x0[2] - p[2]);
+            let (y, z) = (c * ry - s * rz, s * ry + c * rz); // x − p, rotated
+            u[d] = 0.0;
+            u[d + 1] = p[1] + y - x0[1];
+            u[d + 2] = p[2] + z - x0[2];
+            v[d] = 0.0;
+            v[d + 1] = -fs.alpha_dot * z;
+            v[d + 2] = fs.alpha_dot * y;
+            let w2 = fs.alpha_dot * fs.alpha_dot;
+            a[d] = 0.0;
+            a[d + 1] = -fs.alpha_ddot * z - w2 * y;
+            a[d + 2] = fs.alpha_ddot * y - w2 * z;
+        }
+    }
+
+    /// Body-frame displacement `R_x(α)ᵀ (x − p) − (X − p)` of every node.
+    fn body_displacement(&self, u: &[f64], alpha: f64) -> Vec<f64> {
+        let (c, s) = (alpha.cos(), alpha.sin());
+        let p = self.axis;
+        let mut w = vec![0.0; u.len()];
+        for (n, x0) in self.mesh.nodes.iter().enumerate() {
+            let k = 3 * n;
+            let (ry, rz) = (x0[1] + u[k + 1] - p[1], x0[2] + u[k + 2] - p[2]);
+            w[k] = u[k];
+            w[k + 1] = c * ry + s * rz - (x0[1] - p[1]);
+            w[k + 2] = -s * ry + c * rz - (x0[2] - p[2]);
+        }
+        w
+    }
+
+    /// Damping force on the free DOFs at (u, v) and flap state `fs` (module notes).
+    fn damping_force(&self, u: &[f64], v: &[f64], fs: &FlapState) -> Vec<f64> {
+        let nf = self.asm.dofs.n_free();
+        if !self.damped {
+            return vec![0.0; nf];
+        }
+        let p = self.axis;
+        let (c, s) = (fs.alpha.cos(), fs.alpha.sin());
+        // body-frame deformation velocity on the free DOFs, node blocks in order
+        let mut vb = vec![0.0; self.mesh.n_dofs()];
+        for (n, x0) in self.mesh.nodes.iter().enumerate() {
+            let k = 3 * n;
+            let (y, z) = (x0[1] + u[k + 1] - p[1], x0[2] + u[k + 2] - p[2]);
+            vb[k] = v[k];
+            vb[k + 1] = v[k + 1] + fs.alpha_dot * z;
+            vb[k + 2] = v[k + 2] - fs.alpha_dot * y;
+        }
+        rot_block(&mut vb, c, s, true);
+        let vf = self.asm.dofs.gather(&vb);
+        let cm = SparseColMat::new(self.asm.pattern().clone(), self.c_vals.clone());
+        let mut yf = vec![0.0; nf];
+        spmv(&cm, &vf, &mut yf);
+        let mut full = vec![0.0; self.mesh.n_dofs()];
+        self.asm.dofs.scatter_add(&yf, &mut full);
+        rot_block(&mut full, c, s, false);
+        self.asm.dofs.gather(&full)
+    }
+
+    fn initialise(&mut self, start: Start) -> Result<(), DynamicsError> {
+        let fs = (self.motion)(self.state.t);
+        let mut u = vec![0.0; self.mesh.n_dofs()];
+        let mut v = u.clone();
+        let mut a = u.clone();
+        self.prescribe(&fs, &mut u, &mut v, &mut a);
+        // the free nodes: rigidly rotated to α(t0), moving with the rigid velocity or at rest
+        let fs_free = FlapState { alpha: fs.alpha, alpha_dot: if start == Start::RigidMotion { fs.alpha_dot } else { 0.0 }, alpha_ddot: 0.0 };
+        let (mut uf, mut vf, mut af) = (u.clone(), v.clone(), a.clone());
+        let saved_eq = self.asm.dofs.eq.clone();
+        // prescribe() only touches driven DOFs: apply the rigid formulas to every node by hand
+        {
+            let (c, s) = (fs_free.alpha.cos(), fs_free.alpha.sin());
+            let p = self.axis;
+            for (n, x0) in self.mesh.nodes.iter().enumerate() {
+                let d = 3 * n;
+                let (ry, rz) = (x0[1] - p[1], x0[2] - p[2]);
+                let (y, z) = (c * ry - s * rz, s * ry + c * rz);
+                uf[d + 1] = p[1] + y - x0[1];
+                uf[d + 2] = p[2] + z - x0[2];
+                vf[d + 1] = -fs_free.alpha_dot * z;
+                vf[d + 2] = fs_free.alpha_dot * y;
+                af[d] = 0.0;
+                af[d + 1] = 0.0;
+                af[d + 2] = 0.0;
+            }
+        }
+        for d in 0..u.len() {
+            if saved_eq[d] == PRESCRIBED {
+                uf[d] = u[d];
+                vf[d] = v[d];
+                af[d] = a[d];
+            }
+        }
+        self.equilibrate(uf, vf, af)
+    }
+
+    /// Sets the state at the current time to the displacement `u` and velocity `v` (global vectors; the
+    /// driven DOFs are overwritten with the prescribed motion) and computes the acceleration of the free
+    /// DOFs from the equations of motion. For free-vibration studies and custom initial conditions.
+    pub fn set_initial_state(&mut self, mut u: Vec<f64>, mut v: Vec<f64>) -> Result<(), DynamicsError> {
+        let n = self.mesh.n_dofs();
+        if u.len() != n || v.len() != n || u.iter().chain(&v).any(|x| !x.is_finite()) {
+            return Err(DynamicsError::Input(format!("initial u and v need {n} finite values each")));
+        }
+        let fs = (self.motion)(self.state.t);
+        let mut a = vec![0.0; n];
+        self.prescribe(&fs, &mut u, &mut v, &mut a);
+        self.asm.reset_state();
+        self.equilibrate(u, v, a)
+    }
+
+    fn equilibrate(&mut self, uf: Vec<f64>, vf: Vec<f64>, mut af: Vec<f64>) -> Result<(), DynamicsError> {
+        let fs = (self.motion)(self.state.t);
+        let u = &uf;
+        for d in 0..u.len() {
+            if self.asm.dofs.eq[d] != PRESCRIBED {
+                af[d] = 0.0;
+            }
+        }
+        // initial acceleration of the free DOFs: M_ff a_f = −(M_fp a_p + f_int + f_d)
+        self.asm.evaluate(self.mesh, self.material, &uf)?;
+        self.stats.evaluations += 1;
+        let fi = self.asm.internal_force(self.mesh);
+        let fd = self.damping_force(&uf, &vf, &fs);
+        let mut ma = vec![0.0; u.len()];
+        self.mass_times(&af, &mut ma);
+        let mut rhs: Vec<f64> = self.asm.dofs.free.iter().enumerate().map(|(i, &d)| -(ma[d] + fi[d] + fd[i])).collect();
+        let mut msolver = SparseSolver::new(self.asm.pattern());
+        msolver.factor_spd(&SparseColMat::new(self.asm.pattern().clone(), self.m_vals.clone()))?;
+        msolver.solve_in_place(&mut rhs)?;
+        self.asm.dofs.scatter_add(&rhs, &mut af);
+        let f_old: Vec<f64> = self.asm.dofs.free.iter().enumerate().map(|(i, &d)| fi[d] + fd[i]).collect();
+        let w = self.body_displacement(&uf, fs.alpha);
+        self.state.u = uf;
+        self.state.v = vf;
+        self.state.a = af;
+        self.state.f_old = f_old;
+        self.state.enhanced = self.asm.enhanced_state();
+        self.state.w_hist = vec![w];
+        self.state.dt_hist = Vec::new();
+        Ok(())
+    }
+
+fn eval(asm: &mut Assembler, stats: &mut Stats, mesh: &Mesh, material: &dyn Material, u: &[f64]) -> Result<(), AssemblyError> {
+        let t = std::time::Instant::now();
+        let r = asm.evaluate(mesh, material, u);
+        stats.time_evaluate_s += t.elapsed().as_secs_f64();
+        stats.evaluations += 1;
+        r
+    }
+
+    /// Requests a fresh factorization at the next iteration (used at beat boundaries so that a
+    /// restarted run repeats the uninterrupted one exactly).
+    pub fn force_refactor(&mut self) {
+        self.refactor_next = true;
+    }
+
+    /// Replaces the state (a restart from a checkpoint); the next iteration refactorizes.
+    pub fn restore(&mut self, state: State) -> Result<(), DynamicsError> {
+        let n = self.mesh.n_dofs();
+        if state.u.len() != n || state.v.len() != n || state.a.len() != n || state.f_old.len() != self.asm.dofs.n_free()
+            || state.enhanced.len() != self.mesh.elements.len()
+        {
+            return Err(DynamicsError::Input("checkpoint does not match this mesh".into()));
+        }
+        self.asm.set_enhanced_state(&state.enhanced);
+        self.state = state;
+        self.refactor_next = true;
+        Ok(())
+    }
+
+    /// The mesh.
+    pub fn mesh(&self) -> &Mesh {
+        self.mesh
+    }
+
+    /// Number of free DOFs.
+    pub fn n_free(&self) -> usize {
+        self.asm.dofs.n_free()
+    }
+
+    /// Flap state at the current time.
+    pub fn flap(&self) -> FlapState {
+        (self.motion)(self.state.t)
+    }
+
+    /// Body-frame z displacement of the mean of `nodes` (CONTRACT.md's W_tip for the `tip_mid` set):
+    /// `[R_x(α)ᵀ (x − p)]_z − (X − p)_z` at the current state.
+    pub fn tip_deflection(&self, nodes: &[usize]) -> f64 {
+        let alpha = self.flap().alpha;
+        let (c, s) = (alpha.cos(), alpha.sin());
+        let k = nodes.len().max(1) as f64;
+        let (mut y, mut z, mut z0) = (0.0, 0.0, 0.0);
+        for &n in nodes {
+            y += self.mesh.nodes[n][1] + self.state.u[3 * n + 1] - self.axis[1];
+            z += self.mesh.nodes[n][2] + self.state.u[3 * n + 2] - self.axis[2];
+            z0 += self.mesh.nodes[n][2] - self.axis[2];
+        }
+        (-s * y + c * z - z0) / k
+    }
+
+    /// Kinetic energy `½ vᵀ M v` (all DOFs) and strain energy at the current state.
+    pub fn energies(&mut self) -> Result<(f64, f64), DynamicsError> {
+        let mut mv = vec![0.0; self.state.v.len()];
+        self.mass_times(&self.state.v, &mut mv);
+        let kin = 0.5 * mv.iter().zip(&self.state.v).map(|(a, b)| a * b).sum::<f64>();
+        self.asm.evaluate(self.mesh, self.material, &self.state.u)?;
+        self.asm.set_enhanced_state(&self.state.enhanced);
+        Ok((kin, self.asm.energy()))
+    }
+
+    /// Cauchy stress at the element centroids and at the nodes (extrapolated from the Gauss points) of
+    /// the current state, for output.
+    pub fn stresses(&self) -> Result<(Vec<[f64; 6]>, Vec<[f64; 6]>), DynamicsError> {
+        let f = self.options.formulation;
+        let cell = super::statics::element_stresses(self.mesh, self.material, f, &self.state.u, &self.state.enhanced)
+            .map_err(|e| DynamicsError::Input(format!("stress recovery: {e}")))?;
+        let nodal = super::statics::nodal_stresses(self.mesh, self.material, f, &self.state.u, &self.state.enhanced)
+            .map_err(|e| DynamicsError::Input(format!("stress recovery: {e}")))?;
+        Ok((cell, nodal))
+    }
+
+    /// Advances the state by `dt` (cutting the step into halves, recursively, where Newton fails).
+    /// `step_index` only labels the error message.
+    pub fn step(&mut self, dt: f64, step_index: usize) -> Result<(), DynamicsError> {
+        if !(dt > 0.0) || !dt.is_finite() {
+            return Err(DynamicsError::Input(format!("time step {dt} must be positive")));
+        }
+        let t_start = self.state.t;
+        self.advance(dt, 0, step_index, t_start)
+    }
+
+    fn advance(&mut self, dt: f64, depth: usize, step_index: usize, t_start: f64) -> Result<(), DynamicsError> {
+        let saved = self.state.clone();
+        match self.attempt(dt) {
+            Ok(()) => Ok(()),
+            Err((reason, residual, iterations)) => {
+                self.state = saved;
+                self.asm.set_enhanced_state(&self.state.enhanced);
+                self.factor = None;
+                if depth >= self.options.max_cutbacks {
+                    return Err(DynamicsError::NoConvergence {
+                        step: step_index,
+                        time: t_start,
+                        target: t_start + dt * (1u64 << depth) as f64,
+                        dt_min: dt,
+                        residual,
+                        iterations,
+                        cutbacks: depth,
+                        reason,
+                    });
+                }
+                self.stats.cutbacks += 1;
+                self.advance(0.5 * dt, depth + 1, step_index, t_start)?;
+                self.advance(0.5 * dt, depth + 1, step_index, t_start)
+            }
+        }
+    }
+
+    /// Free-DOF residual at the trial `u1` (already evaluated), with v1, a1 from the Newmark formulas.
+    /// Returns (residual, scale, internal + damping force on the free DOFs).
+    fn residual(&self, u1: &[f64], v1: &[f64], a1: &[f64], fs1: &FlapState, work: &mut [f64]) -> (Vec<f64>, f64, Vec<f64>) {
+        let Coefficients { alpha_m: am, alpha_f: af, .. } = self.coef;
+        let fi = self.asm.internal_force(self.mesh);
+        let fd = self.damping_force(u1, v1, fs1);
+        let amix: Vec<f64> = a1.iter().zip(&self.state.a).map(|(x, y)| (1.0 - am) * x + am * y).collect();
+        self.mass_times(&amix, work);
+        let mut r = vec![0.0; self.asm.dofs.n_free()];
+        let mut fnew = vec![0.0; r.len()];
+        for (i, &d) in self.asm.dofs.free.iter().enumerate() {
+            fnew[i] = fi[d] + fd[i];
+            r[i] = work[d] + (1.0 - af) * fnew[i] + af * self.state.f_old[i];
+        }
+        let scale = norm(work).max(norm(&fi)).max(f64::MIN_POSITIVE);
+        if debug() {
+            let mf: Vec<f64> = self.asm.dofs.gather(work);
+            eprintln!("  |Ma|_f={:.3e} |Ma|={:.3e} |fnew|_f={:.3e} |fi|={:.3e} |fold|={:.3e} |r|={:.3e}", norm(&mf), norm(work), norm(&fnew), norm(&fi), norm(&self.state.f_old), norm(&r));
+        }
+        (r, scale, fnew)
+    }
+
+    fn attempt(&mut self, dt: f64) -> Result<(), (String, f64, usize)> {
+        let Coefficients { alpha_f: af, alpha_m: am, beta, gamma } = self.coef;
+        let t1 = self.state.t + dt;
+        let fs1 = (self.motion)(t1);
+        if !self.options.reuse_across_steps {
+            self.refactor_next = true;
+        }
+        let n = self.mesh.n_dofs();
+        let eq = self.asm.dofs.eq.clone();
+        // predictor: extrapolated body-frame displacement, placed at the new angle
+        let hist = &self.state.w_hist;
+        let k = hist.len();
+        let same = |a: f64, b: f64| (a - b).abs() <= 1e-12 * a.abs().max(b.abs());
+        let order = self.options.predictor_order;
+        let w_pred: Vec<f64> = if order >= 2 && k >= 3 && self.state.dt_hist.len() >= 2
+            && same(self.state.dt_hist[self.state.dt_hist.len() - 1], dt)
+            && same(self.state.dt_hist[self.state.dt_hist.len() - 2], dt)
+        {
+            (0..n).map(|i| 3.0 * hist[k - 1][i] - 3.0 * hist[k - 2][i] + hist[k - 3][i]).collect()
+        } else if order >= 1 && k >= 2 && !self.state.dt_hist.is_empty() {
+            let r = dt / self.state.dt_hist[self.state.dt_hist.len() - 1];
+            (0..n).map(|i| hist[k - 1][i] + r * (hist[k - 1][i] - hist[k - 2][i])).collect()
+        } else {
+            hist[k - 1].clone()
+        };
+        let (c1, s1) = (fs1.alpha.cos(), fs1.alpha.sin());
+        let p = self.axis;
+        let mut u1 = vec![0.0; n];
+        let mut v1 = vec![0.0; n];
+        let mut a1 = vec![0.0; n];
+        for (nd, x0) in self.mesh.nodes.iter().enumerate() {
+            let d = 3 * nd;
+            let (ry, rz) = (x0[1] - p[1] + w_pred[d + 1], x0[2] - p[2] + w_pred[d + 2]);
+            u1[d] = w_pred[d];
+            u1[d + 1] = p[1] + c1 * ry - s1 * rz - x0[1];
+            u1[d + 2] = p[2] + s1 * ry + c1 * rz - x0[2];
+        }
+        self.prescribe(&fs1, &mut u1, &mut v1, &mut a1);
+        let (u0, v0, a0) = (&self.state.u, &self.state.v, &self.state.a);
+        let kin = |u1: &[f64], v1: &mut [f64], a1: &mut [f64]| {
+            for d in 0..n {
+                if eq[d] != PRESCRIBED {
+                    a1[d] = (u1[d] - u0[d] - dt * v0[d]) / (beta * dt * dt) - (0.5 / beta - 1.0) * a0[d];
+                    v1[d] = v0[d] + dt * ((1.0 - gamma) * a0[d] + gamma * a1[d]);
+                }
+            }
+        };
+        kin(&u1, &mut v1, &mut a1);
+        let mut work = vec![0.0; n];
+        if let Err(e) = Self::eval(&mut self.asm, &mut self.stats, self.mesh, self.material, &u1) {
+            return Err((format!("the predictor is inadmissible: {e}"), f64::NAN, 0));
+        }
+        let (mut r, mut scale, mut fnew) = self.residual(&u1, &v1, &a1, &fs1, &mut work);
+        let mut rn = norm(&r) / scale;
+        let ca = (1.0 - am) / (beta * dt * dt);
+        let cv = (1.0 - af) * gamma / (beta * dt);
+        let mut it = 0;
+        let mut last_reused = false;
+        let mut prev_rn = f64::INFINITY;
+        loop {
+            if debug() {
+                eprintln!("t={t1:.4e} it={it} rn={rn:.3e} reused={last_reused}");
+            }
+            if !rn.is_finite() {
+                return Err(("the residual is not finite (the step diverged)".into(), rn, it));
+            }
+            if rn <= self.options.tolerance {
+                break;
+            }
+            if it >= self.options.max_iterations {
+                return Err(("too many Newton iterations".into(), rn, it));
+            }
+            // modified Newton: drop the reused factor if it contracted too slowly
+            let need_new = !self.options.reuse_factorization
+                || self.refactor_next
+                || self.factor.is_none_or(|(_, fdt)| fdt != dt)
+                || (last_reused && rn > self.options.reuse_rate * prev_rn);
+            if need_new {
+                let kv = self.asm.tangent_values();
+                let mut sv = Vec::with_capacity(kv.len());
+                for i in 0..kv.len() {
+                    let mut v = (1.0 - af) * kv[i] + ca * self.m_vals[i];
+                    if self.damped {
+                        v += cv * self.c_vals[i];
+                    }
+                    sv.push(v);
+                }
+                let s = SparseColMat::new(self.asm.pattern().clone(), sv);
+                let tf = std::time::Instant::now();
+                let res = self.solver.factor(&s, true);
+                self.stats.time_factor_s += tf.elapsed().as_secs_f64();
+                if !self.solver.is_cholesky() { self.stats.lu_factorizations += 1; }
+                if let Err(e) = res {
+                    self.factor = None;
+                    return Err((format!("the iteration matrix could not be factorized: {e}"), rn, it));
+                }
+                self.stats.factorizations += 1;
+                self.factor = Some((fs1.alpha, dt));
+                self.refactor_next = false;
+            }
+            last_reused = !need_new;
+            it += 1;
+            self.stats.iterations += 1;
+            // correction, rotated into the frame of the stored factorization
+            let (fa, _) = self.factor.unwrap();
+            let (cd, sd) = ((fs1.alpha - fa).cos(), (fs1.alpha - fa).sin());
+            let mut full = vec![0.0; n];
+            for (i, &d) in self.asm.dofs.free.iter().enumerate() {
+                full[d] = -r[i];
+            }
+            rot_block(&mut full, cd, sd, true);
+            let mut du = self.asm.dofs.gather(&full);
+            let ts = std::time::Instant::now();
+            let res = self.solver.solve_in_place(&mut du);
+            self.stats.time_solve_s += ts.elapsed().as_secs_f64();
+            if let Err(e) = res {
+                return Err((format!("linear solve failed: {e}"), rn, it));
+            }
+            full.iter_mut().for_each(|x| *x = 0.0);
+            self.asm.dofs.scatter_add(&du, &mut full);
+            rot_block(&mut full, cd, sd, false);
+            // line search: a full correction is accepted when it lowers the residual; a reused factor
+            // that does not is dropped and the iteration repeated with a fresh one; with a fresh factor
+            // the correction is halved until the residual drops (or, failing that, is merely finite and
+            // below 1e3 times the current one)
+            let ubase = u1.clone();
+            let mut s = 1.0;
+            let mut accepted = false;
+            let mut fallback: Option<(f64, Vec<f64>, f64, Vec<f64>)> = None;
+            let tries = if self.options.line_search { 6 } else { 1 };
+            for k_ls in 0..tries {
+                for d in 0..n {
+                    if eq[d] != PRESCRIBED {
+                        u1[d] = ubase[d] + s * full[d];
+                    }
+                }
+                kin(&u1, &mut v1, &mut a1);
+                
+                let ok = Self::eval(&mut self.asm, &mut self.stats, self.mesh, self.material, &u1).is_ok();
+                if ok {
+                    let (rt, sc, ft) = self.residual(&u1, &v1, &a1, &fs1, &mut work);
+                    let rtn = norm(&rt) / sc;
+                    if rtn.is_finite() && (!self.options.line_search || rtn < rn || (!last_reused && rtn <= LS_GROWTH * rn)) {
+                        prev_rn = rn;
+                        r = rt;
+                        scale = sc;
+                        fnew = ft;
+                        rn = rtn;
+                        accepted = true;
+                        break;
+                    }
+                    if rtn.is_finite() && rtn <= 1e3 * rn && fallback.is_none() {
+                        fallback = Some((s, rt, rtn, ft));
+                    }
+                }
+                if last_reused && k_ls == 0 {
+                    break; // retry with a fresh factorization
+                }
+                s *= 0.5;
+            }
+            if !accepted && last_reused {
+                // back to the start of this iteration, with a new factorization
+                u1.copy_from_slice(&ubase);
+                kin(&u1, &mut v1, &mut a1);
+                Self::eval(&mut self.asm, &mut self.stats, self.mesh, self.material, &u1).map_err(|e| (format!("re-evaluation failed: {e}"), rn, it))?;
+                self.refactor_next = true;
+                continue;
+            }
+            if !accepted {
+                if let Some((sf, rt, rtn, ft)) = fallback {
+                    s = sf;
+                    for d in 0..n {
+                        if eq[d] != PRESCRIBED {
+                            u1[d] = ubase[d] + s * full[d];
+                        }
+                    }
+                    kin(&u1, &mut v1, &mut a1);
+                    Self::eval(&mut self.asm, &mut self.stats, self.mesh, self.material, &u1).map_err(|e| (format!("re-evaluation failed: {e}"), rn, it))?;
+                    prev_rn = rn;
+                    r = rt;
+                    fnew = ft;
+                    rn = rtn;
+                    accepted = true;
+                }
+            }
+            let _ = scale;
+            if !accepted {
+                return Err(("the line search found no admissible correction".into(), rn, it));
+            }
+            let step = s * full.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            if step <= self.options.displacement_tolerance * self.length_scale && rn <= 1e-5 {
+                break;
+            }
+        }
+        // accept
+        let w1 = self.body_displacement(&u1, fs1.alpha);
+        let st = &mut self.state;
+        st.t = t1;
+        st.u = u1;
+        st.v = v1;
+        st.a = a1;
+        st.f_old = fnew;
+        st.enhanced = self.asm.enhanced_state();
+        st.w_hist.push(w1);
+        st.dt_hist.push(dt);
+        if st.w_hist.len() > 3 {
+            st.w_hist.remove(0);
+        }
+        if st.dt_hist.len() > 2 {
+            st.dt_hist.remove(0);
+        }
+        self.stats.steps += 1;
+        Ok(())
+    }
+}

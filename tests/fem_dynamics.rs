@@ -1,0 +1,193 @@
+//! Verification of the nonlinear structural dynamics (`flapfsi::fem::dynamics`); issue 4.
+//! Each test names its reference and tolerance. Long studies are `#[ignore]`d and recorded in
+//! `validation/dynamics.md`.
+
+use flapfsi::fem::dynamics::{DynamicsError, DynamicsOptions, Integrator, Scheme, Start};
+use flapfsi::fem::material::StVenantKirchhoff;
+use flapfsi::fem::mesh::Mesh;
+use flapfsi::fem::modal;
+use flapfsi::kinematics::{FlapState, Kinematics};
+use nalgebra::Matrix3;
+
+fn paper_material() -> StVenantKirchhoff {
+    StVenantKirchhoff::new(9.085e9, 0.3, 1200.0).unwrap()
+}
+
+/// Algorithmic damping ratio and period ratio of a generalized-α scheme on an undamped single DOF at
+/// Ω = ω Δt, from the eigenvalues of its amplification matrix (state u, v, a).
+fn amplification(c: flapfsi::fem::dynamics::Coefficients, omega: f64) -> (f64, f64) {
+    let (am, af, b, g) = (c.alpha_m, c.alpha_f, c.beta, c.gamma);
+    let dt = 1.0;
+    let w2 = omega * omega;
+    let a = Matrix3::new((1.0 - af) * w2, 0.0, 1.0 - am, 1.0, 0.0, -b * dt * dt, 0.0, 1.0, -g * dt);
+    let bb = Matrix3::new(-af * w2, 0.0, -am, 1.0, dt, (0.5 - b) * dt * dt, 0.0, 1.0, (1.0 - g) * dt);
+    let amp = a.try_inverse().unwrap() * bb;
+    let ev = amp.complex_eigenvalues();
+    let l = ev.iter().max_by(|x, y| x.im.abs().total_cmp(&y.im.abs())).unwrap();
+    let ln = l.ln();
+    let (sigma, theta) = (ln.re, ln.im.abs());
+    (-sigma / (sigma * sigma + theta * theta).sqrt(), omega / theta)
+}
+
+/// The free vibration of the clamped wing started in its first mode: returns the tip history and the
+/// relative energy drift.
+fn free_vibration(scheme: Scheme, div: [usize; 3], steps_per_period: f64, periods: f64, amp: f64) -> (Vec<f64>, f64, f64, f64) {
+    let mesh = Mesh::wing(0.05, 0.02, 1.7e-4, div).unwrap();
+    let mat = paper_material();
+    let root = mesh.node_set("root").unwrap().to_vec();
+    let tip = mesh.node_set("tip_mid").unwrap().to_vec();
+    let modes = modal::solve(&mesh, &mat, &root, 1).unwrap();
+    let f1 = modes.frequencies_hz[0];
+    let phi = &modes.modes[0];
+    let tipz = tip.iter().map(|&n| phi[3 * n + 2]).sum::<f64>() / tip.len() as f64;
+    let u0: Vec<f64> = phi.iter().map(|x| x * amp / tipz).collect();
+    let motion = |_t: f64| FlapState::default();
+    let opts = DynamicsOptions { scheme, tolerance: 1e-12, ..Default::default() };
+    let mut it = Integrator::new(&mesh, &mat, &root, 0.0, &motion, 0.0, Start::Rest, opts).unwrap();
+    it.set_initial_state(u0, vec![0.0; mesh.n_dofs()]).unwrap();
+    let dt = 1.0 / (f1 * steps_per_period);
+    let n = (periods * steps_per_period).round() as usize;
+    let (k0, s0) = it.energies().unwrap();
+    let e0 = k0 + s0;
+    let mut w = vec![it.tip_deflection(&tip)];
+    let mut drift = 0.0f64;
+    for i in 0..n {
+        it.step(dt, i + 1).unwrap();
+        w.push(it.tip_deflection(&tip));
+        let (k, s) = it.energies().unwrap();
+        drift = drift.max(((k + s) - e0).abs() / e0);
+    }
+    (w, drift, dt, f1)
+}
+
+/// Linear free vibration with the trapezoidal rule (issue 4): the period equals the modal period within
+/// 0.3 % and the energy stays constant to 1e-6 over 20 periods. Reference: `fem::modal` on the same mesh;
+/// Δt = T₁/100, where the trapezoidal rule's own period error is Ω²/12 = 3.3e-4.
+#[test]
+fn trapezoidal_free_vibration_period_and_energy() {
+    let (w, drift, dt, f1) = free_vibration(Scheme::Trapezoidal, [8, 4, 1], 100.0, 20.0, 1e-7);
+    // period from upward zero crossings (linear interpolation)
+    let mut cross = Vec::new();
+    for i in 1..w.len() {
+        if w[i - 1] < 0.0 && w[i] >= 0.0 {
+            cross.push((i - 1) as f64 + w[i - 1] / (w[i - 1] - w[i]));
+        }
+    }
+    assert!(cross.len() >= 19, "{} crossings", cross.len());
+    let period = (cross[cross.len() - 1] - cross[0]) / (cross.len() - 1) as f64 * dt;
+    let ratio = period * f1;
+    println!("trapezoidal: period ratio {ratio:.6}, energy drift {drift:.3e}");
+    assert!((ratio - 1.0).abs() < 3e-3, "period ratio {ratio}");
+    assert!(drift < 1e-6, "energy drift {drift}");
+}
+
+/// HHT α = −0.05 at Ω = ω₁ Δt = 1 on the wing's first mode: the damping ratio and the period ratio of
+/// the computed response equal those of the scheme's amplification matrix (BENCHMARKS.md: ≈ 0.0038 and
+/// ≈ 1.087), within 2 % of each. The response's discrete eigenvalue is extracted by linear prediction
+/// (two-term Prony fit) from step 10 on.
+#[test]
+fn hht_dissipation_and_period_match_amplification_matrix() {
+    let scheme = Scheme::Hht { alpha: -0.05 };
+    let (xi_ref, pr_ref) = amplification(scheme.coefficients().unwrap(), 1.0);
+    println!("amplification matrix: damping {xi_ref:.5}, period ratio {pr_ref:.5}");
+    assert!((xi_ref - 0.0038).abs() < 2e-4 && (pr_ref - 1.087).abs() < 2e-3, "BENCHMARKS.md values");
+    let (w, _, _, _) = free_vibration(scheme, [8, 4, 1], std::f64::consts::TAU, 30.0, 1e-7);
+    // least squares w[n+1] = p w[n] + q w[n-1]
+    let (mut a11, mut a12, mut a22, mut b1, mut b2) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for n in 10..w.len() - 1 {
+        let (x1, x2, y) = (w[n], w[n - 1], w[n + 1]);
+        a11 += x1 * x1;
+        a12 += x1 * x2;
+        a22 += x2 * x2;
+        b1 += x1 * y;
+        b2 += x2 * y;
+    }
+    let det = a11 * a22 - a12 * a12;
+    let p = (b1 * a22 - b2 * a12) / det;
+    let q = (a11 * b2 - a12 * b1) / det;
+    // z² − p z − q = 0, complex pair
+    let disc = p * p + 4.0 * q;
+    assert!(disc < 0.0, "the response is not oscillatory");
+    let modulus = (-q).sqrt();
+    let theta = ((-disc).sqrt()).atan2(p);
+    let sigma = modulus.ln();
+    let xi = -sigma / (sigma * sigma + theta * theta).sqrt();
+    let pr = 1.0 / theta; // Ω / θ with Ω = 1
+    println!("FE response: damping {xi:.5}, period ratio {pr:.5}");
+    assert!((xi - xi_ref).abs() < 0.02 * xi_ref, "damping {xi} vs {xi_ref}");
+    assert!((pr - pr_ref).abs() < 0.02 * (pr_ref - 1.0) + 1e-4, "period ratio {pr} vs {pr_ref}");
+}
+
+/// Coefficients of the three schemes (module notes): HHT(−0.05) is β = 0.275625, γ = 0.55 (BENCHMARKS.md);
+/// generalized-α(ρ∞ = 1) is the trapezoidal rule.
+#[test]
+fn scheme_coefficients() {
+    let c = Scheme::Hht { alpha: -0.05 }.coefficients().unwrap();
+    assert!((c.beta - 0.275625).abs() < 1e-15 && (c.gamma - 0.55).abs() < 1e-15 && c.alpha_m == 0.0);
+    let g = Scheme::GeneralizedAlpha { rho_infinity: 1.0 }.coefficients().unwrap();
+    assert!((g.alpha_m - 0.5).abs() < 1e-15 && (g.alpha_f - 0.5).abs() < 1e-15 && (g.beta - 0.25).abs() < 1e-15);
+    assert!(Scheme::Hht { alpha: 0.1 }.coefficients().is_err());
+    assert!(Scheme::GeneralizedAlpha { rho_infinity: 1.5 }.coefficients().is_err());
+    assert!((Scheme::Hht { alpha: -0.05 }.rho_infinity() - 0.95 / 1.05).abs() < 1e-15);
+}
+
+/// Runs the in-vacuo flapping of the wing and returns the tip history (one sample per step).
+fn flap(div: [usize; 3], amplitude: f64, freq: f64, dt: f64, t_end: f64, opts: DynamicsOptions) -> (Vec<f64>, flapfsi::fem::dynamics::Stats, f64) {
+    let mesh = Mesh::wing(0.05, 0.02, 1.7e-4, div).unwrap();
+    let mat = paper_material();
+    let root = mesh.node_set("root").unwrap().to_vec();
+    let tip = mesh.node_set("tip_mid").unwrap().to_vec();
+    let kin = Kinematics::sine(freq, amplitude);
+    let motion = move |t: f64| kin.at(t);
+    let t0 = std::time::Instant::now();
+    let mut it = Integrator::new(&mesh, &mat, &root, 0.0, &motion, 0.0, Start::RigidMotion, opts).unwrap();
+    let n = (t_end / dt).round() as usize;
+    let mut w = vec![it.tip_deflection(&tip)];
+    for i in 0..n {
+        it.step(dt, i + 1).unwrap();
+        w.push(it.tip_deflection(&tip));
+    }
+    (w, it.stats, t0.elapsed().as_secs_f64())
+}
+
+/// Probe: iteration counts and wall time per beat (printed).
+#[test]
+#[ignore]
+fn probe_flapping_cost() {
+    for div in [[40, 16, 1], [40, 16, 4]] {
+        let (w, s, wall) = flap(div, 0.96, 10.0, 1e-3, 0.1, DynamicsOptions::default());
+        let peak = w.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        println!("{div:?}: {wall:.2} s/beat, {s:?}, peak {peak:.4e}");
+    }
+}
+
+/// A step that cannot converge gives [`DynamicsError::NoConvergence`] naming the step and the time.
+#[test]
+fn non_converging_step_reports_the_time_step() {
+    let opts = DynamicsOptions { max_iterations: 1, max_cutbacks: 1, tolerance: 1e-30, displacement_tolerance: 0.0, ..Default::default() };
+    let mesh = Mesh::wing(0.05, 0.02, 1.7e-4, [4, 2, 1]).unwrap();
+    let mat = paper_material();
+    let root = mesh.node_set("root").unwrap().to_vec();
+    let kin = Kinematics::sine(10.0, 0.96);
+    let motion = move |t: f64| kin.at(t);
+    let mut it = Integrator::new(&mesh, &mat, &root, 0.0, &motion, 0.0, Start::RigidMotion, opts).unwrap();
+    let e = it.step(1e-3, 7).unwrap_err();
+    let msg = e.to_string();
+    println!("{msg}");
+    assert!(matches!(e, DynamicsError::NoConvergence { step: 7, cutbacks: 1, .. }), "{msg}");
+    assert!(msg.contains("time step 7") && msg.contains("t = 0.000000e0 s"), "{msg}");
+}
+
+#[test]
+#[ignore]
+fn probe_short() {
+    let (_w, s, wall) = flap([40, 16, 1], 0.96, 10.0, 1e-3, 0.01, DynamicsOptions::default());
+    println!("{wall:.2} s, {s:?}");
+}
+
+#[test]
+#[ignore]
+fn probe_short_full_newton() {
+    let (_w, s, wall) = flap([40, 16, 1], 0.96, 10.0, 1e-3, 0.01, DynamicsOptions { reuse_factorization: false, ..Default::default() });
+    println!("{wall:.2} s, {s:?}");
+}
