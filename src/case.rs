@@ -246,6 +246,44 @@ pub struct Hf {
     pub mesh: String,
     #[serde(default = "default_dt")]
     pub time_step: f64,
+    /// Time integrator of `flapfsi hf`: "hht" (default), "generalized-alpha" or "newmark" (trapezoidal).
+    #[serde(default)]
+    pub integrator: HfIntegrator,
+    /// HHT alpha in [-1/3, 0] for `integrator = "hht"` (-0.05: the Abaqus/CalculiX default).
+    #[serde(default = "default_hht_alpha")]
+    pub hht_alpha: f64,
+    /// Spectral radius at infinity in [0, 1] for `integrator = "generalized-alpha"`.
+    #[serde(default = "default_rho_infinity")]
+    pub rho_infinity: f64,
+    /// Time between VTK frames, s (0: 20 frames per wingbeat).
+    #[serde(default)]
+    pub output_interval: f64,
+    /// Write a restart checkpoint every this many wingbeats (0: never).
+    #[serde(default = "default_checkpoint_interval")]
+    pub checkpoint_interval: usize,
+}
+
+/// Time integrator of the high-fidelity structural solver.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum HfIntegrator {
+    /// Hilber-Hughes-Taylor alpha (`hf.hht_alpha`).
+    #[default]
+    Hht,
+    /// Chung-Hulbert generalized-alpha (`hf.rho_infinity`).
+    GeneralizedAlpha,
+    /// Trapezoidal Newmark (beta = 1/4, gamma = 1/2): no numerical dissipation.
+    Newmark,
+}
+
+fn default_hht_alpha() -> f64 {
+    -0.05
+}
+fn default_rho_infinity() -> f64 {
+    0.9
+}
+fn default_checkpoint_interval() -> usize {
+    1
 }
 
 fn default_elements() -> [usize; 3] {
@@ -258,6 +296,11 @@ impl Default for Hf {
             elements: default_elements(),
             mesh: String::new(),
             time_step: default_dt(),
+            integrator: HfIntegrator::default(),
+            hht_alpha: default_hht_alpha(),
+            rho_infinity: default_rho_infinity(),
+            output_interval: 0.0,
+            checkpoint_interval: default_checkpoint_interval(),
         }
     }
 }
@@ -647,6 +690,23 @@ impl Case {
             }
         }
         self.check_time_step("hf.time_step", h.time_step, period)?;
+        finite("hf.hht_alpha", h.hht_alpha)?;
+        if !(-1.0 / 3.0..=0.0).contains(&h.hht_alpha) {
+            return Err(Violation::new(
+                "hf.hht_alpha",
+                h.hht_alpha,
+                "HHT alpha must lie in [-1/3, 0] (0: trapezoidal, -1/3: most dissipative)",
+            ));
+        }
+        finite("hf.rho_infinity", h.rho_infinity)?;
+        if !(0.0..=1.0).contains(&h.rho_infinity) {
+            return Err(Violation::new(
+                "hf.rho_infinity",
+                h.rho_infinity,
+                "the spectral radius at infinity must lie in [0, 1] (1: no dissipation)",
+            ));
+        }
+        non_negative("hf.output_interval", h.output_interval)?;
 
         finite("load.pressure", self.load.pressure)?;
         if self.load.steps == 0 {

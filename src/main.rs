@@ -55,6 +55,16 @@ enum Command {
         #[command(flatten)]
         common: Common,
     },
+    /// High-fidelity run: nonlinear finite elements (in vacuo for now: fluid.model = "vacuum").
+    Hf {
+        /// Case file (TOML).
+        case: PathBuf,
+        /// Continue from the checkpoint.bin in this folder (an earlier run's output folder).
+        #[arg(long, value_name = "DIR")]
+        restart: Option<PathBuf>,
+        #[command(flatten)]
+        common: Common,
+    },
     /// A parameter sweep of the ROM, cases run in parallel.
     Sweep {
         /// Case file (TOML).
@@ -116,6 +126,16 @@ fn run(cli: Cli) -> Result<()> {
                 if c.load.follower { "follower" } else { "dead" }
             );
             println!("wrote {}", out.path.display());
+        }
+        Command::Hf { case, restart, common } => {
+            let c = app::load_case(&case, &common.set)?;
+            let out = OutputDir::create(&common.out.unwrap_or_else(|| default_out(&c.name, "hf")))?;
+            let r = app::hf_cmd::run(&c, &out, restart.as_deref())?;
+            println!("{}", app::hf_cmd::describe(&c, &r));
+            println!("wrote {}", out.path.display());
+            if !r.tip.steady {
+                eprintln!("flapfsi: warning: case {}: the response is not yet periodic after {} beats", c.name, r.beats);
+            }
         }
         Command::Sweep { case, vary, plot, common } => {
             let overrides = app::parse_overrides(&common.set)?;

@@ -3,6 +3,7 @@
 
 pub mod bench;
 pub mod fem_cmd;
+pub mod hf_cmd;
 pub mod paper;
 pub mod rom_cmd;
 pub mod sweep;

@@ -3,7 +3,8 @@
 use crate::case::Case;
 use crate::post::output::OutputDir;
 use crate::post::plots::{Chart, Series, Style};
-use crate::post::tip::stroke_phase;
+use crate::kinematics::Kinematics;
+use crate::post::tip::{stroke_phase, TipHistory};
 use crate::rom::integrate::Record;
 use crate::rom::model::FORCE_NAMES;
 use crate::rom::{self, RomRun};
@@ -131,10 +132,13 @@ pub fn write(case: &Case, r: &RomRun, out: &OutputDir) -> Result<()> {
 
 /// Samples of the last two beats as (stroke phase in cycles from a bottom reversal, value).
 pub fn last_two_beats(r: &RomRun, values: &[f64]) -> Vec<(f64, f64)> {
-    let kin = &r.model.kinematics;
+    last_two_beats_of(&r.trajectory.tip, &r.model.kinematics, values)
+}
+
+/// As [`last_two_beats`] for any model's tip history (`values` sampled at `tip.t`).
+pub fn last_two_beats_of(tip: &TipHistory, kin: &Kinematics, values: &[f64]) -> Vec<(f64, f64)> {
     let period = kin.period();
     let (_, t_bottom) = kin.reversal_times();
-    let tip = &r.trajectory.tip;
     // The last two whole cycles that start at a bottom reversal.
     let x_last = tip.t.last().map(|t| (t - t_bottom) / period).unwrap_or(0.0);
     let first = (x_last + 1e-9).floor() - 2.0;
@@ -150,7 +154,11 @@ pub fn last_two_beats(r: &RomRun, values: &[f64]) -> Vec<(f64, f64)> {
 
 /// Downstroke intervals (from a top to the next bottom reversal) over two cycles.
 pub fn downstroke_bands(r: &RomRun) -> Vec<(f64, f64)> {
-    let kin = &r.model.kinematics;
+    downstroke_bands_of(&r.model.kinematics)
+}
+
+/// As [`downstroke_bands`] for a kinematics.
+pub fn downstroke_bands_of(kin: &Kinematics) -> Vec<(f64, f64)> {
     let (t_top, t_bottom) = kin.reversal_times();
     let p = ((t_top - t_bottom) / kin.period()).rem_euclid(1.0);
     vec![(p, 1.0), (1.0 + p, 2.0)]

@@ -1,0 +1,345 @@
+//! `flapfsi hf CASE`: the high-fidelity run. With `fluid.model = "vacuum"` this is the nonlinear
+//! finite-element wing flapping in vacuo ([`crate::fem::dynamics`]); the coupled fluid models are issue 6.
+//!
+//! Outputs (CONTRACT.md): `summary.json`, `tip.csv` (`t,alpha,w_tip` every step), `tip_vs_phase.png/.svg`,
+//! a VTK time series `vtk/state_NNNNN.vtu` + `hf.pvd` (displacement, velocity, Cauchy stress at the
+//! nodes and element centroids), and `checkpoint.bin` after every `hf.checkpoint_interval` beats, from
+//! which `flapfsi hf CASE --restart DIR` continues. A run that fails (Newton failure, NaN) keeps the
+//! files written so far, rewrites `tip.csv` up to the last converged step, and reports the time step.
+
+use crate::app::fem_cmd::{build_mesh, material};
+use crate::app::rom_cmd::{downstroke_bands_of, last_two_beats_of};
+use crate::case::{Case, FluidModel, HfIntegrator, InitialState};
+use crate::fem::dynamics::{rayleigh_coefficients, DynamicsOptions, Integrator, Scheme, Start, State, Stats};
+use crate::fem::{modal, vtk};
+use crate::kinematics::Kinematics;
+use crate::post::output::OutputDir;
+use crate::post::plots::{Chart, Series, Style};
+use crate::post::tip::{analyse, beat_change, TipAnalysis, TipHistory};
+use anyhow::{bail, Context, Result};
+use serde_json::json;
+use std::path::Path;
+use std::time::Instant;
+
+/// The result of an `hf` run.
+#[derive(Debug, Clone)]
+pub struct HfRun {
+    /// Tip history, one sample per step (and t = 0).
+    pub history: TipHistory,
+    /// Analysis of the last beat.
+    pub tip: TipAnalysis,
+    /// Beats simulated.
+    pub beats: usize,
+    /// Natural frequencies of the clamped wing (Hz).
+    pub natural_frequencies_hz: Vec<f64>,
+    /// Work counters.
+    pub stats: Stats,
+    /// Wall time (s) of the time integration and of the whole run.
+    pub wall_time_s: f64,
+    /// Time step used (s): `hf.time_step` rounded so that a whole number of steps fills a beat.
+    pub time_step_s: f64,
+    /// Steps per beat.
+    pub steps_per_beat: usize,
+}
+
+/// The integration scheme named by the case.
+pub fn scheme(case: &Case) -> Scheme {
+    match case.hf.integrator {
+        HfIntegrator::Hht => Scheme::Hht { alpha: case.hf.hht_alpha },
+        HfIntegrator::GeneralizedAlpha => Scheme::GeneralizedAlpha { rho_infinity: case.hf.rho_infinity },
+        HfIntegrator::Newmark => Scheme::Trapezoidal,
+    }
+}
+
+const CHECKPOINT: &str = "checkpoint.bin";
+
+fn checkpoint_bytes(beats_done: usize, h: &TipHistory, frames: &[(f64, String)], state: &State) -> Vec<u8> {
+    let mut b = b"FFSIHF01".to_vec();
+    b.extend_from_slice(&(beats_done as u64).to_le_bytes());
+    b.extend_from_slice(&(h.t.len() as u64).to_le_bytes());
+    for v in h.t.iter().chain(&h.alpha).chain(&h.w_tip) {
+        b.extend_from_slice(&v.to_le_bytes());
+    }
+    b.extend_from_slice(&(frames.len() as u64).to_le_bytes());
+    for (t, f) in frames {
+        b.extend_from_slice(&t.to_le_bytes());
+        b.extend_from_slice(&(f.len() as u64).to_le_bytes());
+        b.extend_from_slice(f.as_bytes());
+    }
+    b.extend_from_slice(&state.to_bytes());
+    b
+}
+
+type Checkpoint = (usize, TipHistory, Vec<(f64, String)>, State);
+
+fn read_checkpoint(path: &Path) -> Result<Checkpoint> {
+    let bytes = std::fs::read(path).with_context(|| format!("reading the checkpoint {}", path.display()))?;
+    let bad = || anyhow::anyhow!("{} is truncated or not a flapfsi hf checkpoint", path.display());
+    if bytes.len() < 8 || &bytes[..8] != b"FFSIHF01" {
+        return Err(bad());
+    }
+    let mut pos = 8;
+    let u64_at = |pos: &mut usize| -> Result<u64> {
+        let v = u64::from_le_bytes(bytes.get(*pos..*pos + 8).ok_or_else(bad)?.try_into().unwrap());
+        *pos += 8;
+        Ok(v)
+    };
+    let beats = u64_at(&mut pos)? as usize;
+    let n = u64_at(&mut pos)? as usize;
+    let mut vals = Vec::with_capacity(3 * n.min(1 << 24));
+    for _ in 0..3 * n {
+        vals.push(f64::from_bits(u64_at(&mut pos)?));
+    }
+    let h = TipHistory { t: vals[..n].to_vec(), alpha: vals[n..2 * n].to_vec(), w_tip: vals[2 * n..].to_vec() };
+    let nf = u64_at(&mut pos)? as usize;
+    let mut frames = Vec::new();
+    for _ in 0..nf {
+        let t = f64::from_bits(u64_at(&mut pos)?);
+        let len = u64_at(&mut pos)? as usize;
+        let s = bytes.get(pos..pos + len).ok_or_else(bad)?;
+        pos += len;
+        frames.push((t, String::from_utf8_lossy(s).into_owned()));
+    }
+    let state = State::from_bytes(&bytes[pos..])?;
+    Ok((beats, h, frames, state))
+}
+
+fn write_tip_csv(out: &OutputDir, h: &TipHistory) -> Result<()> {
+    out.write_csv("tip.csv", &["t", "alpha", "w_tip"], (0..h.t.len()).map(|i| vec![h.t[i], h.alpha[i], h.w_tip[i]]))?;
+    Ok(())
+}
+
+/// Runs the in-vacuo high-fidelity model of a case, writing its files into `out`; with `restart`, continues
+/// from the checkpoint in that folder (written by an earlier run of the same case).
+pub fn run(case: &Case, out: &OutputDir, restart: Option<&Path>) -> Result<HfRun> {
+    match case.fluid.model {
+        FluidModel::Vacuum => {}
+        m => bail!(
+            "case {}: fluid.model = \"{}\": the coupled fluid-structure model is not implemented yet (issue 6); \
+             run the structure in vacuo with --set fluid.model=vacuum",
+            case.name,
+            if m == FluidModel::Uvlm { "uvlm" } else { "quasi-steady" }
+        ),
+    }
+    let start = Instant::now();
+    let mesh = build_mesh(case)?;
+    let mat = material(case)?;
+    let kin = Kinematics::from_spec(&case.kinematics, &case.base_dir).with_context(|| format!("case {}: kinematics", case.name))?;
+    let root = mesh.node_set("root").with_context(|| format!("case {}: the mesh has no root node set", case.name))?.to_vec();
+    let tip_nodes = mesh.node_set("tip_mid").with_context(|| format!("case {}: the mesh has no tip_mid node set", case.name))?.to_vec();
+    let modes = modal::solve(&mesh, &mat, &root, 6).with_context(|| format!("case {}: modal analysis of the wing", case.name))?;
+    let w = &modes.frequencies_hz;
+    let tau = std::f64::consts::TAU;
+    let rayleigh = rayleigh_coefficients(case.wing.damping_ratio, tau * w[0], tau * w.get(1).copied().unwrap_or(3.0 * w[0]));
+    let options = DynamicsOptions { scheme: scheme(case), rayleigh, ..Default::default() };
+    let period = kin.period();
+    let steps_per_beat = (period / case.hf.time_step).round().max(1.0) as usize;
+    let dt = period / steps_per_beat as f64;
+    let start_kind = match case.run.initial_state {
+        InitialState::RigidMotion => Start::RigidMotion,
+        InitialState::Rest => Start::Rest,
+    };
+    let motion = |t: f64| kin.at(t);
+    let mut integ = Integrator::new(&mesh, &mat, &root, case.wing.root_offset, &motion, 0.0, start_kind, options)
+        .with_context(|| format!("case {}: setting up the dynamic analysis", case.name))?;
+    let mut history = TipHistory::default();
+    let mut frames: Vec<(f64, String)> = Vec::new();
+    let mut beats_done = 0;
+    if let Some(dir) = restart {
+        let (b, h, f, state) = read_checkpoint(&dir.join(CHECKPOINT))?;
+        integ.restore(state).with_context(|| format!("restarting from {}", dir.display()))?;
+        beats_done = b;
+        history = h;
+        frames = f;
+    } else {
+        history.push(0.0, kin.at(0.0).alpha, integ.tip_deflection(&tip_nodes));
+    }
+    let interval = if case.hf.output_interval > 0.0 { case.hf.output_interval } else { period / 20.0 };
+    let frame_every = ((interval / dt).round() as usize).max(1);
+    let vtk_dir = OutputDir::create(&out.path.join("vtk"))?;
+    let write_frame = |integ: &Integrator, step: usize, frames: &mut Vec<(f64, String)>| -> Result<()> {
+        let (cell, nodal) = integ.stresses()?;
+        let name = format!("state_{step:06}.vtu");
+        let cs: Vec<f64> = cell.iter().flat_map(|v| v.iter().copied()).collect();
+        let ns: Vec<f64> = nodal.iter().flat_map(|v| v.iter().copied()).collect();
+        vtk::write_vtu_with_point_data(
+            &vtk_dir.file(&name),
+            integ.mesh(),
+            &[("displacement", &integ.state.u), ("velocity", &integ.state.v)],
+            &[("nodal_cauchy_stress", 6, &ns)],
+            &[("cauchy_stress", 6, &cs)],
+        )?;
+        frames.push((integ.state.t, format!("vtk/{name}")));
+        vtk::write_pvd(&out.file("hf.pvd"), frames)?;
+        Ok(())
+    };
+    if restart.is_none() {
+        write_frame(&integ, 0, &mut frames)?;
+    }
+    let mut target_beats = case.run.beats.max(beats_done);
+    let max_beats = if case.run.auto_extend { case.run.max_beats.max(target_beats) } else { target_beats };
+    let bar = indicatif::ProgressBar::new((target_beats * steps_per_beat) as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} steps, {elapsed} (eta {eta})")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar.set_message(format!("{} hf", case.name));
+    bar.set_position((beats_done * steps_per_beat) as u64);
+    let t_int = Instant::now();
+    let beats_start = beats_done;
+    while beats_done < target_beats {
+        integ.force_refactor();
+        for k in 1..=steps_per_beat {
+            let step = beats_done * steps_per_beat + k;
+            let t = step as f64 * dt;
+            if let Err(e) = integ.step(t - integ.state.t, step) {
+                bar.abandon();
+                write_tip_csv(out, &history)?;
+                return Err(anyhow::Error::new(e).context(format!(
+                    "case {}: the in-vacuo run stopped at time step {step} (t = {:.6} s); tip.csv, the VTK frames \
+                     and the last checkpoint written so far are kept in {}",
+                    case.name,
+                    t - dt,
+                    out.path.display()
+                )));
+            }
+            let wt = integ.tip_deflection(&tip_nodes);
+            if !wt.is_finite() {
+                bar.abandon();
+                write_tip_csv(out, &history)?;
+                bail!("case {}: the tip deflection became {wt} at time step {step} (t = {t:.6} s)", case.name);
+            }
+            history.push(t, kin.at(t).alpha, wt);
+            if step % frame_every == 0 {
+                write_frame(&integ, step, &mut frames)?;
+            }
+            bar.inc(1);
+        }
+        beats_done += 1;
+        if case.hf.checkpoint_interval > 0 && beats_done % case.hf.checkpoint_interval == 0 {
+            out.write(CHECKPOINT, &checkpoint_bytes(beats_done, &history, &frames, &integ.state))?;
+            write_tip_csv(out, &history)?;
+        }
+        if beats_done == target_beats && target_beats < max_beats {
+            let change = beat_change(&history, period, beats_done - 1);
+            if !(change <= case.run.steady_tolerance) {
+                target_beats += 1;
+                bar.inc_length(steps_per_beat as u64);
+            }
+        }
+    }
+    bar.finish_and_clear();
+    let stats = integ.stats;
+    let wall_int = t_int.elapsed().as_secs_f64();
+    let tip = analyse(&history, &kin, beats_done, case.run.steady_tolerance).with_context(|| format!("case {}: analysing the tip history", case.name))?;
+    let run = HfRun {
+        history,
+        tip,
+        beats: beats_done,
+        natural_frequencies_hz: modes.frequencies_hz.clone(),
+        stats,
+        wall_time_s: start.elapsed().as_secs_f64(),
+        time_step_s: dt,
+        steps_per_beat,
+    };
+    write_tip_csv(out, &run.history)?;
+    let steps = stats.steps.max(1) as f64;
+    let c = options.scheme.coefficients()?;
+    let t = &run.tip;
+    let mut warnings = Vec::new();
+    if !t.steady {
+        warnings.push(format!(
+            "case {}: W_tip changed by {:.2e} of its peak between the last two of {} beats (tolerance {:.1e}); \
+             the response is not yet periodic — raise run.beats or run.max_beats",
+            case.name, t.steady_change, run.beats, case.run.steady_tolerance
+        ));
+    }
+    let summary = json!({
+        "case": case.name,
+        "model": "hf",
+        "fluid_model": "vacuum",
+        "flap_frequency_hz": kin.frequency(),
+        "amplitude_rad": kin.peak_amplitude(),
+        "natural_frequencies_hz": run.natural_frequencies_hz,
+        "tip": {
+            "peak_m": t.peak_m,
+            "harmonics_m": t.harmonics_m,
+            "peak_up_m": t.peak_up_m,
+            "peak_down_m": t.peak_down_m,
+            "mean_m": t.mean_m,
+            "lag_up_s": t.lag_up_s,
+            "lag_down_s": t.lag_down_s,
+            "lag_phase": t.lag_phase,
+            "steady_change": if t.steady_change.is_finite() { json!(t.steady_change) } else { serde_json::Value::Null },
+            "steady": t.steady,
+        },
+        "beats": run.beats,
+        "wall_time_s": run.wall_time_s,
+        "wall_time_per_beat_s": wall_int / ((run.beats - beats_start).max(1) as f64),
+        "hf": {
+            "integrator": format!("{:?}", options.scheme),
+            "alpha_m": c.alpha_m, "alpha_f": c.alpha_f, "beta": c.beta, "gamma": c.gamma,
+            "rho_infinity": options.scheme.rho_infinity(),
+            "rayleigh_a0_per_s": rayleigh.0,
+            "rayleigh_a1_s": rayleigh.1,
+            "time_step_s": dt,
+            "steps_per_beat": steps_per_beat,
+            "initial_state": case.run.initial_state,
+            "restarted_from": restart.map(|p| p.display().to_string()),
+            "steps": stats.steps,
+            "newton_iterations": stats.iterations,
+            "newton_iterations_per_step": stats.iterations as f64 / steps,
+            "factorizations": stats.factorizations,
+            "factorizations_per_step": stats.factorizations as f64 / steps,
+            "cutbacks": stats.cutbacks,
+            "element_evaluations": stats.evaluations,
+            "time_evaluate_s": stats.time_evaluate_s,
+            "time_factor_s": stats.time_factor_s,
+            "time_solve_s": stats.time_solve_s,
+            "integration_wall_time_s": wall_int,
+            "mesh": {
+                "source": if case.hf.mesh.is_empty() { format!("structured {:?}", case.hf.elements) } else { case.hf.mesh.clone() },
+                "nodes": mesh.n_nodes(), "elements": mesh.elements.len(), "free_dofs": integ.n_free(),
+            },
+            "vtk_frames": frames.len(),
+        },
+        "warnings": warnings,
+    });
+    out.write_json("summary.json", &summary)?;
+    tip_chart(case, &run, &kin).save(&out.path, "tip_vs_phase")?;
+    Ok(run)
+}
+
+/// W_tip vs stroke phase over the last two beats, downstrokes shaded.
+pub fn tip_chart(case: &Case, r: &HfRun, kin: &Kinematics) -> Chart {
+    Chart {
+        title: format!("Tip deflection, {} (FE in vacuo)", case.name),
+        x_label: "stroke phase (cycles from the bottom reversal; grey: downstroke)".into(),
+        y_label: "W_tip (cm)".into(),
+        y_scale: 100.0,
+        bands: downstroke_bands_of(kin),
+        series: vec![Series::new("FE, vacuum", last_two_beats_of(&r.history, kin, &r.history.w_tip), Style::Line)],
+    }
+}
+
+/// One-paragraph description of a run.
+pub fn describe(case: &Case, r: &HfRun) -> String {
+    let s = r.stats.steps.max(1) as f64;
+    format!(
+        "{}: FE in vacuo at {} Hz: peak W_tip {:.3} cm (up {:.3}, down {:.3}), H1 {:.3} cm, H3 {:.3} cm; f1 {:.2} Hz; \
+         {} beats of {} steps, {:.2} Newton iterations and {:.2} factorizations per step, {:.1} s",
+        case.name,
+        case.kinematics.frequency,
+        100.0 * r.tip.peak_m,
+        100.0 * r.tip.peak_up_m,
+        100.0 * r.tip.peak_down_m,
+        100.0 * r.tip.harmonics_m[0],
+        100.0 * r.tip.harmonics_m.get(2).copied().unwrap_or(0.0),
+        r.natural_frequencies_hz[0],
+        r.beats,
+        r.steps_per_beat,
+        r.stats.iterations as f64 / s,
+        r.stats.factorizations as f64 / s,
+        r.wall_time_s
+    )
+}
