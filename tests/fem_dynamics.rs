@@ -191,3 +191,146 @@ fn probe_short_full_newton() {
     let (_w, s, wall) = flap([40, 16, 1], 0.96, 10.0, 1e-3, 0.01, DynamicsOptions { reuse_factorization: false, ..Default::default() });
     println!("{wall:.2} s, {s:?}");
 }
+
+fn case_with(sets: &[&str]) -> flapfsi::case::Case {
+    let ov: Vec<_> = sets.iter().map(|s| flapfsi::case::Override::parse(s).unwrap()).collect();
+    flapfsi::case::Case::load(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/cases/paper_10hz.toml")), &ov).unwrap()
+}
+
+fn tmp_out(name: &str) -> flapfsi::post::output::OutputDir {
+    let p = std::env::temp_dir().join(format!("flapfsi-dyn-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&p);
+    flapfsi::post::output::OutputDir::create(&p).unwrap()
+}
+
+/// Restart (issue 4 item 5): 1 beat, then a restart from its checkpoint to 2 beats, gives the tip history
+/// of an uninterrupted 2-beat run to round-off (here: bitwise, max difference 0).
+#[test]
+fn restart_equals_uninterrupted_run() {
+    let base = ["fluid.model=vacuum", "hf.elements=[6, 2, 1]", "hf.time_step=2.5e-3", "run.auto_extend=false", "hf.output_interval=0.05"];
+    let mut two = base.to_vec();
+    two.push("run.beats=2");
+    let mut one = base.to_vec();
+    one.push("run.beats=1");
+    let full = flapfsi::app::hf_cmd::run(&case_with(&two), &tmp_out("full"), None).unwrap();
+    let first = tmp_out("first");
+    flapfsi::app::hf_cmd::run(&case_with(&one), &first, None).unwrap();
+    let resumed = flapfsi::app::hf_cmd::run(&case_with(&two), &tmp_out("resumed"), Some(&first.path)).unwrap();
+    assert_eq!(full.history.t.len(), resumed.history.t.len());
+    let peak = full.history.w_tip.iter().fold(0.0f64, |m, w| m.max(w.abs()));
+    let diff = full.history.w_tip.iter().zip(&resumed.history.w_tip).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    println!("restart: max |dW| = {diff:.3e} (peak {peak:.3e})");
+    assert!(diff <= 1e-14 * peak, "restart differs by {diff}");
+    assert_eq!(full.tip.peak_m, resumed.tip.peak_m);
+}
+
+/// `flapfsi hf` with a fluid model is refused with the issue-6 message and the vacuum hint.
+#[test]
+fn hf_with_fluid_is_refused() {
+    let e = flapfsi::app::hf_cmd::run(&case_with(&[]), &tmp_out("uvlm"), None).unwrap_err();
+    let m = format!("{e:#}");
+    assert!(m.contains("not implemented yet (issue 6)") && m.contains("--set fluid.model=vacuum"), "{m}");
+}
+
+/// Observed temporal convergence order of the in-vacuo flapping response (issue 4): W_tip at t = 0.05 s
+/// (half a beat at 10 Hz, 0.3 rad) on a coarse [6, 2, 1] mesh with Δt = T/20 … T/160 against Δt = T/640,
+/// HHT(−0.05). Expected ≈ 2 (second-order scheme); accepted: 1.7–2.3 for the two finest pairs.
+#[test]
+fn flapping_temporal_convergence_order() {
+    let t_end = 0.05;
+    let opts = DynamicsOptions::default();
+    let run = |n: usize| *flap([6, 2, 1], 0.3, 10.0, t_end / n as f64, t_end, opts).0.last().unwrap();
+    let w_ref = run(320);
+    let ns = [10, 20, 40, 80];
+    let errs: Vec<f64> = ns.iter().map(|&n| (run(n) - w_ref).abs()).collect();
+    let orders: Vec<f64> = errs.windows(2).map(|e| (e[0] / e[1]).log2()).collect();
+    println!("W_ref = {w_ref:.6e}; errors {errs:?}; observed orders {orders:.3?}");
+    for p in &orders[1..] {
+        assert!((1.7..=2.3).contains(p), "observed order {p}");
+    }
+}
+
+/// Flexible-beam spin-up (Kane, Ryan & Banerjee 1987; Simo & Vu-Quoc 1986; BENCHMARKS.md): L = 10 m,
+/// E = 7e10, A = 4e-4, I = 2e-7, ρ = 3000, as a 20 × 2 × 2 brick beam (width 5.164 mm, depth 77.46 mm,
+/// ν = 0), spun about the axis through its root. Peak rotating-frame tip deflection within 3 % of
+/// 0.400 m (ω_s = 4 rad/s), 0.574 m (6), 0.858 m (10); bounded after T_s (oscillation < 0.05 m).
+/// Long: run with `--ignored`; results in validation/dynamics.md.
+#[test]
+#[ignore]
+fn spin_up_beam_benchmark() {
+    let (l, a, i) = (10.0, 4e-4, 2e-7);
+    let h = (12.0f64 * i / a).sqrt();
+    let b = a / h;
+    let mesh = Mesh::wing(l, b, h, [20, 2, 2]).unwrap();
+    let mat = StVenantKirchhoff::new(7e10, 0.0, 3000.0).unwrap();
+    let root = mesh.node_set("root").unwrap().to_vec();
+    let tip = mesh.node_set("tip_mid").unwrap().to_vec();
+    let ts = 15.0;
+    let tau = std::f64::consts::TAU;
+    for (ws, reference) in [(4.0, 0.400), (6.0, 0.574), (10.0, 0.858)] {
+        let motion = move |t: f64| {
+            if t <= ts {
+                let c = ws / ts;
+                FlapState {
+                    alpha: c * (0.5 * t * t + (ts / tau).powi(2) * ((tau * t / ts).cos() - 1.0)),
+                    alpha_dot: c * (t - ts / tau * (tau * t / ts).sin()),
+                    alpha_ddot: c * (1.0 - (tau * t / ts).cos()),
+                }
+            } else {
+                FlapState { alpha: ws * (t - 0.5 * ts), alpha_dot: ws, alpha_ddot: 0.0 }
+            }
+        };
+        let dt = 0.01;
+        let mut it = Integrator::new(&mesh, &mat, &root, 0.0, &motion, 0.0, Start::RigidMotion, DynamicsOptions::default()).unwrap();
+        let (mut peak, mut late) = (0.0f64, 0.0f64);
+        let n = (20.0 / dt) as usize;
+        let t0 = std::time::Instant::now();
+        for k in 1..=n {
+            it.step(dt, k).unwrap();
+            let w = it.tip_deflection(&tip);
+            peak = peak.max(w.abs());
+            if k as f64 * dt > ts + 1.0 {
+                late = late.max(w.abs());
+            }
+        }
+        println!(
+            "spin-up ws = {ws}: peak {peak:.4} m (reference {reference}, error {:+.2} %), |w| after T_s+1 s <= {late:.4} m, {:.1} s, {:?}",
+            100.0 * (peak / reference - 1.0),
+            t0.elapsed().as_secs_f64(),
+            it.stats
+        );
+        assert!((peak / reference - 1.0).abs() < 0.03, "peak {peak} vs {reference}");
+        assert!(late < 0.05, "not bounded: {late}");
+    }
+}
+
+/// FE in vacuo vs the ROM with `fluid.density = 0` (same E, ζ = 0.05 for both to remove the start-up
+/// transient, 8 beats) at 0.01 rad and at the paper's 0.96 rad; prints the peaks (validation/dynamics.md).
+#[test]
+#[ignore]
+fn fe_vs_rom_in_vacuo() {
+    for amp in ["0.01", "0.96"] {
+        let sets = [
+            "fluid.model=vacuum".to_string(),
+            "fluid.density=0".to_string(),
+            "rom.youngs_modulus=9.085e9".to_string(),
+            "wing.damping_ratio=0.05".to_string(),
+            "run.beats=8".to_string(),
+            "run.auto_extend=false".to_string(),
+            "hf.checkpoint_interval=0".to_string(),
+            "hf.output_interval=0.05".to_string(),
+            format!("kinematics.amplitude={amp}"),
+        ];
+        let refs: Vec<&str> = sets.iter().map(|s| s.as_str()).collect();
+        let case = case_with(&refs);
+        let rom = flapfsi::rom::run(&case, flapfsi::rom::integrate::Record::Full).unwrap();
+        let fe = flapfsi::app::hf_cmd::run(&case, &tmp_out(&format!("ferom{amp}")), None).unwrap();
+        println!(
+            "amplitude {amp}: FE peak {:.5e} (H1 {:.5e}, H3 {:.5e}), ROM peak {:.5e} (H1 {:.5e}, H3 {:.5e}), FE/ROM {:.4}; f1 FE {:.3} Hz ROM {:.3} Hz; FE {:.1} s",
+            fe.tip.peak_m, fe.tip.harmonics_m[0], fe.tip.harmonics_m[2],
+            rom.tip.peak_m, rom.tip.harmonics_m[0], rom.tip.harmonics_m[2],
+            fe.tip.peak_m / rom.tip.peak_m,
+            fe.natural_frequencies_hz[0], rom.model.natural_frequencies_hz()[0], fe.wall_time_s
+        );
+    }
+}
