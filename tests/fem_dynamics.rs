@@ -334,3 +334,29 @@ fn fe_vs_rom_in_vacuo() {
         );
     }
 }
+
+#[test]
+#[ignore]
+fn probe_tolerance() {
+    for (tol, order, reuse) in [(1e-8, 1, 0.2), (1e-6, 1, 0.2), (1e-8, 0, 0.2), (1e-8, 2, 0.2), (1e-8, 1, 0.5), (1e-8, 1, 0.0)] {
+        let o = DynamicsOptions { tolerance: tol, predictor_order: order, reuse_rate: reuse, reuse_factorization: reuse > 0.0, ..Default::default() };
+        let (w, s, wall) = flap([10, 4, 1], 0.96, 10.0, 1e-3, 0.1, o);
+        println!("tol {tol:e} order {order} reuse {reuse}: w_end {:.9e}, {wall:.2} s, it/step {:.2}, fact/step {:.2}, cut {}", w.last().unwrap(), s.iterations as f64 / s.steps as f64, s.factorizations as f64 / s.steps as f64, s.cutbacks);
+    }
+}
+
+/// The new case keys validate with messages naming the key.
+#[test]
+fn hf_case_keys_validate() {
+    let load = |s: &str| {
+        let ov = vec![flapfsi::case::Override::parse(s).unwrap()];
+        flapfsi::case::Case::load(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/cases/paper_10hz.toml")), &ov)
+    };
+    for (set, key) in [("hf.hht_alpha=0.2", "hf.hht_alpha"), ("hf.rho_infinity=1.5", "hf.rho_infinity"), ("hf.output_interval=-1.0", "hf.output_interval")] {
+        let e = load(set).unwrap_err().to_string();
+        assert!(e.contains(key), "{set}: {e}");
+    }
+    assert!(load("hf.integrator=\"euler\"").is_err());
+    let c = load("hf.integrator=\"generalized-alpha\"").unwrap();
+    assert_eq!(flapfsi::app::hf_cmd::scheme(&c), Scheme::GeneralizedAlpha { rho_infinity: 0.9 });
+}

@@ -1,0 +1,50 @@
+//! Wall time per simulated wingbeat of the in-vacuo FE flapping run (issue 4 item 6; harness = false,
+//! `cargo bench --bench dynamics`): the paper's wing at 10 Hz, 0.96 rad, 1 ms steps (100 per beat),
+//! HHT(−0.05), rigid-motion start, one beat on the one-layer [40, 16, 1] and on the paper's [40, 16, 4]
+//! mesh. Prints seconds per beat, Newton iterations and factorizations per step, and where the time goes.
+//! Targets (issue 4): ≤ 1 s per beat on [40, 16, 1], ≤ 5 s on [40, 16, 4] (2 cores).
+//! `FLAPFSI_BENCH_MESHES=1` runs only the one-layer mesh.
+
+use flapfsi::fem::dynamics::{DynamicsOptions, Integrator, Start};
+use flapfsi::fem::material::StVenantKirchhoff;
+use flapfsi::fem::mesh::Mesh;
+use flapfsi::kinematics::Kinematics;
+use std::time::Instant;
+
+fn main() {
+    let mat = StVenantKirchhoff::new(9.085e9, 0.3, 1200.0).unwrap();
+    let kin = Kinematics::sine(10.0, 0.96);
+    let motion = move |t: f64| kin.at(t);
+    println!("threads: {}", rayon::current_num_threads());
+    let meshes: &[[usize; 3]] = if std::env::var("FLAPFSI_BENCH_MESHES").as_deref() == Ok("1") { &[[40, 16, 1]] } else { &[[40, 16, 1], [40, 16, 4]] };
+    for &div in meshes {
+        let mesh = Mesh::wing(0.05, 0.02, 1.7e-4, div).unwrap();
+        let root = mesh.node_set("root").unwrap().to_vec();
+        let tip = mesh.node_set("tip_mid").unwrap().to_vec();
+        let t0 = Instant::now();
+        let mut it = Integrator::new(&mesh, &mat, &root, 0.0, &motion, 0.0, Start::RigidMotion, DynamicsOptions::default()).unwrap();
+        let setup = t0.elapsed().as_secs_f64();
+        let t1 = Instant::now();
+        let mut peak = 0.0f64;
+        for k in 1..=100 {
+            it.step(1e-3, k).unwrap();
+            peak = peak.max(it.tip_deflection(&tip).abs());
+        }
+        let beat = t1.elapsed().as_secs_f64();
+        let s = it.stats;
+        let n = s.steps as f64;
+        println!(
+            "{div:?}: {} free DOFs; set-up {setup:.2} s; {beat:.2} s per wingbeat; {:.2} Newton iterations, {:.2} factorizations, \
+             {:.2} element evaluations per step; {} cut-backs; evaluate {:.2} s, factorize {:.2} s, solve {:.2} s; peak |W_tip| {:.3} mm",
+            it.n_free(),
+            s.iterations as f64 / n,
+            s.factorizations as f64 / n,
+            s.evaluations as f64 / n,
+            s.cutbacks,
+            s.time_evaluate_s,
+            s.time_factor_s,
+            s.time_solve_s,
+            1e3 * peak
+        );
+    }
+}
