@@ -338,10 +338,11 @@ fn fe_vs_rom_in_vacuo() {
 #[test]
 #[ignore]
 fn probe_tolerance() {
-    for (tol, order, reuse) in [(1e-8, 1, 0.2), (1e-6, 1, 0.2), (1e-8, 0, 0.2), (1e-8, 2, 0.2), (1e-8, 1, 0.5), (1e-8, 1, 0.0)] {
-        let o = DynamicsOptions { tolerance: tol, predictor_order: order, reuse_rate: reuse, reuse_factorization: reuse > 0.0, ..Default::default() };
+    for (tol, below, reuse) in [(1e-8, 1e-3, 0.2), (1e-8, 1e-2, 0.2), (1e-8, 1e-4, 0.2), (1e-8, 1e-3, 0.5), (1e-8, 1.0, 0.2), (1e-8, 1.0, 0.0)] {
+        let order = 1;
+        let o = DynamicsOptions { tolerance: tol, reuse_below: below, reuse_rate: reuse, reuse_factorization: reuse > 0.0, ..Default::default() };
         let (w, s, wall) = flap([10, 4, 1], 0.96, 10.0, 1e-3, 0.1, o);
-        println!("tol {tol:e} order {order} reuse {reuse}: w_end {:.9e}, {wall:.2} s, it/step {:.2}, fact/step {:.2}, cut {}", w.last().unwrap(), s.iterations as f64 / s.steps as f64, s.factorizations as f64 / s.steps as f64, s.cutbacks);
+        println!("tol {tol:e} order {order} below {below:e} reuse {reuse}: w_end {:.9e}, {wall:.2} s, it/step {:.2}, fact/step {:.2}, cut {}", w.last().unwrap(), s.iterations as f64 / s.steps as f64, s.factorizations as f64 / s.steps as f64, s.cutbacks);
     }
 }
 

@@ -208,6 +208,9 @@ pub struct DynamicsOptions {
     /// Also reuse a factorization from an earlier step (rotated, module notes); false: every step starts
     /// with a fresh factorization at its predictor and reuses it only within the step.
     pub reuse_across_steps: bool,
+    /// Reuse a factorization only once the relative residual is below this (far from the solution the
+    /// tangent of a thin solid changes quickly and full Newton steps are cheaper overall).
+    pub reuse_below: f64,
     /// A reused factorization is dropped when an iteration reduces the residual by less than this factor.
     pub reuse_rate: f64,
     /// Order of the body-frame extrapolation of the predictor: 0 (last deformation), 1 (linear) or 2
@@ -229,6 +232,7 @@ impl Default for DynamicsOptions {
             reuse_factorization: true,
             reuse_rate: 0.2,
             reuse_across_steps: false,
+            reuse_below: 1e-3,
             predictor_order: 1,
         }
     }
@@ -864,6 +868,7 @@ fn eval(asm: &mut Assembler, stats: &mut Stats, mesh: &Mesh, material: &dyn Mate
             let need_new = !self.options.reuse_factorization
                 || self.refactor_next
                 || self.factor.is_none_or(|(_, fdt)| fdt != dt)
+                || rn > self.options.reuse_below
                 || (last_reused && rn > self.options.reuse_rate * prev_rn);
             if need_new {
                 let kv = self.asm.tangent_values();
