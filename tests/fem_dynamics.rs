@@ -178,20 +178,6 @@ fn non_converging_step_reports_the_time_step() {
     assert!(msg.contains("time step 7") && msg.contains("t = 0.000000e0 s"), "{msg}");
 }
 
-#[test]
-#[ignore]
-fn probe_short() {
-    let (_w, s, wall) = flap([40, 16, 1], 0.96, 10.0, 1e-3, 0.01, DynamicsOptions::default());
-    println!("{wall:.2} s, {s:?}");
-}
-
-#[test]
-#[ignore]
-fn probe_short_full_newton() {
-    let (_w, s, wall) = flap([40, 16, 1], 0.96, 10.0, 1e-3, 0.01, DynamicsOptions { reuse_factorization: false, ..Default::default() });
-    println!("{wall:.2} s, {s:?}");
-}
-
 fn case_with(sets: &[&str]) -> flapfsi::case::Case {
     let ov: Vec<_> = sets.iter().map(|s| flapfsi::case::Override::parse(s).unwrap()).collect();
     flapfsi::case::Case::load(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/cases/paper_10hz.toml")), &ov).unwrap()
@@ -335,6 +321,7 @@ fn fe_vs_rom_in_vacuo() {
     }
 }
 
+/// Probe: Newton tolerance and factor-reuse policy on a [10, 4, 1] wing, 0.1 s at 0.96 rad (printed).
 #[test]
 #[ignore]
 fn probe_tolerance() {

@@ -147,7 +147,16 @@ pub fn run(case: &Case, out: &OutputDir, restart: Option<&Path>) -> Result<HfRun
     let mut beats_done = 0;
     if let Some(dir) = restart {
         let (b, h, f, state) = read_checkpoint(&dir.join(CHECKPOINT))?;
-        integ.restore(state).with_context(|| format!("restarting from {}", dir.display()))?;
+        if (state.t - b as f64 * period).abs() > 1e-9 * period {
+            bail!(
+                "case {}: the checkpoint in {} ends at t = {} s, which is not the end of beat {b} of this case's \
+                 kinematics (period {period} s): it was written for a different case",
+                case.name,
+                dir.display(),
+                state.t
+            );
+        }
+        integ.restore(state).with_context(|| format!("restarting from {}: the checkpoint does not fit this case's mesh", dir.display()))?;
         beats_done = b;
         history = h;
         frames = f;

@@ -53,6 +53,8 @@
 //! * A safeguarding line search (halving) rejects corrections that invert an element or give a
 //!   non-finite or strongly growing residual; a step that does not converge is cut in half, recursively,
 //!   up to [`DynamicsOptions::max_cutbacks`] times, before [`DynamicsError::NoConvergence`] names the time.
+//!
+//! Setting the environment variable `FLAPFSI_DEBUG_NEWTON` prints every Newton iteration's residual.
 
 use super::assembly::{spmv, Assembler, AssemblyError, PRESCRIBED};
 use super::hex8::{self, Enhanced, Formulation};
