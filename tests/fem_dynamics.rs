@@ -348,3 +348,20 @@ fn hf_case_keys_validate() {
     let c = load("hf.integrator=\"generalized-alpha\"").unwrap();
     assert_eq!(flapfsi::app::hf_cmd::scheme(&c), Scheme::GeneralizedAlpha { rho_infinity: 0.9 });
 }
+
+/// A run that diverges stops with the documented error naming the time step, and keeps what it wrote:
+/// the trapezoidal rule (no numerical dissipation) on the coarse [6, 2, 1] wing at 0.96 rad loses
+/// stability in the second beat (energy growth of the unresolved stiff modes, to which the trapezoidal
+/// rule gives no damping in a nonlinear problem), at step 177 here.
+#[test]
+fn divergent_run_names_the_step_and_keeps_its_files() {
+    let out = tmp_out("diverge");
+    let sets = ["fluid.model=vacuum", "hf.elements=[6, 2, 1]", "run.beats=2", "run.auto_extend=false", "hf.integrator=\"newmark\""];
+    let e = flapfsi::app::hf_cmd::run(&case_with(&sets), &out, None).unwrap_err();
+    let m = format!("{e:#}");
+    println!("{m}");
+    assert!(m.contains("stopped at time step") && m.contains("did not converge"), "{m}");
+    let tip = std::fs::read_to_string(out.file("tip.csv")).unwrap();
+    assert!(tip.lines().count() > 100, "tip.csv kept up to the failure");
+    assert!(out.file("checkpoint.bin").exists() && out.file("hf.pvd").exists());
+}
