@@ -365,3 +365,15 @@ fn divergent_run_names_the_step_and_keeps_its_files() {
     assert!(tip.lines().count() > 100, "tip.csv kept up to the failure");
     assert!(out.file("checkpoint.bin").exists() && out.file("hf.pvd").exists());
 }
+
+/// Damped flapping (ζ = 0.05, Rayleigh, body-frame) converges like the undamped run: the damping tangent
+/// is rotated with the wing (module notes). Bound: < 6 Newton iterations per step on average ([6, 2, 1],
+/// 0.01 rad, one beat; measured 3.5; with the unrotated tangent it was 24.6).
+#[test]
+fn damped_flapping_converges_quickly() {
+    let sets = ["fluid.model=vacuum", "hf.elements=[6, 2, 1]", "run.beats=1", "run.auto_extend=false", "kinematics.amplitude=0.01", "wing.damping_ratio=0.05", "hf.checkpoint_interval=0"];
+    let r = flapfsi::app::hf_cmd::run(&case_with(&sets), &tmp_out("damped"), None).unwrap();
+    let per_step = r.stats.iterations as f64 / r.stats.steps as f64;
+    println!("damped: {per_step:.2} iterations per step");
+    assert!(per_step < 6.0, "{per_step}");
+}

@@ -231,7 +231,7 @@ pub fn run(case: &Case, out: &OutputDir, restart: Option<&Path>) -> Result<HfRun
         }
         if beats_done == target_beats && target_beats < max_beats {
             let change = beat_change(&history, period, beats_done - 1);
-            if !(change <= case.run.steady_tolerance) {
+            if change.is_nan() || change > case.run.steady_tolerance {
                 target_beats += 1;
                 bar.inc_length(steps_per_beat as u64);
             }

@@ -36,8 +36,10 @@
 //! # Damping
 //! Rayleigh damping acts on the deformation velocity seen in the body frame, so that the rigid flapping
 //! itself is not damped: `f_d = R (a₀ M + a₁ K₀) Rᵀ (v − α̇ e_x × (x − p))` with K₀ the tangent of the
-//! undeformed wing (M is rotation invariant). The tangent uses `C = a₀ M + a₁ K₀` unrotated (exact for
-//! the mass part; the small stiffness part only slows Newton, the residual is exact).
+//! undeformed wing (M is rotation invariant). The tangent uses `R C Rᵀ` (node-block rotation of the
+//! stored C; the small term from the dependence of `v − α̇ e_x × (x − p)` on x is left out). Leaving the
+//! rotation out is not an option even at small angles: K₀ holds the thickness stiffness, and a rotation of
+//! 0.01 rad already mixes it into the soft bending directions.
 //!
 //! # Solution strategy (cost)
 //! * The sparsity pattern and the symbolic factorization are made once.
@@ -347,6 +349,12 @@ impl State {
     }
 }
 
+/// A Cauchy stress in Voigt order (xx yy zz xy yz zx), Pa.
+pub type Stress = [f64; 6];
+
+/// Why an attempt at a step failed: (reason, last relative residual, iterations).
+type AttemptFailure = (String, f64, usize);
+
 /// The prescribed root motion: flap angle and its rates as a function of time.
 pub type Motion<'a> = &'a (dyn Fn(f64) -> FlapState + Sync);
 
@@ -364,6 +372,8 @@ pub struct Integrator<'a> {
     mass_blocks: Vec<SMatrix<f64, 8, 8>>,
     m_vals: Vec<f64>,
     c_vals: Vec<f64>,
+    c_rot: Vec<f64>,
+    block_pattern: bool,
     damped: bool,
     /// Current state.
     pub state: State,
@@ -395,6 +405,57 @@ fn debug() -> bool {
     *D.get_or_init(|| std::env::var_os("FLAPFSI_DEBUG_NEWTON").is_some())
 }
 
+/// Whether the free-DOF pattern is made of complete 3 × 3 node blocks with equation numbers
+/// `3k, 3k+1, 3k+2` per free node (true when every node is either fully free or fully prescribed): the
+/// condition for rotating a matrix node-block-wise in place.
+fn node_block_pattern(asm: &Assembler) -> bool {
+    let sym = asm.pattern();
+    let (cp, ri) = (sym.col_ptr(), sym.row_idx());
+    let n = sym.ncols();
+    if n % 3 != 0 || asm.dofs.free.iter().enumerate().any(|(i, &d)| d % 3 != i % 3) {
+        return false;
+    }
+    for jb in (0..n).step_by(3) {
+        let len = cp[jb + 1] - cp[jb];
+        if len % 3 != 0 || (1..3).any(|l| cp[jb + l + 1] - cp[jb + l] != len) {
+            return false;
+        }
+        for o in (0..len).step_by(3) {
+            let r = ri[cp[jb] + o];
+            if r % 3 != 0 || (0..3).any(|l| (0..3).any(|k| ri[cp[jb + l] + o + k] != r + k)) {
+                return false;
+            }
+        }
+    }
+    true
+}
+
+/// `R C Rᵀ` for node-block rotations `R = R_x(α)` of a matrix with [`node_block_pattern`].
+fn rotate_blocks(asm: &Assembler, vals: &[f64], out: &mut [f64], c: f64, s: f64) {
+    let sym = asm.pattern();
+    let cp = sym.col_ptr();
+    out.copy_from_slice(vals);
+    for jb in (0..sym.ncols()).step_by(3) {
+        let len = cp[jb + 1] - cp[jb];
+        let (p1, p2) = (cp[jb + 1], cp[jb + 2]);
+        // columns: C Rᵀ → column y' = c·y − s·z, z' = s·y + c·z
+        for o in 0..len {
+            let (y, z) = (out[p1 + o], out[p2 + o]);
+            out[p1 + o] = c * y - s * z;
+            out[p2 + o] = s * y + c * z;
+        }
+        // rows: R (C Rᵀ)
+        for l in 0..3 {
+            let p = cp[jb + l];
+            for o in (0..len).step_by(3) {
+                let (y, z) = (out[p + o + 1], out[p + o + 2]);
+                out[p + o + 1] = c * y - s * z;
+                out[p + o + 2] = s * y + c * z;
+            }
+        }
+    }
+}
+
 fn norm(v: &[f64]) -> f64 {
     v.iter().map(|x| x * x).sum::<f64>().sqrt()
 }
@@ -403,6 +464,7 @@ impl<'a> Integrator<'a> {
     /// Sets up the analysis: the nodes `driven` follow the rigid rotation about the axis through
     /// `(0, −root_offset, 0)` parallel to x given by `motion`; the run starts at `t0` as `start` says,
     /// with the initial acceleration from the equations of motion.
+    #[allow(clippy::too_many_arguments)]
     pub fn new(
         mesh: &'a Mesh,
         material: &'a dyn Material,
@@ -449,6 +511,7 @@ impl<'a> Integrator<'a> {
         let length_scale = (0..3).map(|i| hi[i] - lo[i]).fold(0.0, f64::max);
         let solver = SparseSolver::new(asm.pattern());
         let nf = asm.dofs.n_free();
+        let block_pattern = node_block_pattern(&asm);
         let state = State {
             t: t0,
             u: vec![0.0; n_dofs],
@@ -470,7 +533,9 @@ impl<'a> Integrator<'a> {
             solver,
             mass_blocks,
             m_vals,
+            c_rot: c_vals.clone(),
             c_vals,
+            block_pattern,
             damped,
             state,
             factor: None,
@@ -726,7 +791,7 @@ fn eval(asm: &mut Assembler, stats: &mut Stats, mesh: &Mesh, material: &dyn Mate
 
     /// Cauchy stress at the element centroids and at the nodes (extrapolated from the Gauss points) of
     /// the current state, for output.
-    pub fn stresses(&self) -> Result<(Vec<[f64; 6]>, Vec<[f64; 6]>), DynamicsError> {
+    pub fn stresses(&self) -> Result<(Vec<Stress>, Vec<Stress>), DynamicsError> {
         let f = self.options.formulation;
         let cell = super::statics::element_stresses(self.mesh, self.material, f, &self.state.u, &self.state.enhanced)
             .map_err(|e| DynamicsError::Input(format!("stress recovery: {e}")))?;
@@ -794,7 +859,7 @@ fn eval(asm: &mut Assembler, stats: &mut Stats, mesh: &Mesh, material: &dyn Mate
         (r, scale, fnew)
     }
 
-    fn attempt(&mut self, dt: f64) -> Result<(), (String, f64, usize)> {
+    fn attempt(&mut self, dt: f64) -> Result<(), AttemptFailure> {
         let Coefficients { alpha_f: af, alpha_m: am, beta, gamma } = self.coef;
         let t1 = self.state.t + dt;
         let fs1 = (self.motion)(t1);
@@ -874,11 +939,15 @@ fn eval(asm: &mut Assembler, stats: &mut Stats, mesh: &Mesh, material: &dyn Mate
                 || (last_reused && rn > self.options.reuse_rate * prev_rn);
             if need_new {
                 let kv = self.asm.tangent_values();
+                if self.damped && self.block_pattern {
+                    // the damping acts in the body frame: its tangent is R C Rᵀ
+                    rotate_blocks(&self.asm, &self.c_vals, &mut self.c_rot, fs1.alpha.cos(), fs1.alpha.sin());
+                }
                 let mut sv = Vec::with_capacity(kv.len());
                 for i in 0..kv.len() {
                     let mut v = (1.0 - af) * kv[i] + ca * self.m_vals[i];
                     if self.damped {
-                        v += cv * self.c_vals[i];
+                        v += cv * self.c_rot[i];
                     }
                     sv.push(v);
                 }
