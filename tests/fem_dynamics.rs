@@ -291,7 +291,7 @@ fn spin_up_beam_benchmark() {
 }
 
 /// FE in vacuo vs the ROM with `fluid.density = 0` (same E, ζ = 0.05 for both to remove the start-up
-/// transient, 8 beats) at 0.01 rad and at the paper's 0.96 rad; prints the peaks (validation/dynamics.md).
+/// transient, 6 beats) at 0.01 rad and at the paper's 0.96 rad; prints the peaks (validation/dynamics.md).
 #[test]
 #[ignore]
 fn fe_vs_rom_in_vacuo() {
@@ -301,7 +301,7 @@ fn fe_vs_rom_in_vacuo() {
             "fluid.density=0".to_string(),
             "rom.youngs_modulus=9.085e9".to_string(),
             "wing.damping_ratio=0.05".to_string(),
-            "run.beats=8".to_string(),
+            "run.beats=6".to_string(),
             "run.auto_extend=false".to_string(),
             "hf.checkpoint_interval=0".to_string(),
             "hf.output_interval=0.05".to_string(),

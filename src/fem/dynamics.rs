@@ -36,8 +36,8 @@
 //! # Damping
 //! Rayleigh damping acts on the deformation velocity seen in the body frame, so that the rigid flapping
 //! itself is not damped: `f_d = R (a₀ M + a₁ K₀) Rᵀ (v − α̇ e_x × (x − p))` with K₀ the tangent of the
-//! undeformed wing (M is rotation invariant). The tangent uses `R C Rᵀ` (node-block rotation of the
-//! stored C; the small term from the dependence of `v − α̇ e_x × (x − p)` on x is left out). Leaving the
+//! undeformed wing (M is rotation invariant). Its tangent is `(1 − α_f) R C Rᵀ (γ/(β Δt) I − α̇ [e_x]×)`
+//! (node-block rotation of the stored C; unsymmetric while the wing rotates, so LU is used then). Leaving the
 //! rotation out is not an option even at small angles: K₀ holds the thickness stiffness, and a rotation of
 //! 0.01 rad already mixes it into the soft bending directions.
 //!
@@ -939,9 +939,26 @@ fn eval(asm: &mut Assembler, stats: &mut Stats, mesh: &Mesh, material: &dyn Mate
                 || (last_reused && rn > self.options.reuse_rate * prev_rn);
             if need_new {
                 let kv = self.asm.tangent_values();
+                let mut symmetric = true;
                 if self.damped && self.block_pattern {
-                    // the damping acts in the body frame: its tangent is R C Rᵀ
+                    // the damping acts in the body frame: its tangent is R C Rᵀ (γ/(βΔt) I − α̇ [e_x]×),
+                    // unsymmetric while the wing rotates (LU then)
                     rotate_blocks(&self.asm, &self.c_vals, &mut self.c_rot, fs1.alpha.cos(), fs1.alpha.sin());
+                    if fs1.alpha_dot != 0.0 {
+                        symmetric = false;
+                        let w = -(1.0 - af) * fs1.alpha_dot / cv; // scaled so that cv · c_rot carries it
+                        let cp = self.asm.pattern().col_ptr().to_vec();
+                        for jb in (0..cp.len() - 1).step_by(3) {
+                            let len = cp[jb + 1] - cp[jb];
+                            let (py, pz) = (cp[jb + 1], cp[jb + 2]);
+                            for o in 0..len {
+                                let (cy, cz) = (self.c_rot[py + o], self.c_rot[pz + o]);
+                                // (Ĉ W): column y gets Ĉ_{:,z}, column z gets −Ĉ_{:,y}
+                                self.c_rot[py + o] = cy + w * cz;
+                                self.c_rot[pz + o] = cz - w * cy;
+                            }
+                        }
+                    }
                 }
                 let mut sv = Vec::with_capacity(kv.len());
                 for i in 0..kv.len() {
@@ -953,7 +970,7 @@ fn eval(asm: &mut Assembler, stats: &mut Stats, mesh: &Mesh, material: &dyn Mate
                 }
                 let s = SparseColMat::new(self.asm.pattern().clone(), sv);
                 let tf = std::time::Instant::now();
-                let res = self.solver.factor(&s, true);
+                let res = self.solver.factor(&s, symmetric);
                 self.stats.time_factor_s += tf.elapsed().as_secs_f64();
                 if !self.solver.is_cholesky() { self.stats.lu_factorizations += 1; }
                 if let Err(e) = res {
