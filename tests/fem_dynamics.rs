@@ -178,20 +178,6 @@ fn non_converging_step_reports_the_time_step() {
     assert!(msg.contains("time step 7") && msg.contains("t = 0.000000e0 s"), "{msg}");
 }
 
-#[test]
-#[ignore]
-fn probe_short() {
-    let (_w, s, wall) = flap([40, 16, 1], 0.96, 10.0, 1e-3, 0.01, DynamicsOptions::default());
-    println!("{wall:.2} s, {s:?}");
-}
-
-#[test]
-#[ignore]
-fn probe_short_full_newton() {
-    let (_w, s, wall) = flap([40, 16, 1], 0.96, 10.0, 1e-3, 0.01, DynamicsOptions { reuse_factorization: false, ..Default::default() });
-    println!("{wall:.2} s, {s:?}");
-}
-
 fn case_with(sets: &[&str]) -> flapfsi::case::Case {
     let ov: Vec<_> = sets.iter().map(|s| flapfsi::case::Override::parse(s).unwrap()).collect();
     flapfsi::case::Case::load(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/cases/paper_10hz.toml")), &ov).unwrap()
@@ -305,7 +291,7 @@ fn spin_up_beam_benchmark() {
 }
 
 /// FE in vacuo vs the ROM with `fluid.density = 0` (same E, ζ = 0.05 for both to remove the start-up
-/// transient, 8 beats) at 0.01 rad and at the paper's 0.96 rad; prints the peaks (validation/dynamics.md).
+/// transient, 6 beats) at 0.01 rad and at the paper's 0.96 rad; prints the peaks (validation/dynamics.md).
 #[test]
 #[ignore]
 fn fe_vs_rom_in_vacuo() {
@@ -315,7 +301,7 @@ fn fe_vs_rom_in_vacuo() {
             "fluid.density=0".to_string(),
             "rom.youngs_modulus=9.085e9".to_string(),
             "wing.damping_ratio=0.05".to_string(),
-            "run.beats=8".to_string(),
+            "run.beats=6".to_string(),
             "run.auto_extend=false".to_string(),
             "hf.checkpoint_interval=0".to_string(),
             "hf.output_interval=0.05".to_string(),
@@ -333,4 +319,61 @@ fn fe_vs_rom_in_vacuo() {
             fe.natural_frequencies_hz[0], rom.model.natural_frequencies_hz()[0], fe.wall_time_s
         );
     }
+}
+
+/// Probe: Newton tolerance and factor-reuse policy on a [10, 4, 1] wing, 0.1 s at 0.96 rad (printed).
+#[test]
+#[ignore]
+fn probe_tolerance() {
+    for (tol, below, reuse) in [(1e-8, 1e-3, 0.2), (1e-8, 1e-2, 0.2), (1e-8, 1e-4, 0.2), (1e-8, 1e-3, 0.5), (1e-8, 1.0, 0.2), (1e-8, 1.0, 0.0)] {
+        let order = 1;
+        let o = DynamicsOptions { tolerance: tol, reuse_below: below, reuse_rate: reuse, reuse_factorization: reuse > 0.0, ..Default::default() };
+        let (w, s, wall) = flap([10, 4, 1], 0.96, 10.0, 1e-3, 0.1, o);
+        println!("tol {tol:e} order {order} below {below:e} reuse {reuse}: w_end {:.9e}, {wall:.2} s, it/step {:.2}, fact/step {:.2}, cut {}", w.last().unwrap(), s.iterations as f64 / s.steps as f64, s.factorizations as f64 / s.steps as f64, s.cutbacks);
+    }
+}
+
+/// The new case keys validate with messages naming the key.
+#[test]
+fn hf_case_keys_validate() {
+    let load = |s: &str| {
+        let ov = vec![flapfsi::case::Override::parse(s).unwrap()];
+        flapfsi::case::Case::load(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/cases/paper_10hz.toml")), &ov)
+    };
+    for (set, key) in [("hf.hht_alpha=0.2", "hf.hht_alpha"), ("hf.rho_infinity=1.5", "hf.rho_infinity"), ("hf.output_interval=-1.0", "hf.output_interval")] {
+        let e = load(set).unwrap_err().to_string();
+        assert!(e.contains(key), "{set}: {e}");
+    }
+    assert!(load("hf.integrator=\"euler\"").is_err());
+    let c = load("hf.integrator=\"generalized-alpha\"").unwrap();
+    assert_eq!(flapfsi::app::hf_cmd::scheme(&c), Scheme::GeneralizedAlpha { rho_infinity: 0.9 });
+}
+
+/// A run that diverges stops with the documented error naming the time step, and keeps what it wrote:
+/// the trapezoidal rule (no numerical dissipation) on the coarse [6, 2, 1] wing at 0.96 rad loses
+/// stability in the second beat (energy growth of the unresolved stiff modes, to which the trapezoidal
+/// rule gives no damping in a nonlinear problem), at step 177 here.
+#[test]
+fn divergent_run_names_the_step_and_keeps_its_files() {
+    let out = tmp_out("diverge");
+    let sets = ["fluid.model=vacuum", "hf.elements=[6, 2, 1]", "run.beats=2", "run.auto_extend=false", "hf.integrator=\"newmark\""];
+    let e = flapfsi::app::hf_cmd::run(&case_with(&sets), &out, None).unwrap_err();
+    let m = format!("{e:#}");
+    println!("{m}");
+    assert!(m.contains("stopped at time step") && m.contains("did not converge"), "{m}");
+    let tip = std::fs::read_to_string(out.file("tip.csv")).unwrap();
+    assert!(tip.lines().count() > 100, "tip.csv kept up to the failure");
+    assert!(out.file("checkpoint.bin").exists() && out.file("hf.pvd").exists());
+}
+
+/// Damped flapping (ζ = 0.05, Rayleigh, body-frame) converges like the undamped run: the damping tangent
+/// is rotated with the wing (module notes). Bound: < 6 Newton iterations per step on average ([6, 2, 1],
+/// 0.01 rad, one beat; measured 3.5; with the unrotated tangent it was 24.6).
+#[test]
+fn damped_flapping_converges_quickly() {
+    let sets = ["fluid.model=vacuum", "hf.elements=[6, 2, 1]", "run.beats=1", "run.auto_extend=false", "kinematics.amplitude=0.01", "wing.damping_ratio=0.05", "hf.checkpoint_interval=0"];
+    let r = flapfsi::app::hf_cmd::run(&case_with(&sets), &tmp_out("damped"), None).unwrap();
+    let per_step = r.stats.iterations as f64 / r.stats.steps as f64;
+    println!("damped: {per_step:.2} iterations per step");
+    assert!(per_step < 6.0, "{per_step}");
 }
