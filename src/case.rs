@@ -164,9 +164,14 @@ pub struct Fluid {
     /// Which edges shed wake in the UVLM.
     #[serde(default)]
     pub shedding: Shedding,
-    /// Vatistas vortex-core radius, m; default a tenth of a chordwise panel.
+    /// Vatistas vortex-core radius of the wake, m; default half a chordwise panel (smaller cores let the
+    /// free wake of the paper's case go unstable within two beats, see validation/fluid.md).
     #[serde(default)]
     pub core_radius: Option<f64>,
+    /// Eddy-viscosity factor δ of the wake cores' growth (Squire: r_c² = r_c0² + 4·1.25643·ν·δ·age, ν of
+    /// air); 0 keeps the cores fixed.
+    #[serde(default = "default_core_growth")]
+    pub core_growth: f64,
     /// Keep at most this many wake rows (time steps) per edge; 0 keeps the whole wake.
     #[serde(default)]
     pub wake_truncation: usize,
@@ -194,7 +199,10 @@ fn default_fluid_panels() -> [usize; 2] {
     [16, 8]
 }
 fn default_tree_opening() -> f64 {
-    0.3
+    0.5
+}
+fn default_core_growth() -> f64 {
+    1.0
 }
 fn default_output_interval() -> usize {
     10
@@ -216,6 +224,7 @@ impl Default for Fluid {
             panels: default_fluid_panels(),
             shedding: Shedding::default(),
             core_radius: None,
+            core_growth: default_core_growth(),
             wake_truncation: 0,
             tree_opening: default_tree_opening(),
             output_interval: default_output_interval(),
@@ -663,6 +672,7 @@ impl Case {
                 return Err(Violation::new("fluid.core_radius", rc, "a vortex core must be much smaller than the chord"));
             }
         }
+        non_negative("fluid.core_growth", self.fluid.core_growth)?;
         finite("fluid.tree_opening", self.fluid.tree_opening)?;
         if !(0.0..1.0).contains(&self.fluid.tree_opening) {
             return Err(Violation::new(

@@ -61,9 +61,11 @@ pub fn uvlm_config(case: &Case) -> UvlmConfig {
         Shedding::AllFreeEdges => UvlmConfig::all_free_edges(f.density, dt),
         Shedding::TrailingEdge => UvlmConfig::trailing_edge(f.density, dt),
     };
-    cfg.core_radius = f.core_radius.unwrap_or(0.1 * case.wing.chord / f.panels[1] as f64);
+    cfg.core_radius = f.core_radius.unwrap_or(0.5 * case.wing.chord / f.panels[1] as f64);
     cfg.wake_rows = (f.wake_truncation > 0).then_some(f.wake_truncation);
     cfg.theta = f.tree_opening;
+    cfg.bound_core_for_wake = case.wing.chord / f.panels[1] as f64;
+    cfg.core_growth = crate::fluid::uvlm::squire_growth(crate::fluid::uvlm::NU_AIR, f.core_growth);
     cfg
 }
 

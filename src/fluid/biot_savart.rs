@@ -58,6 +58,9 @@ pub struct Segment {
     pub a: Vector3<f64>,
     pub b: Vector3<f64>,
     pub gamma: f64,
+    /// The segment's own core radius (grown with age for wake segments); the sums use the larger of this
+    /// and their global core radius.
+    pub core: f64,
 }
 
 impl Segment {
@@ -75,7 +78,7 @@ impl Segment {
 pub fn direct_sum(x: &Vector3<f64>, segs: &[Segment], rc: f64) -> Vector3<f64> {
     let mut u = Vector3::zeros();
     for s in segs {
-        u += s.gamma * segment(x, &s.a, &s.b, rc);
+        u += s.gamma * segment(x, &s.a, &s.b, rc.max(s.core));
     }
     u
 }

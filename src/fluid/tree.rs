@@ -15,7 +15,7 @@
 use super::biot_savart::{segment, Segment, INV_4PI};
 use nalgebra::{Matrix3, Vector3};
 
-const LEAF: usize = 8;
+const LEAF: usize = 12;
 
 #[derive(Debug, Clone)]
 struct Node {
@@ -109,7 +109,7 @@ impl SegmentTree {
                 u += INV_4PI * (nd.a.cross(&r) / d3 - w / d3 + 3.0 * (nd.m * r).cross(&r) / (d3 * d * d));
             } else if nd.children.is_empty() {
                 for s in &self.segs[nd.start..nd.end] {
-                    u += s.gamma * segment(x, &s.a, &s.b, self.rc);
+                    u += s.gamma * segment(x, &s.a, &s.b, self.rc.max(s.core));
                 }
             } else {
                 // visit children in a fixed order
@@ -139,7 +139,7 @@ mod tests {
         for _ in 0..3000 {
             let p = Vector3::new(rnd(), rnd(), rnd() * 0.3);
             let q = p + 0.02 * Vector3::new(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5);
-            segs.push(Segment { a: p, b: q, gamma: rnd() - 0.5 });
+            segs.push(Segment { a: p, b: q, gamma: rnd() - 0.5, core: 0.0 });
         }
         let tree = SegmentTree::build(&segs, 0.4, 1e-3);
         let mut err: f64 = 0.0;

@@ -17,7 +17,8 @@
 //! condition at the separating edge; Kelvin's theorem holds exactly since everything is closed rings).
 //! Which edges shed is configurable: the trailing edge only (conventional wings), or the leading and
 //! trailing edges and the tip (the paper's plate, moving normal to itself, separates at all its free edges).
-//! The root edge is attached to the drive and never sheds.
+//! The root edge is attached to the drive in the paper's case and does not shed there; a free plate (the
+//! drag test) may shed from all four edges.
 //!
 //! **Wake truncation.** Rows older than `wake_rows` steps are dropped (a far-wake simplification whose effect
 //! on the loads is measured in `validation/fluid.md`); by default the whole wake is kept.
@@ -86,12 +87,28 @@ pub struct UvlmConfig {
     pub theta: f64,
     /// Time step, s.
     pub dt: f64,
+    /// Growth rate of the wake cores' squared radius, m²/s: 4 · 1.25643 · ν · δ (ν kinematic viscosity,
+    /// δ eddy-viscosity factor); 0 keeps the cores fixed.
+    pub core_growth: f64,
+    /// Core radius of the bound segments as seen by the wake points (m): the bound lattice is a
+    /// discretised vortex sheet, and closer than about a panel its discrete segments induce velocities the
+    /// continuous sheet does not; wake points passing the plate at reversal are otherwise flung off. 0 = the
+    /// wake core radius.
+    pub bound_core_for_wake: f64,
+}
+
+/// Kinematic viscosity of air at 20 °C, m²/s.
+pub const NU_AIR: f64 = 1.5e-5;
+
+/// Squire's core-growth rate 4 · 1.25643 · ν · δ for kinematic viscosity `nu` and eddy factor `delta`.
+pub fn squire_growth(nu: f64, delta: f64) -> f64 {
+    4.0 * 1.25643 * nu * delta
 }
 
 impl UvlmConfig {
     /// Trailing-edge shedding with the defaults of a case (core 1e-4 m, θ = 0.3, whole wake).
     pub fn trailing_edge(density: f64, dt: f64) -> UvlmConfig {
-        UvlmConfig { density, core_radius: 1e-4, shedding: vec![Edge::Trailing], wake_rows: None, theta: 0.3, dt }
+        UvlmConfig { density, core_radius: 1e-4, shedding: vec![Edge::Trailing], wake_rows: None, theta: 0.5, dt, core_growth: 0.0, bound_core_for_wake: 0.0 }
     }
     /// All free edges (leading, tip, trailing) shed.
     pub fn all_free_edges(density: f64, dt: f64) -> UvlmConfig {
@@ -121,8 +138,11 @@ impl WakeSheet {
         })
     }
 
-    /// The sheet's vortex segments with net strengths (shared segments merged).
-    fn segments(&self, out: &mut Vec<Segment>) {
+    /// The sheet's vortex segments with net strengths (shared segments merged); the core of a segment of
+    /// age τ is (rc0² + g τ)^½ with g = 4 · 1.25643 · ν δ (`core_growth`, Squire's diffusion of a
+    /// Lamb–Oseen core; τ = row · dt).
+    fn segments(&self, out: &mut Vec<Segment>, rc0: f64, growth: f64, dt: f64) {
+        let core = |age_rows: f64| (rc0 * rc0 + growth * age_rows * dt).sqrt();
         let nr = self.rows.len();
         let ns = self.chain.len() - 1;
         let g = |r: isize, s: isize| -> f64 {
@@ -137,14 +157,15 @@ impl WakeSheet {
                 // along row r: ring r's front minus ring r-1's back
                 let gam = g(r as isize, s as isize) - g(r as isize - 1, s as isize);
                 if gam != 0.0 {
-                    out.push(Segment { a: self.rows[r][s], b: self.rows[r][s + 1], gamma: gam });
+                    out.push(Segment { a: self.rows[r][s], b: self.rows[r][s + 1], gamma: gam, core: core(r as f64) });
                 }
             }
             if r + 1 < nr {
                 for s in 0..=ns {
                     let gam = g(r as isize, s as isize - 1) - g(r as isize, s as isize);
-                    if gam != 0.0 {
-                        out.push(Segment { a: self.rows[r][s], b: self.rows[r + 1][s], gamma: gam });
+                    // legs of zero length (a chain node on the rotation axis does not move) induce nothing
+                    if gam != 0.0 && self.rows[r][s] != self.rows[r + 1][s] {
+                        out.push(Segment { a: self.rows[r][s], b: self.rows[r + 1][s], gamma: gam, core: core(r as f64 + 0.5) });
                     }
                 }
             }
@@ -244,9 +265,6 @@ impl Uvlm {
         let n = lattice.n();
         let mut sheets = Vec::new();
         for e in &config.shedding {
-            if *e == Edge::Root {
-                return Err(UvlmError::Config("the root edge is attached to the drive and cannot shed".into()));
-            }
             if sheets.iter().any(|s: &WakeSheet| s.edge == *e) {
                 continue;
             }
@@ -283,8 +301,9 @@ impl Uvlm {
     /// All wake segments (inertial, merged net strengths).
     pub fn wake_segments(&self) -> Vec<Segment> {
         let mut out = Vec::new();
+        let c = &self.config;
         for s in &self.sheets {
-            s.segments(&mut out);
+            s.segments(&mut out, c.core_radius, c.core_growth, c.dt);
         }
         out
     }
@@ -305,7 +324,7 @@ impl Uvlm {
                 let r = self.ring_inertial(i, j);
                 let g = self.gamma[l.pi(i, j)];
                 for s in 0..4 {
-                    out.push(Segment { a: r[s], b: r[(s + 1) % 4], gamma: g });
+                    out.push(Segment { a: r[s], b: r[(s + 1) % 4], gamma: g, core: 0.0 });
                 }
             }
         }
@@ -393,8 +412,18 @@ impl Uvlm {
         self.gamma_prev = std::mem::replace(&mut self.gamma, gamma);
 
         // loads
-        let btree = SegmentTree::build(&self.bound_segments(), self.config.theta, rc);
-        let vel = |x: &Vector3<f64>| wtree.velocity(x) + btree.velocity(x);
+        let mut all = wake;
+        all.extend(self.bound_segments());
+        let tree = SegmentTree::build(&all, self.config.theta, rc);
+        let vel = |x: &Vector3<f64>| tree.velocity(x);
+        let nw = all.len() - 4 * n;
+        let smooth_tree = (self.config.bound_core_for_wake > rc).then(|| {
+            for s in &mut all[nw..] {
+                s.core = self.config.bound_core_for_wake;
+            }
+            SegmentTree::build(&all, self.config.theta, rc)
+        });
+        let vel_wake = |x: &Vector3<f64>| smooth_tree.as_ref().map_or_else(|| tree.velocity(x), |t| t.velocity(x));
         let l = &self.lattice;
         let mut seg_in: Vec<(usize, Vector3<f64>, Vector3<f64>, Vector3<f64>)> = Vec::with_capacity(4 * n);
         for j in 0..l.ns {
@@ -439,7 +468,7 @@ impl Uvlm {
         self.impulse_at_solve = self.impulse();
         // convect every wake point with the local velocity
         let pts: Vec<Vector3<f64>> = self.sheets.iter().flat_map(|s| s.rows.iter().flatten().copied()).collect();
-        let moved: Vec<Vector3<f64>> = pts.par_iter().map(|p| p + dt * vel(p)).collect();
+        let moved: Vec<Vector3<f64>> = pts.par_iter().map(|p| p + dt * vel_wake(p)).collect();
         let vmax = 1e4;
         if let Some(q) = moved.iter().zip(&pts).position(|(a, b)| !a.iter().all(|v| v.is_finite()) || (a - b).norm() > vmax * dt) {
             return Err(UvlmError::Diverged { step, t: input.t, what: format!("wake point {q} moved faster than {vmax} m/s (wake blow-up)") });
@@ -478,13 +507,13 @@ pub fn steady(l: &Lattice, u_inf: Vector3<f64>, density: f64, rc: f64, wake_leng
         for i in 0..l.nc {
             let r = l.ring(i, j);
             for s in 0..4 {
-                all.push(Segment { a: r[s], b: r[(s + 1) % 4], gamma: gamma[l.pi(i, j)] });
+                all.push(Segment { a: r[s], b: r[(s + 1) % 4], gamma: gamma[l.pi(i, j)], core: 0.0 });
             }
         }
     }
     for (p, r, _) in &extra {
         for s in 0..4 {
-            all.push(Segment { a: r[s], b: r[(s + 1) % 4], gamma: gamma[*p] });
+            all.push(Segment { a: r[s], b: r[(s + 1) % 4], gamma: gamma[*p], core: 0.0 });
         }
     }
     let tree = SegmentTree::build(&all, 0.0, rc);
