@@ -32,14 +32,14 @@ fn sheet(n_rows: usize, n_cols: usize) -> Vec<Segment> {
 fn main() {
     println!("# wake sums: all wake points (one per segment) as targets");
     println!("{:>9} {:>12} {:>12} {:>10} {:>12}", "segments", "tree ms", "direct ms", "speed-up", "tree max err");
-    for rows in [50usize, 100, 200, 400, 800] {
+    for rows in [25usize, 50, 100, 200, 400] {
         let segs = sheet(rows, 40);
         let targets: Vec<Vector3<f64>> = segs.iter().map(|s| s.a).collect();
         let t0 = Instant::now();
         let tree = SegmentTree::build(&segs, 0.5, 5e-4);
         let ut: Vec<Vector3<f64>> = targets.par_iter().map(|x| tree.velocity(x)).collect();
         let t_tree = t0.elapsed().as_secs_f64() * 1e3;
-        let (t_direct, err) = if segs.len() <= 32000 {
+        let (t_direct, err) = if segs.len() <= 16000 {
             let t0 = Instant::now();
             let ud: Vec<Vector3<f64>> = targets.par_iter().map(|x| direct_sum(x, &segs, 5e-4)).collect();
             let td = t0.elapsed().as_secs_f64() * 1e3;

@@ -393,6 +393,8 @@ impl Uvlm {
             }
         }
 
+        let prof = std::env::var_os("FLAPFSI_PROFILE").is_some();
+        let tp = std::time::Instant::now();
         let wake = self.wake_segments();
         let wtree = SegmentTree::build(&wake, self.config.theta, rc);
         let rhs: Vec<f64> = (0..n)
@@ -400,6 +402,7 @@ impl Uvlm {
             .map(|k| -(wtree.velocity(&self.colloc_inertial[k]) - colloc_v[k]).dot(&self.normals_inertial[k]))
             .collect();
         let gamma = solve(self.lu.as_ref().expect("factorised above"), &rhs);
+        let t_rhs = tp.elapsed().as_secs_f64();
         if let Some(k) = gamma.iter().position(|g| !g.is_finite()) {
             return Err(UvlmError::Diverged { step, t: input.t, what: format!("circulation of panel {k} is not finite") });
         }
@@ -465,6 +468,7 @@ impl Uvlm {
             return Err(UvlmError::Diverged { step, t: input.t, what: "the total force is not finite".into() });
         }
 
+        let t_loads = tp.elapsed().as_secs_f64();
         self.impulse_at_solve = self.impulse();
         // convect every wake point with the local velocity
         let pts: Vec<Vector3<f64>> = self.sheets.iter().flat_map(|s| s.rows.iter().flatten().copied()).collect();
@@ -472,6 +476,9 @@ impl Uvlm {
         let vmax = 1e4;
         if let Some(q) = moved.iter().zip(&pts).position(|(a, b)| !a.iter().all(|v| v.is_finite()) || (a - b).norm() > vmax * dt) {
             return Err(UvlmError::Diverged { step, t: input.t, what: format!("wake point {q} moved faster than {vmax} m/s (wake blow-up)") });
+        }
+        if prof {
+            eprintln!("step {step}: rhs+solve {:.1} ms, loads {:.1} ms, convection {:.1} ms", 1e3 * t_rhs, 1e3 * (t_loads - t_rhs), 1e3 * (tp.elapsed().as_secs_f64() - t_loads));
         }
         let mut it = moved.into_iter();
         for sh in &mut self.sheets {
