@@ -8,6 +8,7 @@
 //! - [`kinematics`]: the prescribed flap angle alpha(t) (sine, Fourier series, measured table);
 //! - [`rom`]: DBET + assumed modes (paper Sec. 2a), with the Sec. 5 physics read-out;
 //! - [`fem`]: the structural finite elements (meshes, enhanced-strain brick, assembly, modal, statics);
+//! - [`fluid`]: vortex-ring lattice, UVLM with edge separation and free wake, quasi-steady panel model;
 //! - [`post`]: Fourier analysis of the tip history, output files, plots;
 //! - [`app`]: the command-line subcommands as library functions.
 
