@@ -175,7 +175,7 @@ pub struct Fluid {
     /// Keep at most this many wake rows (time steps) per edge; 0 keeps the whole wake.
     #[serde(default)]
     pub wake_truncation: usize,
-    /// Barnes–Hut opening angle of the wake sums; 0 = direct sums.
+    /// Barnes–Hut opening angle of the wake sums; 0 = direct sums (the default, see validation/fluid.md).
     #[serde(default = "default_tree_opening")]
     pub tree_opening: f64,
     /// Steps between VTK outputs of the lattice and wake (`flapfsi aero`); 0 = none.
@@ -199,7 +199,9 @@ fn default_fluid_panels() -> [usize; 2] {
     [16, 8]
 }
 fn default_tree_opening() -> f64 {
-    0.5
+    // direct sums: at 0.5 the tree's ~1.5% velocity error made the paper case's free wake and loads
+    // visibly noisier, and on that clustered wake it was not faster (validation/fluid.md)
+    0.0
 }
 fn default_core_growth() -> f64 {
     1.0

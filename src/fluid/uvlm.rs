@@ -106,9 +106,9 @@ pub fn squire_growth(nu: f64, delta: f64) -> f64 {
 }
 
 impl UvlmConfig {
-    /// Trailing-edge shedding with the defaults of a case (core 1e-4 m, θ = 0.3, whole wake).
+    /// Trailing-edge shedding (core 1e-4 m, direct sums θ = 0, whole wake, fixed cores).
     pub fn trailing_edge(density: f64, dt: f64) -> UvlmConfig {
-        UvlmConfig { density, core_radius: 1e-4, shedding: vec![Edge::Trailing], wake_rows: None, theta: 0.5, dt, core_growth: 0.0, bound_core_for_wake: 0.0 }
+        UvlmConfig { density, core_radius: 1e-4, shedding: vec![Edge::Trailing], wake_rows: None, theta: 0.0, dt, core_growth: 0.0, bound_core_for_wake: 0.0 }
     }
     /// All free edges (leading, tip, trailing) shed.
     pub fn all_free_edges(density: f64, dt: f64) -> UvlmConfig {
