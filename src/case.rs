@@ -174,13 +174,18 @@ pub struct Fluid {
     /// Which edges shed wake in the UVLM.
     #[serde(default)]
     pub shedding: Shedding,
-    /// Vatistas vortex-core radius, m; default a tenth of a chordwise panel.
+    /// Vatistas vortex-core radius of the wake, m; default half a chordwise panel (smaller cores let the
+    /// free wake of the paper's case go unstable within two beats, see validation/fluid.md).
     #[serde(default)]
     pub core_radius: Option<f64>,
+    /// Eddy-viscosity factor δ of the wake cores' growth (Squire: r_c² = r_c0² + 4·1.25643·ν·δ·age, ν of
+    /// air); 0 keeps the cores fixed.
+    #[serde(default = "default_core_growth")]
+    pub core_growth: f64,
     /// Keep at most this many wake rows (time steps) per edge; 0 keeps the whole wake.
     #[serde(default)]
     pub wake_truncation: usize,
-    /// Barnes–Hut opening angle of the wake sums; 0 = direct sums.
+    /// Barnes–Hut opening angle of the wake sums; 0 = direct sums (the default, see validation/fluid.md).
     #[serde(default = "default_tree_opening")]
     pub tree_opening: f64,
     /// Steps between VTK outputs of the lattice and wake (`flapfsi aero`); 0 = none.
@@ -204,7 +209,12 @@ fn default_fluid_panels() -> [usize; 2] {
     [16, 8]
 }
 fn default_tree_opening() -> f64 {
-    0.3
+    // direct sums: at 0.5 the tree's ~1.5% velocity error made the paper case's free wake and loads
+    // visibly noisier, and on that clustered wake it was not faster (validation/fluid.md)
+    0.0
+}
+fn default_core_growth() -> f64 {
+    1.0
 }
 fn default_output_interval() -> usize {
     10
@@ -226,6 +236,7 @@ impl Default for Fluid {
             panels: default_fluid_panels(),
             shedding: Shedding::default(),
             core_radius: None,
+            core_growth: default_core_growth(),
             wake_truncation: 0,
             tree_opening: default_tree_opening(),
             output_interval: default_output_interval(),
@@ -754,6 +765,7 @@ impl Case {
                 return Err(Violation::new("fluid.core_radius", rc, "a vortex core must be much smaller than the chord"));
             }
         }
+        non_negative("fluid.core_growth", self.fluid.core_growth)?;
         finite("fluid.tree_opening", self.fluid.tree_opening)?;
         if !(0.0..1.0).contains(&self.fluid.tree_opening) {
             return Err(Violation::new(
