@@ -295,37 +295,8 @@ impl Kinematics {
             let (up, down) = (0.25 * period, 0.75 * period);
             return if amplitude * self.scale >= 0.0 { (up, down) } else { (down, up) };
         }
-        let n = 2048;
-        let (mut imax, mut imin) = (0, 0);
-        let (mut amax, mut amin) = (f64::NEG_INFINITY, f64::INFINITY);
-        for i in 0..n {
-            let a = self.at(period * i as f64 / n as f64).alpha;
-            if a > amax {
-                amax = a;
-                imax = i;
-            }
-            if a < amin {
-                amin = a;
-                imin = i;
-            }
-        }
-        let refine = |i: usize, sign: f64| -> f64 {
-            // Golden-section search on the bracket around the sampled extremum.
-            let h = period / n as f64;
-            let (mut a, mut b) = ((i as f64 - 1.0) * h, (i as f64 + 1.0) * h);
-            let g = 0.5 * (5f64.sqrt() - 1.0);
-            for _ in 0..60 {
-                let c = b - g * (b - a);
-                let d = a + g * (b - a);
-                if sign * self.at(c).alpha > sign * self.at(d).alpha {
-                    b = d;
-                } else {
-                    a = c;
-                }
-            }
-            (0.5 * (a + b)).rem_euclid(period)
-        };
-        (refine(imax, 1.0), refine(imin, -1.0))
+        let ((tmax, _), (tmin, _)) = crate::numeric::periodic_extrema(|t| self.at(t).alpha, 0.0, period, 2048);
+        (tmax.rem_euclid(period), tmin.rem_euclid(period))
     }
 }
 

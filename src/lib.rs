@@ -17,5 +17,6 @@ pub mod case;
 pub mod fem;
 pub mod fluid;
 pub mod kinematics;
+pub mod numeric;
 pub mod post;
 pub mod rom;

@@ -20,18 +20,7 @@ pub fn summary(case: &Case, r: &RomRun) -> Value {
         "flap_frequency_hz": case.kinematics.frequency,
         "amplitude_rad": r.model.kinematics.peak_amplitude(),
         "natural_frequencies_hz": r.model.natural_frequencies_hz(),
-        "tip": {
-            "peak_m": t.peak_m,
-            "harmonics_m": t.harmonics_m,
-            "peak_up_m": t.peak_up_m,
-            "peak_down_m": t.peak_down_m,
-            "mean_m": t.mean_m,
-            "lag_up_s": t.lag_up_s,
-            "lag_down_s": t.lag_down_s,
-            "lag_phase": t.lag_phase,
-            "steady_change": finite_or_null(t.steady_change),
-            "steady": t.steady,
-        },
+        "tip": t,
         "beats": r.trajectory.beats,
         "wall_time_s": r.wall_time_s,
         "wall_time_per_beat_s": r.wall_time_s / r.trajectory.beats as f64,
@@ -59,14 +48,6 @@ pub fn summary(case: &Case, r: &RomRun) -> Value {
         s["physics"] = json!(r.physics);
     }
     s
-}
-
-fn finite_or_null(v: f64) -> Value {
-    if v.is_finite() {
-        json!(v)
-    } else {
-        Value::Null
-    }
 }
 
 /// Warnings about a run: not periodic yet, or outside the small-deflection model's validity.

@@ -105,37 +105,7 @@ impl FourierFit {
     /// refined by golden-section search.
     pub fn extrema(&self) -> ((f64, f64), (f64, f64)) {
         // Harmonics up to 5 put extrema at least T/10 apart: 600 samples bracket each one.
-        let n = 600;
-        let h = self.period / n as f64;
-        let (mut imax, mut imin) = (0, 0);
-        let (mut vmax, mut vmin) = (f64::NEG_INFINITY, f64::INFINITY);
-        for i in 0..n {
-            let v = self.eval(self.t0 + i as f64 * h);
-            if v > vmax {
-                vmax = v;
-                imax = i;
-            }
-            if v < vmin {
-                vmin = v;
-                imin = i;
-            }
-        }
-        let refine = |i: usize, sign: f64| -> (f64, f64) {
-            let (mut a, mut b) = (self.t0 + (i as f64 - 1.0) * h, self.t0 + (i as f64 + 1.0) * h);
-            let g = 0.5 * (5f64.sqrt() - 1.0);
-            for _ in 0..60 {
-                let c = b - g * (b - a);
-                let d = a + g * (b - a);
-                if sign * self.eval(c) > sign * self.eval(d) {
-                    b = d;
-                } else {
-                    a = c;
-                }
-            }
-            let tm = 0.5 * (a + b);
-            (tm, self.eval(tm))
-        };
-        (refine(imax, 1.0), refine(imin, -1.0))
+        crate::numeric::periodic_extrema(|t| self.eval(t), self.t0, self.period, 600)
     }
 }
 
