@@ -159,34 +159,9 @@ fn consistent_mass_sums_to_rho_times_volume() {
     assert!((total - 2.04e-4).abs() < 1e-10 * 2.04e-4, "mass {total:e}");
 }
 
-/// MacNeal–Harder (1985) distorted solid patch: unit cube, 8 interior nodes, 7 elements.
-pub fn macneal_harder_patch() -> Mesh {
-    let outer: [[f64; 3]; 8] = std::array::from_fn(|a| {
-        let xi = hex8::NODE_XI[a];
-        [0.5 * (xi[0] + 1.0), 0.5 * (xi[1] + 1.0), 0.5 * (xi[2] + 1.0)]
-    });
-    let inner = [
-        [0.249, 0.342, 0.192],
-        [0.826, 0.288, 0.288],
-        [0.850, 0.649, 0.263],
-        [0.273, 0.750, 0.230],
-        [0.320, 0.186, 0.643],
-        [0.677, 0.305, 0.683],
-        [0.788, 0.693, 0.644],
-        [0.165, 0.745, 0.702],
-    ];
-    let mut nodes: Vec<[f64; 3]> = outer.to_vec();
-    nodes.extend_from_slice(&inner);
-    let mut elements = vec![[8, 9, 10, 11, 12, 13, 14, 15]];
-    for face in hex8::FACES {
-        let mut e = [face[0], face[1], face[2], face[3], face[0] + 8, face[1] + 8, face[2] + 8, face[3] + 8];
-        let x: [[f64; 3]; 8] = std::array::from_fn(|a| nodes[e[a]]);
-        if hex8::volume(&x).is_err() {
-            e = [e[4], e[5], e[6], e[7], e[0], e[1], e[2], e[3]];
-        }
-        elements.push(e);
-    }
-    let mut m = Mesh { nodes, elements, ..Default::default() };
+/// MacNeal–Harder (1985) distorted solid patch, with the wing sets derived.
+fn macneal_harder_patch() -> Mesh {
+    let mut m = flapfsi::fem::mesh::macneal_harder_patch();
     m.derive_wing_sets();
     m
 }

@@ -3,7 +3,7 @@
 //! the MacNeal & Harder (1985) locking benchmarks.
 #![allow(clippy::needless_range_loop)]
 
-use flapfsi::fem::hex8::{self, Formulation};
+use flapfsi::fem::hex8::Formulation;
 use flapfsi::fem::material::StVenantKirchhoff;
 use flapfsi::fem::mesh::Mesh;
 use flapfsi::fem::statics::{self, mean_displacement, Load, StaticLoad, StaticOptions};
@@ -183,32 +183,7 @@ fn large_homogeneous_deformation_patch_test_is_exact() {
 }
 
 fn patch() -> Mesh {
-    let outer: [[f64; 3]; 8] = std::array::from_fn(|a| {
-        let xi = hex8::NODE_XI[a];
-        [0.5 * (xi[0] + 1.0), 0.5 * (xi[1] + 1.0), 0.5 * (xi[2] + 1.0)]
-    });
-    let inner = [
-        [0.249, 0.342, 0.192],
-        [0.826, 0.288, 0.288],
-        [0.850, 0.649, 0.263],
-        [0.273, 0.750, 0.230],
-        [0.320, 0.186, 0.643],
-        [0.677, 0.305, 0.683],
-        [0.788, 0.693, 0.644],
-        [0.165, 0.745, 0.702],
-    ];
-    let mut nodes: Vec<[f64; 3]> = outer.to_vec();
-    nodes.extend_from_slice(&inner);
-    let mut elements = vec![[8, 9, 10, 11, 12, 13, 14, 15]];
-    for face in hex8::FACES {
-        let mut e = [face[0], face[1], face[2], face[3], face[0] + 8, face[1] + 8, face[2] + 8, face[3] + 8];
-        let x: [[f64; 3]; 8] = std::array::from_fn(|a| nodes[e[a]]);
-        if hex8::volume(&x).is_err() {
-            e = [e[4], e[5], e[6], e[7], e[0], e[1], e[2], e[3]];
-        }
-        elements.push(e);
-    }
-    Mesh { nodes, elements, ..Default::default() }
+    flapfsi::fem::mesh::macneal_harder_patch()
 }
 
 /// MacNeal–Harder tip results: unit total force (or unit moment about the axis) on the tip nodes; returns
