@@ -108,6 +108,8 @@ pub fn read_mesh_detailed(path: impl AsRef<Path>) -> Result<ImportedMesh, Import
     }
 }
 
+/// What either reader collects before the mesh is checked and built.
+#[derive(Default)]
 struct Raw {
     nodes: Vec<[f64; 3]>,
     node_index: HashMap<i64, usize>,
@@ -184,14 +186,7 @@ fn parse_inp(text: &str, path: &Path) -> Result<ImportedMesh, ImportError> {
         Nset(String, bool),
         Elset(String, bool),
     }
-    let mut raw = Raw {
-        nodes: Vec::new(),
-        node_index: HashMap::new(),
-        elements: Vec::new(),
-        element_ids: Vec::new(),
-        element_lines: Vec::new(),
-        node_sets: BTreeMap::new(),
-    };
+    let mut raw = Raw::default();
     let mut elsets: BTreeMap<String, Vec<i64>> = BTreeMap::new();
     let mut mode = Mode::Skip;
     let mut pending: Vec<i64> = Vec::new();
@@ -339,14 +334,7 @@ impl<'a> Lines<'a> {
 
 fn parse_msh(text: &str, path: &Path) -> Result<ImportedMesh, ImportError> {
     let mut rd = Lines { it: text.lines().enumerate().peekable(), path, line: 0 };
-    let mut raw = Raw {
-        nodes: Vec::new(),
-        node_index: HashMap::new(),
-        elements: Vec::new(),
-        element_ids: Vec::new(),
-        element_lines: Vec::new(),
-        node_sets: BTreeMap::new(),
-    };
+    let mut raw = Raw::default();
     let mut phys_names: HashMap<(i64, i64), String> = HashMap::new();
     let mut entity_phys: HashMap<(i64, i64), Vec<i64>> = HashMap::new();
     let mut entity_nodes: Vec<((i64, i64), Vec<i64>)> = Vec::new();
