@@ -82,8 +82,40 @@ enum Command {
         /// Outputs to plot against the first key (default peak_m), comma separated.
         #[arg(long, value_delimiter = ',')]
         plot: Vec<String>,
+        /// The model every point runs (hf sweeps run as tasks: use --emit).
+        #[arg(long, value_enum, default_value = "rom")]
+        model: app::cluster::SweepModel,
+        /// Instead of running, write a job array into DIR: --emit slurm DIR (then sbatch DIR/sweep.sbatch,
+        /// or `flapfsi task DIR --all` locally, and `flapfsi collect DIR`).
+        #[arg(long, num_args = 2, value_names = ["KIND", "DIR"])]
+        emit: Vec<String>,
+        /// Slurm: CPUs per array task (also its thread count).
+        #[arg(long, default_value_t = 1)]
+        cpus_per_task: usize,
+        /// Slurm: time limit per array task.
+        #[arg(long, default_value = "01:00:00")]
+        time_limit: String,
+        /// Slurm: an extra #SBATCH line, verbatim (repeatable), e.g. --sbatch=--partition=short.
+        #[arg(long = "sbatch", value_name = "OPTION", allow_hyphen_values = true)]
+        sbatch: Vec<String>,
         #[command(flatten)]
         common: Common,
+    },
+    /// Run one task of an emitted sweep (the one SLURM_ARRAY_TASK_ID names, or --id), or all of them.
+    Task {
+        /// The sweep folder written by `flapfsi sweep --emit slurm DIR`.
+        dir: PathBuf,
+        /// Task index (default: $SLURM_ARRAY_TASK_ID).
+        #[arg(long, conflicts_with = "all")]
+        id: Option<usize>,
+        /// Run every task that has no result yet, one after another.
+        #[arg(long)]
+        all: bool,
+    },
+    /// Gather the results of an emitted sweep's tasks into its sweep table.
+    Collect {
+        /// The sweep folder.
+        dir: PathBuf,
     },
     /// The paper's comparison: 8-12 Hz, models vs experiment, tables and plots.
     Paper {
@@ -160,9 +192,36 @@ fn run(cli: Cli) -> Result<()> {
                 eprintln!("flapfsi: warning: case {}: the response is not yet periodic after {} beats", c.name, r.beats);
             }
         }
-        Command::Sweep { case, vary, plot, common } => {
+        Command::Sweep { case, vary, plot, model, emit, cpus_per_task, time_limit, sbatch, common } => {
             let overrides = app::parse_overrides(&common.set)?;
             let axes = vary.iter().map(|v| app::sweep::Axis::parse(v)).collect::<Result<Vec<_>>>()?;
+            if !emit.is_empty() {
+                anyhow::ensure!(emit[0] == "slurm", "--emit {}: the only scheduler is slurm (--emit slurm DIR)", emit[0]);
+                anyhow::ensure!(common.out.is_none(), "--out and --emit: the emitted folder is where the results go; give only --emit slurm DIR");
+                let opts = app::cluster::SlurmOptions {
+                    time_limit,
+                    cpus_per_task,
+                    extra: sbatch,
+                    binary: std::env::current_exe().unwrap_or_else(|_| PathBuf::from("flapfsi")),
+                };
+                let dir = PathBuf::from(&emit[1]);
+                let m = app::cluster::emit_slurm(&case, &overrides, &axes, model, &dir, &opts)?;
+                println!(
+                    "wrote {} tasks ({:?}) into {}; submit with: sbatch {}  (or run locally: flapfsi task {} --all), then: flapfsi collect {}",
+                    m.tasks.len(),
+                    model,
+                    dir.display(),
+                    dir.join("sweep.sbatch").display(),
+                    dir.display(),
+                    dir.display()
+                );
+                return Ok(());
+            }
+            anyhow::ensure!(
+                model == app::cluster::SweepModel::Rom,
+                "--model hf: a high-fidelity sweep runs as tasks, one case per task; write them with --emit slurm DIR, \
+                 then run them with sbatch DIR/sweep.sbatch or `flapfsi task DIR --all`, and gather with `flapfsi collect DIR`"
+            );
             let name = app::load_case(&case, &common.set)?.name;
             let out = OutputDir::create(&common.out.unwrap_or_else(|| default_out(&name, "sweep")))?;
             let t0 = std::time::Instant::now();
@@ -174,6 +233,45 @@ fn run(cli: Cli) -> Result<()> {
                 t0.elapsed().as_secs_f64(),
                 failed,
                 out.file("sweep.csv").display()
+            );
+        }
+        Command::Task { dir, id, all } => {
+            if all {
+                let m = app::cluster::read_manifest(&dir)?;
+                let mut failed = Vec::new();
+                for t in &m.tasks {
+                    match app::cluster::run_task(&dir, t.id) {
+                        Ok(o) => println!("{}: {}", t.name, if o == app::cluster::TaskOutcome::Ran { "done" } else { "already done" }),
+                        Err(e) => {
+                            eprintln!("flapfsi: {}: {e:#}", t.name);
+                            failed.push(t.name.clone());
+                        }
+                    }
+                }
+                anyhow::ensure!(failed.is_empty(), "{} of {} tasks failed: {}", failed.len(), m.tasks.len(), failed.join(", "));
+            } else {
+                let id = app::cluster::task_id(id)?;
+                match app::cluster::run_task(&dir, id)? {
+                    app::cluster::TaskOutcome::Ran => println!("task {id} done"),
+                    app::cluster::TaskOutcome::AlreadyDone => println!("task {id} already has its summary.json; not run again"),
+                }
+            }
+        }
+        Command::Collect { dir } => {
+            let c = app::cluster::collect(&dir)?;
+            let problems = c.problems();
+            println!(
+                "{} of {} tasks collected into {}",
+                c.manifest.tasks.len() - problems.len(),
+                c.manifest.tasks.len(),
+                c.table.display()
+            );
+            anyhow::ensure!(
+                problems.is_empty(),
+                "{} of {} tasks have no result:\n  {}",
+                problems.len(),
+                c.manifest.tasks.len(),
+                problems.join("\n  ")
             );
         }
         Command::Paper { common } => {

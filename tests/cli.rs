@@ -407,3 +407,86 @@ fn an_output_folder_that_cannot_be_created_fails_cleanly() {
     assert_eq!(std::fs::read(&blocker).unwrap(), b"not a folder");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Issue 7, item 4: a sweep emitted as a Slurm job array, its tasks run locally with
+/// `SLURM_ARRAY_TASK_ID` set as Slurm sets it, and `collect` gathering them. Reference: the same sweep
+/// run locally (`flapfsi sweep`, no --emit) — the numbers must be identical (deterministic runs, the
+/// same formatting), except the wall time. Missing and failed tasks are reported by name, and an
+/// existing table is never overwritten.
+#[test]
+fn slurm_sweep_emit_tasks_and_collect_match_the_local_sweep() {
+    let d = scratch("slurm");
+    let array = d.join("array");
+    let vary = ["--vary", "kinematics.frequency=8:12:2", "--vary", "rom.modes=1,2"];
+    let case = good_case();
+    let mut emit: Vec<&str> = vec!["sweep", s(&case)];
+    emit.extend(vary);
+    emit.extend(["--emit", "slurm", s(&array), "--cpus-per-task", "2", "--sbatch=--partition=debug"]);
+    ok_run(&emit);
+    let script = std::fs::read_to_string(array.join("sweep.sbatch")).unwrap();
+    for line in ["#SBATCH --array=0-5", "#SBATCH --cpus-per-task=2", "#SBATCH --partition=debug", " task "] {
+        assert!(script.contains(line), "sweep.sbatch lacks {line:?}:\n{script}");
+    }
+    let manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(array.join("manifest.json")).unwrap()).unwrap();
+    assert_eq!(manifest["tasks"].as_array().unwrap().len(), 6);
+    // emitting into a non-empty folder is refused
+    let again = flapfsi(&emit);
+    assert!(assert_clean_failure(&again, "emit twice").contains("never overwritten"));
+
+    // each task's case file is a complete case: task 5 is 12 Hz with 2 modes
+    let c5 = std::fs::read_to_string(array.join("cases").join("task_0005.toml")).unwrap();
+    let t5: toml::Table = c5.parse().unwrap();
+    assert_eq!(t5["kinematics"]["frequency"].as_integer(), Some(12));
+    assert_eq!(t5["rom"]["modes"].as_integer(), Some(2));
+
+    // run tasks 0..=3 as array tasks; break task 5's case so that it fails; leave task 4 missing
+    for i in 0..4 {
+        let out = Command::new(env!("CARGO_BIN_EXE_flapfsi"))
+            .args(["task", s(&array)])
+            .env("SLURM_ARRAY_TASK_ID", i.to_string())
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "task {i}: {}", String::from_utf8_lossy(&out.stderr));
+    }
+    std::fs::write(array.join("cases").join("task_0005.toml"), c5.replace("modes = 2", "modes = 99")).unwrap();
+    let failed = Command::new(env!("CARGO_BIN_EXE_flapfsi")).args(["task", s(&array)]).env("SLURM_ARRAY_TASK_ID", "5").output().unwrap();
+    let err = assert_clean_failure(&failed, "broken task");
+    assert!(err.contains("task 5") && err.contains("rom.modes"), "{err}");
+    assert!(array.join("tasks").join("task_0005").join("error.txt").is_file());
+
+    let collected = flapfsi(&["collect", s(&array)]);
+    let err = assert_clean_failure(&collected, "incomplete collect");
+    assert!(err.contains("task_0004: missing") && err.contains("task_0005: failed"), "{err}");
+    assert!(array.join("sweep.csv").is_file(), "the partial table is still written");
+
+    // repair and finish: `task --all` runs only what has no summary yet
+    std::fs::write(array.join("cases").join("task_0005.toml"), &c5).unwrap();
+    let all = ok_run(&["task", s(&array), "--all"]);
+    let so = String::from_utf8_lossy(&all.stdout);
+    assert!(so.contains("task_0000: already done") && so.contains("task_0004: done") && so.contains("task_0005: done"), "{so}");
+    ok_run(&["collect", s(&array)]);
+    assert!(array.join("sweep.2.csv").is_file(), "the first table was not overwritten");
+
+    // the same sweep locally
+    let local = d.join("local");
+    let mut loc: Vec<&str> = vec!["sweep", s(&case)];
+    loc.extend(vary);
+    loc.extend(["--out", s(&local)]);
+    ok_run(&loc);
+    let rows = |p: &Path| -> Vec<Vec<String>> {
+        std::fs::read_to_string(p).unwrap().lines().map(|l| l.split(',').map(String::from).collect()).collect()
+    };
+    let remote = rows(&array.join("sweep.2.csv"));
+    let here = rows(&local.join("sweep.csv"));
+    assert_eq!(remote.len(), here.len());
+    assert_eq!(remote[0][1..], here[0][..], "same columns (collect adds the task name first)");
+    let wall = here[0].iter().position(|c| c == "wall_time_s").unwrap();
+    for (r, h) in remote.iter().zip(&here).skip(1) {
+        for (k, (a, b)) in r[1..].iter().zip(h).enumerate() {
+            if k != wall {
+                assert_eq!(a, b, "column {} differs between the cluster and the local sweep", here[0][k]);
+            }
+        }
+    }
+}

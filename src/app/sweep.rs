@@ -91,7 +91,8 @@ pub const OUTPUTS: [&str; 12] = [
     "wall_time_s",
 ];
 
-fn show(v: &toml::Value) -> String {
+/// A swept value as written in tables (strings bare).
+pub fn show(v: &toml::Value) -> String {
     match v {
         toml::Value::String(s) => s.clone(),
         other => other.to_string(),
@@ -100,23 +101,10 @@ fn show(v: &toml::Value) -> String {
 
 /// Runs the ROM at every point of the grid (in parallel; results in grid order).
 pub fn run_grid(text: &str, origin: &str, base_dir: &Path, base: &[Override], axes: &[Axis]) -> Vec<PointResult> {
-    let total: usize = axes.iter().map(|a| a.values.len()).product();
-    (0..total)
+    crate::app::cluster::grid_points(axes)
         .into_par_iter()
-        .map(|mut idx| {
-            let mut values = vec![toml::Value::Boolean(false); axes.len()];
-            for (d, axis) in axes.iter().enumerate().rev() {
-                values[d] = axis.values[idx % axis.values.len()].clone();
-                idx /= axis.values.len();
-            }
-            let mut ov = base.to_vec();
-            for (axis, v) in axes.iter().zip(&values) {
-                ov.push(Override {
-                    key: axis.key.clone(),
-                    value: v.clone(),
-                    spec: format!("{}={}", axis.key, show(v)),
-                });
-            }
+        .map(|values| {
+            let ov = crate::app::cluster::point_overrides(base, axes, &values);
             let outputs = Case::from_str_with(text, origin, base_dir, &ov)
                 .map_err(|e| e.to_string())
                 .and_then(|case| {
@@ -232,7 +220,8 @@ pub fn run(case_path: &Path, base: &[Override], axes: &[Axis], plot: &[String], 
     Ok(results)
 }
 
-fn csv_field(s: &str) -> String {
+/// A CSV field, quoted when it needs to be.
+pub fn csv_field(s: &str) -> String {
     if s.contains(',') || s.contains('"') || s.contains('\n') {
         format!("\"{}\"", s.replace('"', "\"\"").replace('\n', " "))
     } else {
