@@ -117,6 +117,20 @@ enum Command {
         /// The sweep folder.
         dir: PathBuf,
     },
+    /// Write the case's wing as a CalculiX deck (C3D8I, NLGEOM, HHT dynamics, the same root motion), for
+    /// peer comparison: wing.inp in --out.
+    ExportCcx {
+        /// Case file (TOML).
+        case: PathBuf,
+        /// modal (*FREQUENCY) or flapping (in-vacuo nonlinear dynamics, run.beats beats).
+        #[arg(long, value_enum, default_value = "flapping")]
+        analysis: app::ccx_cmd::CcxAnalysis,
+        /// Number of modes for --analysis modal.
+        #[arg(long, default_value_t = 6)]
+        modes: usize,
+        #[command(flatten)]
+        common: Common,
+    },
     /// The paper's comparison: 8-12 Hz, models vs experiment, tables and plots.
     Paper {
         #[command(flatten)]
@@ -273,6 +287,15 @@ fn run(cli: Cli) -> Result<()> {
                 c.manifest.tasks.len(),
                 problems.join("\n  ")
             );
+        }
+        Command::ExportCcx { case, analysis, modes, common } => {
+            anyhow::ensure!((1..=100).contains(&modes), "--modes {modes}: ask for between 1 and 100 modes");
+            let c = app::load_case(&case, &common.set)?;
+            let out = OutputDir::create(&common.out.unwrap_or_else(|| default_out(&c.name, "ccx")))?;
+            let steps = app::ccx_cmd::export(&c, analysis, modes, &out)?;
+            println!("wrote {} ({:?}{}); run: ccx -i {}", out.file("wing.inp").display(), analysis,
+                if steps > 0 { format!(", {steps} time steps") } else { String::new() },
+                out.file("wing").display());
         }
         Command::Paper { common } => {
             let overrides = app::parse_overrides(&common.set)?;

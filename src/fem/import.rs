@@ -467,6 +467,12 @@ fn parse_msh(text: &str, path: &Path) -> Result<ImportedMesh, ImportError> {
 /// Writes a mesh as an Abaqus/CalculiX `.inp` (C3D8I elements, 1-based ids, all node sets), atomically
 /// (temporary file in the same directory, then rename).
 pub fn write_inp(mesh: &Mesh, path: impl AsRef<Path>, heading: &str) -> std::io::Result<()> {
+    super::vtk::write_atomic(path.as_ref(), inp_text(mesh, heading).as_bytes())
+}
+
+/// The mesh as Abaqus/CalculiX `.inp` text: `*HEADING`, `*NODE`, `*ELEMENT, TYPE=C3D8I, ELSET=WING`
+/// (1-based ids) and every non-empty node set as `*NSET` (upper-case names).
+pub fn inp_text(mesh: &Mesh, heading: &str) -> String {
     use std::fmt::Write as _;
     let mut s = String::new();
     let _ = writeln!(s, "*HEADING\n{heading}");
@@ -489,5 +495,5 @@ pub fn write_inp(mesh: &Mesh, path: impl AsRef<Path>, heading: &str) -> std::io:
             let _ = writeln!(s, "{}", ids.join(", "));
         }
     }
-    super::vtk::write_atomic(path.as_ref(), s.as_bytes())
+    s
 }
