@@ -490,3 +490,46 @@ fn slurm_sweep_emit_tasks_and_collect_match_the_local_sweep() {
         }
     }
 }
+
+/// `flapfsi export-ccx`: the CalculiX deck drives the root with the exact rigid rotation. Reference: the
+/// root motion of CONTRACT.md, u = (R_x(α) − I) X for the root on the axis, with α = A sin(2π f t); the
+/// tables must hold it to the 13 digits written. Also: node and element counts of the [4, 2, 1] mesh, the
+/// HHT α and time step on the *DYNAMIC card, and a damped case refused (CalculiX's damping is not the
+/// rotating-frame damping of flapfsi).
+#[test]
+fn export_ccx_writes_the_exact_root_motion() {
+    let d = scratch("ccx");
+    let case = good_case();
+    let sets = ["--set", "hf.elements=[4, 2, 1]", "--set", "run.beats=1", "--set", "fluid.model=vacuum"];
+    let mut args = vec!["export-ccx", s(&case), "--out", s(&d)];
+    args.extend(sets);
+    ok_run(&args);
+    let deck = std::fs::read_to_string(d.join("wing.inp")).unwrap();
+    let section = |head: &str| -> Vec<String> {
+        let start = deck.find(head).unwrap_or_else(|| panic!("no {head}")) + head.trim_end().len();
+        deck[start..].lines().skip(1).take_while(|l| !l.starts_with('*')).map(String::from).collect()
+    };
+    assert_eq!(section("*NODE\n").len(), 5 * 3 * 2, "nodes of [4,2,1]");
+    assert_eq!(section("*ELEMENT, TYPE=C3D8I, ELSET=WING").len(), 8);
+    let dynamic = section("*DYNAMIC, DIRECT, ALPHA=-0.050000");
+    assert_eq!(dynamic.len(), 1);
+    let nums: Vec<f64> = dynamic[0].split(',').map(|v| v.trim().parse().unwrap()).collect();
+    assert!((nums[0] - 1e-3).abs() < 1e-15 && (nums[1] - 0.1).abs() < 1e-12, "{nums:?}");
+    // the amplitude of the z displacement of the first root level, against (cos α − 1) z + sin α y
+    let t: toml::Table = std::fs::read_to_string(&case).unwrap().parse().unwrap();
+    let amp = t["kinematics"]["amplitude"].as_float().unwrap();
+    let h = t["wing"]["thickness"].as_float().unwrap();
+    let vals: Vec<f64> = section("*AMPLITUDE, NAME=UZ1").join(",").split(',').map(|v| v.trim().parse().unwrap()).collect();
+    assert_eq!(vals.len(), 2 * 101);
+    for pair in vals.chunks(2) {
+        let a = amp * (2.0 * std::f64::consts::PI * 10.0 * pair[0]).sin();
+        let z_candidates = [-h / 2.0, h / 2.0];
+        let ok = z_candidates.iter().any(|z| (pair[1] - (a.cos() - 1.0) * z).abs() < 1e-12 * h.max(1e-3));
+        assert!(ok, "UZ1 at t = {}: {} is not (cos α − 1) z for z = ±h/2", pair[0], pair[1]);
+    }
+    let mut damped = vec!["export-ccx", s(&case), "--out", s(&d)];
+    damped.extend(sets);
+    damped.extend(["--set", "wing.damping_ratio=0.02"]);
+    let err = assert_clean_failure(&flapfsi(&damped), "damped export");
+    assert!(err.contains("wing.damping_ratio"), "{err}");
+}
