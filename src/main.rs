@@ -141,6 +141,16 @@ enum Command {
         /// Output folder for bench.json (default: results/bench/).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Instead: cost growth of the high-fidelity model with mesh size, lattice size and wake length
+        /// (scaling.json; minutes).
+        #[arg(long)]
+        scaling: bool,
+        /// --scaling: time steps per structural mesh.
+        #[arg(long, default_value_t = 20)]
+        structure_steps: usize,
+        /// --scaling: steps of the wake-length series (wake grows every step).
+        #[arg(long, default_value_t = 300)]
+        wake_steps: usize,
     },
 }
 
@@ -304,7 +314,17 @@ fn run(cli: Cli) -> Result<()> {
             println!("{md}");
             println!("wrote {}", out.path.display());
         }
-        Command::Bench { out } => {
+        Command::Bench { out, scaling: true, structure_steps, wake_steps } => {
+            anyhow::ensure!(structure_steps >= 1 && wake_steps >= 25, "--structure-steps must be at least 1 and --wake-steps at least 25");
+            let mut points = app::bench_scaling::structure(&[[10, 4, 1], [20, 8, 1], [40, 16, 1], [40, 16, 2], [40, 16, 4]], structure_steps)?;
+            points.extend(app::bench_scaling::fluid(&[[4, 2], [8, 4], [16, 8], [24, 12], [32, 16]], wake_steps)?);
+            for p in &points {
+                println!("{:<12} {:>10.0} {:<13} {:>12.6} s/step  {}", p.series, p.size, p.size_name, p.seconds_per_step, p.note);
+            }
+            let out = OutputDir::create(&out.unwrap_or_else(|| PathBuf::from("results/bench")))?;
+            out.write_json("scaling.json", &points)?;
+        }
+        Command::Bench { out, .. } => {
             let figures = app::bench::all()?;
             for f in &figures {
                 println!("{:<60} {:>12.3} {:<3} {}", f.name, f.value, f.unit, f.note);

@@ -3,6 +3,7 @@
 
 pub mod aero_cmd;
 pub mod bench;
+pub mod bench_scaling;
 pub mod ccx_cmd;
 pub mod cluster;
 pub mod fem_cmd;
