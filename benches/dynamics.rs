@@ -3,7 +3,8 @@
 //! HHT(−0.05), rigid-motion start, one beat on the one-layer [40, 16, 1] and on the paper's [40, 16, 4]
 //! mesh. Prints seconds per beat, Newton iterations and factorizations per step, and where the time goes.
 //! Targets (issue 4): ≤ 1 s per beat on [40, 16, 1], ≤ 5 s on [40, 16, 4] (2 cores).
-//! `FLAPFSI_BENCH_MESHES=1` runs only the one-layer mesh.
+//! `FLAPFSI_BENCH_MESHES=1` runs only the one-layer mesh; `FLAPFSI_BENCH_TIP=DIR` writes each mesh's
+//! W_tip(t) (one line per step: t, W_tip) to `DIR/tip_<nx>_<ny>_<nz>.csv`, for before/after accuracy checks.
 
 use flapfsi::fem::dynamics::{DynamicsOptions, Integrator, Start};
 use flapfsi::fem::material::StVenantKirchhoff;
@@ -26,11 +27,17 @@ fn main() {
         let setup = t0.elapsed().as_secs_f64();
         let t1 = Instant::now();
         let mut peak = 0.0f64;
+        let mut hist = String::new();
         for k in 1..=100 {
             it.step(1e-3, k).unwrap();
-            peak = peak.max(it.tip_deflection(&tip).abs());
+            let w = it.tip_deflection(&tip);
+            peak = peak.max(w.abs());
+            hist.push_str(&format!("{:.6e},{:.17e}\n", it.state.t, w));
         }
         let beat = t1.elapsed().as_secs_f64();
+        if let Ok(dir) = std::env::var("FLAPFSI_BENCH_TIP") {
+            std::fs::write(format!("{dir}/tip_{}_{}_{}.csv", div[0], div[1], div[2]), &hist).unwrap();
+        }
         let s = it.stats;
         let n = s.steps as f64;
         println!(
