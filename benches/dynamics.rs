@@ -23,7 +23,14 @@ fn main() {
         let root = mesh.node_set("root").unwrap().to_vec();
         let tip = mesh.node_set("tip_mid").unwrap().to_vec();
         let t0 = Instant::now();
-        let mut it = Integrator::new(&mesh, &mat, &root, 0.0, &motion, 0.0, Start::RigidMotion, DynamicsOptions::default()).unwrap();
+        let mut opts = DynamicsOptions::default();
+        let env = |k: &str| std::env::var(k).ok().map(|v| v.parse::<f64>().unwrap());
+        if let Some(v) = env("XB_ACROSS") { opts.reuse_across_steps = v > 0.0; }
+        if let Some(v) = env("XB_BELOW") { opts.reuse_below = v; }
+        if let Some(v) = env("XB_RATE") { opts.reuse_rate = v; }
+        if let Some(v) = env("XB_TOL") { opts.tolerance = v; }
+        if let Some(v) = env("XB_ORDER") { opts.predictor_order = v as usize; }
+        let mut it = Integrator::new(&mesh, &mat, &root, 0.0, &motion, 0.0, Start::RigidMotion, opts).unwrap();
         let setup = t0.elapsed().as_secs_f64();
         let t1 = Instant::now();
         let mut peak = 0.0f64;

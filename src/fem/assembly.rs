@@ -16,8 +16,12 @@
 //! The sparsity pattern and an element-entry → CSC-slot map are built once per mesh and DOF map. Element
 //! residuals/tangents are computed in parallel (rayon) into per-element slots allocated once, then
 //! summed serially in element order, so the result is bitwise the same whatever the number of threads.
+//! The element geometry is computed once ([`hex8::ElementGeometry`]). By default every evaluation
+//! converges each element's enhanced parameters locally; [`Assembler::set_enhanced_update`] switches a
+//! Newton-driven analysis to the one-step update (see [`hex8::internal_force_tangent_linearised`]), and
+//! [`Assembler::evaluate_force`] skips the 24 × 24 tangents for iterations that reuse a factorization.
 
-use super::hex8::{self, ElemMat, ElementError, ElementOutput, Enhanced, Formulation};
+use super::hex8::{self, ElemMat, ElementError, ElementGeometry, ElementOutput, Enhanced, EnhancedLinearisation, Formulation};
 use super::material::Material;
 use super::mesh::{Mesh, MeshError};
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
@@ -95,6 +99,7 @@ impl DofMap {
 struct Slot {
     out: ElementOutput,
     alpha: Enhanced,
+    lin: EnhancedLinearisation,
     err: Option<ElementError>,
 }
 
@@ -108,6 +113,9 @@ pub struct Assembler {
     symbolic: SymbolicSparseColMat<usize>,
     scatter: Vec<usize>,
     slots: Vec<Slot>,
+    geometry: Vec<Result<ElementGeometry, ElementError>>,
+    one_step_update: bool,
+    tangent_current: bool,
     n_elem: usize,
 }
 
@@ -160,9 +168,37 @@ impl Assembler {
         }
         let symbolic = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
         let slots = (0..mesh.elements.len())
-            .map(|_| Slot { out: ElementOutput::default(), alpha: Enhanced::zeros(), err: None })
+            .map(|_| Slot { out: ElementOutput::default(), alpha: Enhanced::zeros(), lin: EnhancedLinearisation::default(), err: None })
             .collect();
-        Ok(Self { dofs, formulation, symbolic, scatter, slots, n_elem: mesh.elements.len() })
+        // an invalid element is reported when it is first evaluated, as before the cache
+        let geometry = (0..mesh.elements.len()).into_par_iter().map(|e| ElementGeometry::new(&mesh.element_coords(e))).collect();
+        Ok(Self { dofs, formulation, symbolic, scatter, slots, geometry, one_step_update: false, tangent_current: false, n_elem: mesh.elements.len() })
+    }
+
+    /// Chooses how the enhanced parameters follow `u`: `false` (default) converges them element by element
+    /// at every evaluation (what statics, modal analysis and the finite-difference tests need); `true` uses
+    /// the one-step update from each element's previous evaluation (Simo & Armero), for a global Newton
+    /// iteration that includes [`Self::enhanced_residual`] in its convergence test.
+    pub fn set_enhanced_update(&mut self, one_step: bool) {
+        self.one_step_update = one_step;
+        self.invalidate_linearisation();
+    }
+
+    /// Forgets the stored element linearisations: the next evaluation converges α locally (used after α
+    /// was set from outside, and at restart points so that a restarted run repeats the uninterrupted one).
+    pub fn invalidate_linearisation(&mut self) {
+        self.slots.iter_mut().for_each(|s| s.lin.invalidate());
+    }
+
+    /// `|f_α|` of all elements together (N, Euclidean) at the last evaluation: the enhanced-strain part of
+    /// the residual (round-off unless the one-step update is on).
+    pub fn enhanced_residual(&self) -> f64 {
+        self.slots.iter().map(|s| s.out.enhanced_residual).sum::<f64>().sqrt()
+    }
+
+    /// Whether the element tangents are those of the last evaluation (false after [`Self::evaluate_force`]).
+    pub fn has_tangent(&self) -> bool {
+        self.tangent_current
     }
 
     /// The sparsity pattern of the free-DOF matrices.
@@ -177,7 +213,10 @@ impl Assembler {
 
     /// Resets the element-internal enhanced parameters to zero (the undeformed state).
     pub fn reset_state(&mut self) {
-        self.slots.iter_mut().for_each(|s| s.alpha = Enhanced::zeros());
+        self.slots.iter_mut().for_each(|s| {
+            s.alpha = Enhanced::zeros();
+            s.lin.invalidate();
+        });
     }
 
     /// Enhanced parameters of element `e`.
@@ -193,19 +232,44 @@ impl Assembler {
     /// Restores the enhanced parameters saved by [`Self::enhanced_state`] (extra or missing entries
     /// are ignored / left unchanged).
     pub fn set_enhanced_state(&mut self, alpha: &[Enhanced]) {
-        self.slots.iter_mut().zip(alpha).for_each(|(s, a)| s.alpha = *a);
+        self.slots.iter_mut().zip(alpha).for_each(|(s, a)| {
+            s.alpha = *a;
+            s.lin.invalidate();
+        });
     }
 
     /// Evaluates every element at the global displacement `u` (length `mesh.n_dofs()`, prescribed
     /// values included), in parallel. The results stay in the per-element slots until the next call.
     pub fn evaluate(&mut self, mesh: &Mesh, mat: &dyn Material, u: &[f64]) -> Result<(), AssemblyError> {
+        self.evaluate_with(mesh, mat, u, true)
+    }
+
+    /// [`Self::evaluate`] without the element tangents (forces, energy and enhanced state only; about half
+    /// the cost): for Newton iterations that reuse an earlier factorization.
+    pub fn evaluate_force(&mut self, mesh: &Mesh, mat: &dyn Material, u: &[f64]) -> Result<(), AssemblyError> {
+        self.evaluate_with(mesh, mat, u, false)
+    }
+
+    fn evaluate_with(&mut self, mesh: &Mesh, mat: &dyn Material, u: &[f64], want_tangent: bool) -> Result<(), AssemblyError> {
         let form = self.formulation;
-        self.slots.par_iter_mut().enumerate().for_each(|(e, slot)| {
+        let one_step = self.one_step_update;
+        let geometry = &self.geometry;
+        // chunks of elements per task: enough to amortise rayon's scheduling, small enough to balance
+        self.slots.par_iter_mut().enumerate().with_min_len(16).for_each(|(e, slot)| {
             let c = &mesh.elements[e];
-            let x0 = mesh.element_coords(e);
             let ue: [[f64; 3]; 8] = std::array::from_fn(|a| [u[3 * c[a]], u[3 * c[a] + 1], u[3 * c[a] + 2]]);
-            slot.err = hex8::internal_force_tangent(&x0, &ue, &mut slot.alpha, mat, form, &mut slot.out).err();
+            if !one_step {
+                slot.lin.invalidate();
+            }
+            slot.err = match &geometry[e] {
+                Err(err) => Some(err.clone()),
+                Ok(geo) => hex8::internal_force_tangent_linearised(geo, &ue, &mut slot.alpha, &mut slot.lin, mat, form, want_tangent, &mut slot.out).err(),
+            };
+            if slot.err.is_some() {
+                slot.lin.invalidate();
+            }
         });
+        self.tangent_current = want_tangent;
         // first failing element in index order: deterministic
         if let Some((element, slot)) = self.slots.iter().enumerate().find(|(_, s)| s.err.is_some()) {
             return Err(AssemblyError::Element { element, source: slot.err.clone().unwrap() });
@@ -216,6 +280,13 @@ impl Assembler {
     /// Global internal force (all DOFs, reactions included) from the last [`Self::evaluate`].
     pub fn internal_force(&self, mesh: &Mesh) -> Vec<f64> {
         let mut f = vec![0.0; mesh.n_dofs()];
+        self.internal_force_into(mesh, &mut f);
+        f
+    }
+
+    /// [`Self::internal_force`] into `f` (length `mesh.n_dofs()`, overwritten).
+    pub fn internal_force_into(&self, mesh: &Mesh, f: &mut [f64]) {
+        f.iter_mut().for_each(|x| *x = 0.0);
         for (e, slot) in self.slots.iter().enumerate() {
             let c = &mesh.elements[e];
             for a in 0..8 {
@@ -224,7 +295,6 @@ impl Assembler {
                 }
             }
         }
-        f
     }
 
     /// Total strain energy from the last [`Self::evaluate`].
@@ -248,6 +318,7 @@ impl Assembler {
 
     /// Values of the free-DOF tangent from the last [`Self::evaluate`] (pattern order).
     pub fn tangent_values(&self) -> Vec<f64> {
+        assert!(self.tangent_current, "tangent_values after evaluate_force: evaluate with tangents first");
         let mut v = vec![0.0; self.nnz()];
         for e in 0..self.n_elem {
             self.scatter_element(e, &self.slots[e].out.k, &mut v);

@@ -492,6 +492,7 @@ impl<'a> Integrator<'a> {
         let coef = options.scheme.coefficients()?;
         let mask = mesh.clamp_mask(driven);
         let mut asm = Assembler::new(mesh, &mask, options.formulation)?;
+        asm.set_enhanced_update(true);
         let n_dofs = mesh.n_dofs();
         let density = material.density();
         let mass_blocks = (0..mesh.elements.len())
@@ -733,6 +734,9 @@ fn eval(asm: &mut Assembler, stats: &mut Stats, mesh: &Mesh, material: &dyn Mate
     /// restarted run repeats the uninterrupted one exactly).
     pub fn force_refactor(&mut self) {
         self.refactor_next = true;
+        // the element linearisations are not part of the checkpoint: forget them here too, so that a
+        // restarted run repeats the uninterrupted one exactly
+        self.asm.invalidate_linearisation();
     }
 
     /// Replaces the state (a restart from a checkpoint); the next iteration refactorizes.
@@ -837,6 +841,12 @@ fn eval(asm: &mut Assembler, stats: &mut Stats, mesh: &Mesh, material: &dyn Mate
         }
     }
 
+    /// Relative norm of the coupled residual: the free-DOF equations `r` and the elements' enhanced-strain
+    /// equations `f_α` (non-zero between Newton iterations with the one-step update of α), over `scale`.
+    fn residual_norm(&self, r: &[f64], scale: f64) -> f64 {
+        norm(r).hypot(self.asm.enhanced_residual()) / scale
+    }
+
     /// Free-DOF residual at the trial `u1` (already evaluated), with v1, a1 from the Newmark formulas.
     /// Returns (residual, scale, internal + damping force on the free DOFs).
     fn residual(&self, u1: &[f64], v1: &[f64], a1: &[f64], fs1: &FlapState, work: &mut [f64]) -> (Vec<f64>, f64, Vec<f64>) {
@@ -912,7 +922,7 @@ fn eval(asm: &mut Assembler, stats: &mut Stats, mesh: &Mesh, material: &dyn Mate
             return Err((format!("the predictor is inadmissible: {e}"), f64::NAN, 0));
         }
         let (mut r, mut scale, mut fnew) = self.residual(&u1, &v1, &a1, &fs1, &mut work);
-        let mut rn = norm(&r) / scale;
+        let mut rn = self.residual_norm(&r, scale);
         let ca = (1.0 - am) / (beta * dt * dt);
         let cv = (1.0 - af) * gamma / (beta * dt);
         let mut it = 0;
@@ -1022,7 +1032,7 @@ fn eval(asm: &mut Assembler, stats: &mut Stats, mesh: &Mesh, material: &dyn Mate
                 let ok = Self::eval(&mut self.asm, &mut self.stats, self.mesh, self.material, &u1).is_ok();
                 if ok {
                     let (rt, sc, ft) = self.residual(&u1, &v1, &a1, &fs1, &mut work);
-                    let rtn = norm(&rt) / sc;
+                    let rtn = self.residual_norm(&rt, sc);
                     if rtn.is_finite() && (!self.options.line_search || rtn < rn || (!last_reused && rtn <= LS_GROWTH * rn)) {
                         prev_rn = rn;
                         r = rt;
@@ -1071,6 +1081,9 @@ fn eval(asm: &mut Assembler, stats: &mut Stats, mesh: &Mesh, material: &dyn Mate
                 return Err(("the line search found no admissible correction".into(), rn, it));
             }
             let step = s * full.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            if debug() {
+                eprintln!("  correction max|du| = {step:.3e} m (line-search factor {s})");
+            }
             if step <= self.options.displacement_tolerance * self.length_scale && rn <= 1e-5 {
                 break;
             }

@@ -28,7 +28,19 @@
 //! ```
 //! so `K` is the exact derivative of `f(u) = f_d(u, α(u))`. The local iteration stops when `|f_α|`
 //! reaches the round-off of the terms it sums, so `f` is a converged function of `u` (the tangent test
-//! against finite differences relies on it). `E` is evaluated as `(H + Hᵀ + HᵀH)/2` from `H = F − I`,
+//! against finite differences relies on it).
+//!
+//! For Newton iterations of a global analysis, [`internal_force_tangent_linearised`] replaces the local
+//! iteration by the one-step update of Simo & Armero (1992, Box 2): from the linearisation stored at the
+//! element's previous evaluation (`f_α`, `K_αα⁻¹`, `K_αd` at `u_prev`),
+//!
+//! ```text
+//!   α ← α − K_αα⁻¹ (f_α + K_αd (u − u_prev)),
+//! ```
+//! then one pass gives `f`, `K` and the new `f_α ≠ 0`. Together with the global correction this is exactly
+//! Newton's method on the coupled equations `(f_d, f_α) = 0` (quadratic convergence kept), provided the
+//! caller's convergence test includes `|f_α|` ([`ElementOutput::enhanced_residual`]). The element geometry
+//! (gradients, enhanced gradients, dV per Gauss point) is likewise computed once ([`ElementGeometry`]). `E` is evaluated as `(H + Hᵀ + HᵀH)/2` from `H = F − I`,
 //! which keeps ~1e-6 strains in a thin wing accurate. The consistent mass uses the compatible shape
 //! functions: `M_ab = ∫ ρ N_a N_b dV I` (3×3×3 Gauss, exact).
 //!
@@ -106,11 +118,14 @@ pub struct ElementOutput {
     pub k: ElemMat,
     /// Stored strain energy of the element.
     pub energy: f64,
+    /// `|f_α|²` left at this evaluation (N²): round-off after the local iteration, the Newton remainder
+    /// after the one-step update of [`internal_force_tangent_linearised`].
+    pub enhanced_residual: f64,
 }
 
 impl Default for ElementOutput {
     fn default() -> Self {
-        Self { f: ElemVec::zeros(), k: ElemMat::zeros(), energy: 0.0 }
+        Self { f: ElemVec::zeros(), k: ElemMat::zeros(), energy: 0.0, enhanced_residual: 0.0 }
     }
 }
 
@@ -185,6 +200,7 @@ fn voigt_to_mat(s: &Voigt) -> Matrix3<f64> {
 }
 
 /// Per-Gauss-point geometry: compatible gradients, enhanced gradients, weight × det J.
+#[derive(Debug, Clone)]
 struct GpGeom {
     g: [Vector3<f64>; 8],
     gt: [Vector3<f64>; 3],
@@ -227,6 +243,43 @@ fn geometry(x0: &[[f64; 3]; 8]) -> Result<[GpGeom; 8], ElementError> {
     Ok(out)
 }
 
+/// The reference geometry of one element at its eight Gauss points (shape-function gradients, enhanced
+/// gradients, dV), computed once and reused by every evaluation.
+#[derive(Debug, Clone)]
+pub struct ElementGeometry([GpGeom; 8]);
+
+impl ElementGeometry {
+    /// Geometry of the element with reference nodes `x0`; fails for a non-positive Jacobian.
+    pub fn new(x0: &[[f64; 3]; 8]) -> Result<Self, ElementError> {
+        geometry(x0).map(ElementGeometry)
+    }
+}
+
+/// The linearisation of an element's enhanced-strain equilibrium at its last evaluation, for the one-step
+/// update of α (module notes). Invalid until the first evaluation, and after [`Self::invalidate`].
+#[derive(Debug, Clone)]
+pub struct EnhancedLinearisation {
+    valid: bool,
+    u: [[f64; 3]; 8],
+    fa: SVector<f64, 9>,
+    kaa_inv: SMatrix<f64, 9, 9>,
+    kaa_inv_kad: SMatrix<f64, 9, 24>,
+}
+
+impl Default for EnhancedLinearisation {
+    fn default() -> Self {
+        Self { valid: false, u: [[0.0; 3]; 8], fa: SVector::zeros(), kaa_inv: SMatrix::zeros(), kaa_inv_kad: SMatrix::zeros() }
+    }
+}
+
+impl EnhancedLinearisation {
+    /// Forgets the stored linearisation (after α was set from outside): the next evaluation iterates
+    /// locally to convergence.
+    pub fn invalidate(&mut self) {
+        self.valid = false;
+    }
+}
+
 struct Sums {
     fd: ElemVec,
     fa: SVector<f64, 9>,
@@ -245,6 +298,7 @@ fn integrate(
     mat: &dyn Material,
     enhanced: bool,
     want_d: bool,
+    want_kdd: bool,
 ) -> Sums {
     let mut s = Sums {
         fd: ElemVec::zeros(),
@@ -307,13 +361,15 @@ fn integrate(
             }
             s.fd += bd.transpose() * stdv;
             let cbd = cdv * bd;
-            s.kdd += bd.transpose() * cbd;
             let sg: [Vector3<f64>; 8] = std::array::from_fn(|a| smat * gp.g[a]);
-            for a in 0..8 {
-                for b in 0..8 {
-                    let geo_ab = gp.g[b].dot(&sg[a]) * gp.dv;
-                    for i in 0..3 {
-                        s.kdd[(3 * a + i, 3 * b + i)] += geo_ab;
+            if want_kdd {
+                s.kdd += bd.transpose() * cbd;
+                for a in 0..8 {
+                    for b in 0..8 {
+                        let geo_ab = gp.g[b].dot(&sg[a]) * gp.dv;
+                        for i in 0..3 {
+                            s.kdd[(3 * a + i, 3 * b + i)] += geo_ab;
+                        }
                     }
                 }
             }
@@ -345,14 +401,54 @@ pub fn internal_force_tangent(
     form: Formulation,
     out: &mut ElementOutput,
 ) -> Result<(), ElementError> {
-    let geo = geometry(x0)?;
+    let geo = ElementGeometry::new(x0)?;
+    internal_force_tangent_geo(&geo, u, alpha, mat, form, out)
+}
+
+/// [`internal_force_tangent`] with the element geometry computed beforehand (identical result).
+pub fn internal_force_tangent_geo(
+    geo: &ElementGeometry,
+    u: &[[f64; 3]; 8],
+    alpha: &mut Enhanced,
+    mat: &dyn Material,
+    form: Formulation,
+    out: &mut ElementOutput,
+) -> Result<(), ElementError> {
+    let mut lin = EnhancedLinearisation::default();
+    internal_force_tangent_linearised(geo, u, alpha, &mut lin, mat, form, true, out)
+}
+
+/// Condensed internal force (and, if `want_tangent`, the consistent tangent; otherwise `out.k` is left
+/// as it was) with the one-step update of α from the stored linearisation `lin` when it is valid, the
+/// converged local iteration otherwise (module notes). `lin` is updated to the new evaluation.
+#[allow(clippy::too_many_arguments)]
+pub fn internal_force_tangent_linearised(
+    geo: &ElementGeometry,
+    u: &[[f64; 3]; 8],
+    alpha: &mut Enhanced,
+    lin: &mut EnhancedLinearisation,
+    mat: &dyn Material,
+    form: Formulation,
+    want_tangent: bool,
+    out: &mut ElementOutput,
+) -> Result<(), ElementError> {
+    let geo = &geo.0;
     let enhanced = form == Formulation::Enhanced;
     if !enhanced {
-        let s = integrate(&geo, u, alpha, mat, false, true);
+        let s = integrate(geo, u, alpha, mat, false, true, want_tangent);
         out.f = s.fd;
-        out.k = s.kdd;
+        if want_tangent {
+            out.k = s.kdd;
+        }
         out.energy = s.energy;
+        out.enhanced_residual = 0.0;
         return Ok(());
+    }
+    if lin.valid {
+        let du = SVector::<f64, 24>::from_fn(|k, _| u[k / 3][k % 3] - lin.u[k / 3][k % 3]);
+        *alpha -= lin.kaa_inv * lin.fa + lin.kaa_inv_kad * du;
+        lin.valid = false;
+        return condensed(geo, u, alpha, lin, mat, want_tangent, out);
     }
     // local Newton on f_α(u, α) = 0: converged when |f_α| reaches round-off of the terms it sums, or
     // when it stops decreasing at a level far below them
@@ -360,7 +456,7 @@ pub fn internal_force_tangent(
     let mut converged = false;
     let mut last = f64::INFINITY;
     for _ in 0..30 {
-        let s = integrate(&geo, u, alpha, mat, true, false);
+        let s = integrate(geo, u, alpha, mat, true, false, false);
         let fa = s.fa.amax();
         let scale = s.fa_scale.max(f64::MIN_POSITIVE);
         last = fa / scale;
@@ -378,20 +474,40 @@ pub fn internal_force_tangent(
     if !converged {
         return Err(ElementError::LocalNoConvergence(last));
     }
-    let s = integrate(&geo, u, alpha, mat, true, true);
+    condensed(geo, u, alpha, lin, mat, want_tangent, out)
+}
+
+/// One full pass at (u, α): the condensed force (and tangent), and the linearisation for the next update.
+fn condensed(
+    geo: &[GpGeom; 8],
+    u: &[[f64; 3]; 8],
+    alpha: &Enhanced,
+    lin: &mut EnhancedLinearisation,
+    mat: &dyn Material,
+    want_tangent: bool,
+    out: &mut ElementOutput,
+) -> Result<(), ElementError> {
+    let s = integrate(geo, u, alpha, mat, true, true, want_tangent);
+    if !s.fa.iter().all(|x| x.is_finite()) {
+        return Err(ElementError::LocalNoConvergence(f64::INFINITY));
+    }
     let kaa_inv = s.kaa.try_inverse().ok_or(ElementError::SingularEnhanced)?;
     let t = s.kda * kaa_inv; // K_dα K_αα⁻¹
     out.f = s.fd - t * s.fa;
-    out.k = s.kdd - t * s.kda.transpose();
-    // symmetrise away round-off so that the assembled matrix is exactly symmetric
-    for i in 0..24 {
-        for j in 0..i {
-            let m = 0.5 * (out.k[(i, j)] + out.k[(j, i)]);
-            out.k[(i, j)] = m;
-            out.k[(j, i)] = m;
+    if want_tangent {
+        out.k = s.kdd - t * s.kda.transpose();
+        // symmetrise away round-off so that the assembled matrix is exactly symmetric
+        for i in 0..24 {
+            for j in 0..i {
+                let m = 0.5 * (out.k[(i, j)] + out.k[(j, i)]);
+                out.k[(i, j)] = m;
+                out.k[(j, i)] = m;
+            }
         }
     }
     out.energy = s.energy;
+    out.enhanced_residual = s.fa.norm_squared();
+    *lin = EnhancedLinearisation { valid: true, u: *u, fa: s.fa, kaa_inv, kaa_inv_kad: t.transpose() };
     Ok(())
 }
 
