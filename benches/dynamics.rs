@@ -29,6 +29,8 @@ fn main() {
         if let Some(v) = env("XB_BELOW") { opts.reuse_below = v; }
         if let Some(v) = env("XB_RATE") { opts.reuse_rate = v; }
         if let Some(v) = env("XB_TOL") { opts.tolerance = v; }
+        if let Some(v) = env("XB_DTOL") { opts.displacement_tolerance = v; }
+        if let Some(v) = env("XB_DRES") { opts.displacement_residual = v; }
         if let Some(v) = env("XB_ORDER") { opts.predictor_order = v as usize; }
         let mut it = Integrator::new(&mesh, &mat, &root, 0.0, &motion, 0.0, Start::RigidMotion, opts).unwrap();
         let setup = t0.elapsed().as_secs_f64();
@@ -49,11 +51,12 @@ fn main() {
         let n = s.steps as f64;
         println!(
             "{div:?}: {} free DOFs; set-up {setup:.2} s; {beat:.2} s per wingbeat; {:.2} Newton iterations, {:.2} factorizations, \
-             {:.2} element evaluations per step; {} cut-backs; evaluate {:.2} s, factorize {:.2} s, solve {:.2} s; peak |W_tip| {:.3} mm",
+             {:.2} element evaluations per step ({:.2} of them without tangents); {} cut-backs; evaluate {:.2} s, factorize {:.2} s, solve {:.2} s; peak |W_tip| {:.3} mm",
             it.n_free(),
             s.iterations as f64 / n,
             s.factorizations as f64 / n,
             s.evaluations as f64 / n,
+            s.force_evaluations as f64 / n,
             s.cutbacks,
             s.time_evaluate_s,
             s.time_factor_s,

@@ -201,6 +201,8 @@ pub struct DynamicsOptions {
     /// Second test: converged when the last correction is below this fraction of the mesh size and the
     /// relative residual below 1e-5 (the round-off floor of very thin solids).
     pub displacement_tolerance: f64,
+    /// The relative residual below which the displacement test applies.
+    pub displacement_residual: f64,
     /// Newton iterations per attempt.
     pub max_iterations: usize,
     /// Allowed halvings of a step.
@@ -230,6 +232,7 @@ impl Default for DynamicsOptions {
             rayleigh: (0.0, 0.0),
             tolerance: 1e-8,
             displacement_tolerance: 1e-12,
+            displacement_residual: 1e-5,
             max_iterations: 25,
             max_cutbacks: 6,
             line_search: true,
@@ -263,6 +266,8 @@ pub struct Stats {
     pub factorizations: usize,
     /// Element evaluations of the whole mesh.
     pub evaluations: usize,
+    /// Of these, evaluations without the element tangents (for iterations that reuse a factorization).
+    pub force_evaluations: usize,
     /// Step halvings.
     pub cutbacks: usize,
     /// Wall time in element evaluations (s).
@@ -399,6 +404,11 @@ fn rot_block(v: &mut [f64], c: f64, s: f64, transpose: bool) {
 /// solid a good correction can raise the residual norm at first (the stiff thickness and membrane
 /// components), and cutting it multiplies the iterations (the statics found the same).
 const LS_GROWTH: f64 = 1e6;
+
+fn xgrow() -> bool {
+    static D: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *D.get_or_init(|| std::env::var_os("XB_GROW1").is_some())
+}
 
 fn debug() -> bool {
     static D: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
@@ -722,11 +732,16 @@ impl<'a> Integrator<'a> {
         Ok(())
     }
 
-fn eval(asm: &mut Assembler, stats: &mut Stats, mesh: &Mesh, material: &dyn Material, u: &[f64]) -> Result<(), AssemblyError> {
+    /// Evaluates the elements at `u`, with their tangents or (`tangent` false: for an iteration that will
+    /// reuse a factorization) forces only.
+    fn eval(asm: &mut Assembler, stats: &mut Stats, mesh: &Mesh, material: &dyn Material, u: &[f64], tangent: bool) -> Result<(), AssemblyError> {
         let t = std::time::Instant::now();
-        let r = asm.evaluate(mesh, material, u);
+        let r = if tangent { asm.evaluate(mesh, material, u) } else { asm.evaluate_force(mesh, material, u) };
         stats.time_evaluate_s += t.elapsed().as_secs_f64();
         stats.evaluations += 1;
+        if !tangent {
+            stats.force_evaluations += 1;
+        }
         r
     }
 
@@ -918,7 +933,7 @@ fn eval(asm: &mut Assembler, stats: &mut Stats, mesh: &Mesh, material: &dyn Mate
         };
         kin(&u1, &mut v1, &mut a1);
         let mut work = vec![0.0; n];
-        if let Err(e) = Self::eval(&mut self.asm, &mut self.stats, self.mesh, self.material, &u1) {
+        if let Err(e) = Self::eval(&mut self.asm, &mut self.stats, self.mesh, self.material, &u1, true) {
             return Err((format!("the predictor is inadmissible: {e}"), f64::NAN, 0));
         }
         let (mut r, mut scale, mut fnew) = self.residual(&u1, &v1, &a1, &fs1, &mut work);
@@ -947,6 +962,14 @@ fn eval(asm: &mut Assembler, stats: &mut Stats, mesh: &Mesh, material: &dyn Mate
                 || self.factor.is_none_or(|(_, fdt)| fdt != dt)
                 || rn > self.options.reuse_below
                 || (last_reused && rn > self.options.reuse_rate * prev_rn);
+            if need_new && !self.asm.has_tangent() {
+                // the last evaluation skipped the tangents expecting reuse: evaluate again at the same u
+                // (the enhanced parameters take one more local Newton step, so the residual is recomputed)
+                Self::eval(&mut self.asm, &mut self.stats, self.mesh, self.material, &u1, true)
+                    .map_err(|e| (format!("re-evaluation failed: {e}"), rn, it))?;
+                (r, scale, fnew) = self.residual(&u1, &v1, &a1, &fs1, &mut work);
+                rn = self.residual_norm(&r, scale);
+            }
             if need_new {
                 let kv = self.asm.tangent_values();
                 let mut symmetric = true;
@@ -1016,6 +1039,9 @@ fn eval(asm: &mut Assembler, stats: &mut Stats, mesh: &Mesh, material: &dyn Mate
             // that does not is dropped and the iteration repeated with a fresh one; with a fresh factor
             // the correction is halved until the residual drops (or, failing that, is merely finite and
             // below 1e3 times the current one)
+            // the next iteration will most likely reuse this factorization (modified Newton) if it already
+            // does or the residual is already small: its evaluation can skip the element tangents
+            let likely_reuse = self.options.reuse_factorization && (!need_new || rn <= self.options.reuse_below);
             let ubase = u1.clone();
             let mut s = 1.0;
             let mut accepted = false;
@@ -1029,11 +1055,11 @@ fn eval(asm: &mut Assembler, stats: &mut Stats, mesh: &Mesh, material: &dyn Mate
                 }
                 kin(&u1, &mut v1, &mut a1);
                 
-                let ok = Self::eval(&mut self.asm, &mut self.stats, self.mesh, self.material, &u1).is_ok();
+                let ok = Self::eval(&mut self.asm, &mut self.stats, self.mesh, self.material, &u1, !likely_reuse).is_ok();
                 if ok {
                     let (rt, sc, ft) = self.residual(&u1, &v1, &a1, &fs1, &mut work);
                     let rtn = self.residual_norm(&rt, sc);
-                    if rtn.is_finite() && (!self.options.line_search || rtn < rn || (!last_reused && rtn <= LS_GROWTH * rn)) {
+                    if rtn.is_finite() && (!self.options.line_search || rtn < rn || ((!last_reused || (it == 1 && xgrow())) && rtn <= LS_GROWTH * rn)) {
                         prev_rn = rn;
                         r = rt;
                         scale = sc;
@@ -1055,7 +1081,7 @@ fn eval(asm: &mut Assembler, stats: &mut Stats, mesh: &Mesh, material: &dyn Mate
                 // back to the start of this iteration, with a new factorization
                 u1.copy_from_slice(&ubase);
                 kin(&u1, &mut v1, &mut a1);
-                Self::eval(&mut self.asm, &mut self.stats, self.mesh, self.material, &u1).map_err(|e| (format!("re-evaluation failed: {e}"), rn, it))?;
+                Self::eval(&mut self.asm, &mut self.stats, self.mesh, self.material, &u1, true).map_err(|e| (format!("re-evaluation failed: {e}"), rn, it))?;
                 self.refactor_next = true;
                 continue;
             }
@@ -1068,7 +1094,7 @@ fn eval(asm: &mut Assembler, stats: &mut Stats, mesh: &Mesh, material: &dyn Mate
                         }
                     }
                     kin(&u1, &mut v1, &mut a1);
-                    Self::eval(&mut self.asm, &mut self.stats, self.mesh, self.material, &u1).map_err(|e| (format!("re-evaluation failed: {e}"), rn, it))?;
+                    Self::eval(&mut self.asm, &mut self.stats, self.mesh, self.material, &u1, true).map_err(|e| (format!("re-evaluation failed: {e}"), rn, it))?;
                     prev_rn = rn;
                     r = rt;
                     fnew = ft;
@@ -1084,7 +1110,7 @@ fn eval(asm: &mut Assembler, stats: &mut Stats, mesh: &Mesh, material: &dyn Mate
             if debug() {
                 eprintln!("  correction max|du| = {step:.3e} m (line-search factor {s})");
             }
-            if step <= self.options.displacement_tolerance * self.length_scale && rn <= 1e-5 {
+            if step <= self.options.displacement_tolerance * self.length_scale && rn <= self.options.displacement_residual {
                 break;
             }
         }

@@ -363,12 +363,18 @@ fn integrate(
             let cbd = cdv * bd;
             let sg: [Vector3<f64>; 8] = std::array::from_fn(|a| smat * gp.g[a]);
             if want_kdd {
-                s.kdd += bd.transpose() * cbd;
-                for a in 0..8 {
-                    for b in 0..8 {
+                // upper triangle of node blocks only (K_dd is symmetric; the lower one is filled by
+                // `condensed`): material part B_aᵀ ℂ B_b plus geometric part (∇N_a·S∇N_b) I
+                for b in 0..8 {
+                    let cb = cbd.fixed_columns::<3>(3 * b);
+                    for a in 0..=b {
+                        let blk = bd.fixed_columns::<3>(3 * a).transpose() * cb;
                         let geo_ab = gp.g[b].dot(&sg[a]) * gp.dv;
-                        for i in 0..3 {
-                            s.kdd[(3 * a + i, 3 * b + i)] += geo_ab;
+                        for j in 0..3 {
+                            for i in 0..3 {
+                                s.kdd[(3 * a + i, 3 * b + j)] += blk[(i, j)];
+                            }
+                            s.kdd[(3 * a + j, 3 * b + j)] += geo_ab;
                         }
                     }
                 }
@@ -439,6 +445,7 @@ pub fn internal_force_tangent_linearised(
         out.f = s.fd;
         if want_tangent {
             out.k = s.kdd;
+            mirror_upper(&mut out.k);
         }
         out.energy = s.energy;
         out.enhanced_residual = 0.0;
@@ -477,6 +484,16 @@ pub fn internal_force_tangent_linearised(
     condensed(geo, u, alpha, lin, mat, want_tangent, out)
 }
 
+/// Copies the upper triangle of `k` into the lower one.
+#[inline]
+fn mirror_upper(k: &mut ElemMat) {
+    for j in 0..24 {
+        for i in 0..j {
+            k[(j, i)] = k[(i, j)];
+        }
+    }
+}
+
 /// One full pass at (u, α): the condensed force (and tangent), and the linearisation for the next update.
 fn condensed(
     geo: &[GpGeom; 8],
@@ -495,15 +512,15 @@ fn condensed(
     let t = s.kda * kaa_inv; // K_dα K_αα⁻¹
     out.f = s.fd - t * s.fa;
     if want_tangent {
-        out.k = s.kdd - t * s.kda.transpose();
-        // symmetrise away round-off so that the assembled matrix is exactly symmetric
-        for i in 0..24 {
-            for j in 0..i {
-                let m = 0.5 * (out.k[(i, j)] + out.k[(j, i)]);
-                out.k[(i, j)] = m;
-                out.k[(j, i)] = m;
+        // K = K_dd − (K_dα K_αα⁻¹) K_αd on the upper triangle, mirrored: exactly symmetric
+        let kad = s.kda.transpose();
+        for j in 0..24 {
+            let col = kad.column(j);
+            for i in 0..=j {
+                out.k[(i, j)] = s.kdd[(i, j)] - t.row(i).transpose().dot(&col);
             }
         }
+        mirror_upper(&mut out.k);
     }
     out.energy = s.energy;
     out.enhanced_residual = s.fa.norm_squared();
