@@ -1,7 +1,7 @@
 //! The `flapfsi` command line (CONTRACT.md).
 
 use anyhow::Result;
-use clap::{Args, Parser, Subcommand};
+use clap::{Args, Parser, Subcommand, ValueEnum};
 use flapfsi::app::{self, default_out};
 use flapfsi::post::output::OutputDir;
 use std::path::PathBuf;
@@ -27,6 +27,15 @@ struct Common {
     /// Override a case key, e.g. --set wing.density=240 or --set 'hf.elements=[40, 16, 4]'.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
+}
+
+/// The benchmark groups of `flapfsi bench`.
+#[derive(Clone, Copy, ValueEnum)]
+enum BenchWhat {
+    /// ROM set-up, per-beat cost and a 1,000-case sweep.
+    Rom,
+    /// FE in-vacuo flapping: s per wingbeat, Newton iterations, factorizations, element evaluations.
+    Dynamics,
 }
 
 #[derive(Subcommand)]
@@ -95,6 +104,13 @@ enum Command {
         /// Output folder for bench.json (default: results/bench/).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// What to benchmark: the ROM (default) or the FE in-vacuo flapping (one wingbeat on the
+        /// [40, 16, 1] and the paper's [40, 16, 4] mesh; several minutes).
+        #[arg(long, value_enum, default_value = "rom")]
+        what: BenchWhat,
+        /// With `--what dynamics`: the one-layer [40, 16, 1] mesh only.
+        #[arg(long)]
+        quick: bool,
     },
 }
 
@@ -183,8 +199,11 @@ fn run(cli: Cli) -> Result<()> {
             println!("{md}");
             println!("wrote {}", out.path.display());
         }
-        Command::Bench { out } => {
-            let figures = app::bench::all()?;
+        Command::Bench { out, what, quick } => {
+            let figures = match what {
+                BenchWhat::Rom => app::bench::all()?,
+                BenchWhat::Dynamics => app::bench::dynamics(if quick { &[[40, 16, 1]] } else { &[[40, 16, 1], [40, 16, 4]] })?,
+            };
             for f in &figures {
                 println!("{:<60} {:>12.3} {:<3} {}", f.name, f.value, f.unit, f.note);
             }

@@ -1,10 +1,16 @@
-//! `flapfsi bench`: wall-time benchmarks of the ROM (also behind `cargo bench --bench rom`).
+//! `flapfsi bench`: wall-time benchmarks of the ROM (also behind `cargo bench --bench rom`) and, with
+//! `--what dynamics`, of the finite-element in-vacuo flapping (also behind `cargo bench --bench dynamics`).
 //!
-//! Figures are medians over repeated runs on this machine; nothing here asserts a time.
+//! ROM figures are medians over repeated runs on this machine; a dynamics figure is one run of one
+//! wingbeat (tens of seconds). Nothing here asserts a time.
 
 use super::paper::PAPER_CASES;
 use super::sweep::{run_grid, Axis};
 use crate::case::{Case, Override};
+use crate::fem::dynamics::{DynamicsOptions, Integrator, Start, Stats};
+use crate::fem::material::StVenantKirchhoff;
+use crate::fem::mesh::Mesh;
+use crate::kinematics::Kinematics;
 use crate::rom::integrate::{simulate, Record};
 use crate::rom::model::DbetModel;
 use anyhow::Result;
@@ -85,6 +91,72 @@ pub fn sweep_1000() -> Result<Figure> {
         unit: "s".into(),
         note: format!("{} threads, each case parsed, validated and run to periodic steady state (auto-extend), median of 5", rayon::current_num_threads()),
     })
+}
+
+/// Result of one simulated wingbeat of the in-vacuo FE flapping run ([`dynamics_wingbeat`]).
+pub struct DynamicsRun {
+    /// Mesh divisions [span, chord, thickness].
+    pub divisions: [usize; 3],
+    /// Free DOFs.
+    pub n_free: usize,
+    /// Set-up wall time (s): pattern, mass, initial acceleration.
+    pub setup_s: f64,
+    /// Wall time of the 100 steps (s).
+    pub beat_s: f64,
+    /// Work counters.
+    pub stats: Stats,
+    /// (t, W_tip) after every step (s, m).
+    pub tip: Vec<(f64, f64)>,
+}
+
+/// One wingbeat of the paper's wing flapping in vacuo (issue 4 item 6): 10 Hz, 0.96 rad sine, 1 ms steps
+/// (100 per beat), HHT(−0.05), rigid-motion start, default [`DynamicsOptions`], on the mesh `divisions`
+/// (`[40, 16, 1]` one layer, `[40, 16, 4]` the paper's).
+pub fn dynamics_wingbeat(divisions: [usize; 3]) -> Result<DynamicsRun> {
+    let mat = StVenantKirchhoff::new(9.085e9, 0.3, 1200.0)?;
+    let kin = Kinematics::sine(10.0, 0.96);
+    let motion = move |t: f64| kin.at(t);
+    let mesh = Mesh::wing(0.05, 0.02, 1.7e-4, divisions)?;
+    let root = mesh.node_set("root")?.to_vec();
+    let tip_set = mesh.node_set("tip_mid")?.to_vec();
+    let t0 = Instant::now();
+    let mut it = Integrator::new(&mesh, &mat, &root, 0.0, &motion, 0.0, Start::RigidMotion, DynamicsOptions::default())?;
+    let setup_s = t0.elapsed().as_secs_f64();
+    let t1 = Instant::now();
+    let mut tip = Vec::with_capacity(100);
+    for k in 1..=100 {
+        it.step(1e-3, k)?;
+        tip.push((it.state.t, it.tip_deflection(&tip_set)));
+    }
+    let beat_s = t1.elapsed().as_secs_f64();
+    Ok(DynamicsRun { divisions, n_free: it.n_free(), setup_s, beat_s, stats: it.stats, tip })
+}
+
+/// The figures of [`dynamics_wingbeat`] on each mesh: s per wingbeat, and Newton iterations,
+/// factorizations and element evaluations per step.
+pub fn dynamics(meshes: &[[usize; 3]]) -> Result<Vec<Figure>> {
+    let mut out = Vec::new();
+    for &div in meshes {
+        let r = dynamics_wingbeat(div)?;
+        let s = r.stats;
+        let n = s.steps as f64;
+        let d = format!("{}x{}x{}", div[0], div[1], div[2]);
+        let note = format!(
+            "{} free DOFs, {} threads, 10 Hz 0.96 rad, 100 steps of 1 ms, HHT(-0.05); evaluate {:.2} s, factorize {:.2} s, solve {:.2} s",
+            r.n_free,
+            rayon::current_num_threads(),
+            s.time_evaluate_s,
+            s.time_factor_s,
+            s.time_solve_s
+        );
+        let fig = |name: &str, value: f64, unit: &str| Figure { name: format!("dynamics_{name} [{d}]"), value, unit: unit.into(), note: note.clone() };
+        out.push(fig("per_wingbeat", r.beat_s, "s"));
+        out.push(fig("newton_iterations_per_step", s.iterations as f64 / n, "1"));
+        out.push(fig("factorizations_per_step", s.factorizations as f64 / n, "1"));
+        out.push(fig("element_evaluations_per_step", s.evaluations as f64 / n, "1"));
+        out.push(fig("force_only_evaluations_per_step", s.force_evaluations as f64 / n, "1"));
+    }
+    Ok(out)
 }
 
 /// All ROM benchmarks.

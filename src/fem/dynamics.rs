@@ -52,6 +52,18 @@
 //!   total-Lagrangian tangent is objective. The matrix is refactorized (full Newton) when an iteration
 //!   with the old factor contracts the residual by less than [`DynamicsOptions::reuse_rate`], when the
 //!   step size changed, or on request ([`Integrator::force_refactor`]).
+//! * The enhanced-strain parameters follow the global iteration by the one-step update of Simo & Armero
+//!   (see [`super::hex8::internal_force_tangent_linearised`]) instead of a converged local iteration at
+//!   every evaluation; their residual `f_α` is part of the convergence test (`|(R, f_α)|`). The element
+//!   linearisations are dropped on cut-backs, restarts and [`Integrator::force_refactor`], so a restarted
+//!   run repeats the uninterrupted one.
+//! * An evaluation whose result will most likely be used with the current factorization (it is already
+//!   being reused, or the residual is below [`DynamicsOptions::reuse_below`]) skips the element tangents;
+//!   if a new factorization turns out to be needed, the elements are evaluated again with them.
+//! * Convergence: the relative residual below [`DynamicsOptions::tolerance`], or a full correction below
+//!   [`DynamicsOptions::displacement_tolerance`] of the step's displacement scale. The second test is the
+//!   one that ends most steps: in the thin wing the residual is dominated by membrane and thickness
+//!   forces of displacements far below what W_tip resolves.
 //! * A safeguarding line search (halving) rejects corrections that invert an element or give a
 //!   non-finite or strongly growing residual; a step that does not converge is cut in half, recursively,
 //!   up to [`DynamicsOptions::max_cutbacks`] times, before [`DynamicsError::NoConvergence`] names the time.
@@ -198,10 +210,15 @@ pub struct DynamicsOptions {
     pub rayleigh: (f64, f64),
     /// Relative residual tolerance: `|R| ≤ tolerance · max(|M a|, |f_int|)` (full vectors).
     pub tolerance: f64,
-    /// Second test: converged when the last correction is below this fraction of the mesh size and the
-    /// relative residual below 1e-5 (the round-off floor of very thin solids).
+    /// Second test: converged when a full (not line-searched) correction is below this fraction of the
+    /// step's displacement scale — the larger of the predicted body-frame deformation and the predicted
+    /// displacement increment, max norms — and the relative residual below
+    /// [`Self::displacement_residual`]. In a thin solid the residual norm is dominated by the stiff
+    /// membrane and thickness forces long after the displacements (and W_tip) have converged; the
+    /// default 1e-6 changes W_tip by 5e-6 of its peak in the paper case (validation/dynamics.md).
     pub displacement_tolerance: f64,
-    /// The relative residual below which the displacement test applies.
+    /// The relative residual below which the displacement test applies (default 1: any residual not
+    /// larger than the force scale).
     pub displacement_residual: f64,
     /// Newton iterations per attempt.
     pub max_iterations: usize,
@@ -231,8 +248,8 @@ impl Default for DynamicsOptions {
             formulation: Formulation::Enhanced,
             rayleigh: (0.0, 0.0),
             tolerance: 1e-8,
-            displacement_tolerance: 1e-12,
-            displacement_residual: 1e-5,
+            displacement_tolerance: 1e-6,
+            displacement_residual: 1.0,
             max_iterations: 25,
             max_cutbacks: 6,
             line_search: true,
@@ -386,7 +403,6 @@ pub struct Integrator<'a> {
     refactor_next: bool,
     /// Work counters.
     pub stats: Stats,
-    length_scale: f64,
 }
 
 #[inline]
@@ -404,11 +420,6 @@ fn rot_block(v: &mut [f64], c: f64, s: f64, transpose: bool) {
 /// solid a good correction can raise the residual norm at first (the stiff thickness and membrane
 /// components), and cutting it multiplies the iterations (the statics found the same).
 const LS_GROWTH: f64 = 1e6;
-
-fn xgrow() -> bool {
-    static D: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-    *D.get_or_init(|| std::env::var_os("XB_GROW1").is_some())
-}
 
 fn debug() -> bool {
     static D: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
@@ -518,8 +529,6 @@ impl<'a> Integrator<'a> {
         } else {
             Vec::new()
         };
-        let (lo, hi) = mesh.bounds();
-        let length_scale = (0..3).map(|i| hi[i] - lo[i]).fold(0.0, f64::max);
         let solver = SparseSolver::new(asm.pattern());
         let nf = asm.dofs.n_free();
         let block_pattern = node_block_pattern(&asm);
@@ -552,7 +561,6 @@ impl<'a> Integrator<'a> {
             factor: None,
             refactor_next: true,
             stats: Stats::default(),
-            length_scale,
         };
         me.initialise(start)?;
         Ok(me)
@@ -932,6 +940,10 @@ impl<'a> Integrator<'a> {
             }
         };
         kin(&u1, &mut v1, &mut a1);
+        // displacement scale of the step for the correction test: predicted deformation or increment
+        let u_scale = (0..n)
+            .filter(|&d| eq[d] != PRESCRIBED)
+            .fold(0.0f64, |m, d| m.max(w_pred[d].abs()).max((u1[d] - u0[d]).abs()));
         let mut work = vec![0.0; n];
         if let Err(e) = Self::eval(&mut self.asm, &mut self.stats, self.mesh, self.material, &u1, true) {
             return Err((format!("the predictor is inadmissible: {e}"), f64::NAN, 0));
@@ -1059,7 +1071,7 @@ impl<'a> Integrator<'a> {
                 if ok {
                     let (rt, sc, ft) = self.residual(&u1, &v1, &a1, &fs1, &mut work);
                     let rtn = self.residual_norm(&rt, sc);
-                    if rtn.is_finite() && (!self.options.line_search || rtn < rn || ((!last_reused || (it == 1 && xgrow())) && rtn <= LS_GROWTH * rn)) {
+                    if rtn.is_finite() && (!self.options.line_search || rtn < rn || (!last_reused && rtn <= LS_GROWTH * rn)) {
                         prev_rn = rn;
                         r = rt;
                         scale = sc;
@@ -1110,7 +1122,7 @@ impl<'a> Integrator<'a> {
             if debug() {
                 eprintln!("  correction max|du| = {step:.3e} m (line-search factor {s})");
             }
-            if step <= self.options.displacement_tolerance * self.length_scale && rn <= self.options.displacement_residual {
+            if s == 1.0 && step <= self.options.displacement_tolerance * u_scale && rn <= self.options.displacement_residual {
                 break;
             }
         }
