@@ -44,7 +44,7 @@
 //! # Solution strategy (cost)
 //! * The sparsity pattern and the symbolic factorization are made once.
 //! * Predictor: the body-frame displacement `w = R_x(α)ᵀ (x − p) − (X − p)` is extrapolated (quadratically
-//!   from the last three steps, linearly or constant at the start) and the wing is placed rigidly at the new
+//!   from the last three steps by default, linearly or constant at the start) and the wing is placed rigidly at the new
 //!   angle; for a rigid start the first predictor is the exact rigid motion.
 //! * Modified Newton with factorization reuse across iterations and steps. A stored factorization of
 //!   `S` at angle α_F is reused at angle α through the rotation `R_Δ = R_x(α − α_F)`:
@@ -237,7 +237,7 @@ pub struct DynamicsOptions {
     /// A reused factorization is dropped when an iteration reduces the residual by less than this factor.
     pub reuse_rate: f64,
     /// Order of the body-frame extrapolation of the predictor: 0 (last deformation), 1 (linear) or 2
-    /// (quadratic).
+    /// (quadratic, default: 3.75 instead of 4.41 Newton iterations per step in the paper case).
     pub predictor_order: usize,
 }
 
@@ -257,7 +257,7 @@ impl Default for DynamicsOptions {
             reuse_rate: 0.2,
             reuse_across_steps: false,
             reuse_below: 1e-3,
-            predictor_order: 1,
+            predictor_order: 2,
         }
     }
 }
@@ -1053,7 +1053,11 @@ impl<'a> Integrator<'a> {
             // below 1e3 times the current one)
             // the next iteration will most likely reuse this factorization (modified Newton) if it already
             // does or the residual is already small: its evaluation can skip the element tangents
-            let likely_reuse = self.options.reuse_factorization && (!need_new || rn <= self.options.reuse_below);
+            // — and so can the evaluation after a correction that will pass the displacement test (the step
+            // then ends there)
+            let full_step = full.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            let likely_reuse = (self.options.reuse_factorization && (!need_new || rn <= self.options.reuse_below))
+                || full_step <= self.options.displacement_tolerance * u_scale;
             let ubase = u1.clone();
             let mut s = 1.0;
             let mut accepted = false;
