@@ -377,3 +377,16 @@ fn damped_flapping_converges_quickly() {
     println!("damped: {per_step:.2} iterations per step");
     assert!(per_step < 6.0, "{per_step}");
 }
+
+/// The time integration is bitwise the same whatever the number of threads (element evaluations in
+/// parallel into per-element slots, sums in element order, sequential factorization): 20 steps of the
+/// paper flapping on a [10, 4, 1] wing (40 elements, several rayon chunks) with 1 and 2 threads.
+#[test]
+fn flapping_is_bitwise_deterministic_across_thread_counts() {
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(|| flap([10, 4, 1], 0.96, 10.0, 1e-3, 0.02, DynamicsOptions::default()))
+    };
+    let ((w1, s1, _), (w2, s2, _)) = (run(1), run(2));
+    assert_eq!(w1, w2);
+    assert_eq!((s1.iterations, s1.factorizations, s1.evaluations), (s2.iterations, s2.factorizations, s2.evaluations));
+}
