@@ -46,7 +46,9 @@ def main():
             run(["bash", ROOT / "scripts" / "peer_pterasoftware.sh"], cwd=ROOT)
     run([exe, "bench", "--out", out], cwd=ROOT)
     figures = json.load(open(out / "bench.json"))
-    run([exe, "bench", "--scaling", "--wake-steps", str(args.wake_steps), "--out", out], cwd=ROOT)
+    run([exe, "bench", "--what", "dynamics", "--out", out / "dynamics"], cwd=ROOT)
+    figures += json.load(open(out / "dynamics" / "bench.json"))
+    run([exe, "bench", "--what", "scaling", "--wake-steps", str(args.wake_steps), "--out", out], cwd=ROOT)
     scaling = json.load(open(out / "scaling.json"))
     series = {}
     for p in scaling:
@@ -64,7 +66,7 @@ def main():
     ]
     for f in figures:
         lines.append(f"| {f['name']} | {f['value']:.4g} | {f['unit']} | {f['note']} |")
-    lines += ["", "## Cost growth (`flapfsi bench --scaling`)", ""]
+    lines += ["", "## Cost growth (`flapfsi bench --what scaling`)", ""]
     names = {"structure": "structure (in-vacuo step, paper case)", "fluid_bound": "fluid vs bound lattice (steps 31-40)", "fluid_wake": "fluid vs wake length (16 x 8)"}
     lines += ["| series | size | seconds per step | note |", "| --- | --- | --- | --- |"]
     for k, pts in series.items():

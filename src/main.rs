@@ -1,7 +1,7 @@
 //! The `flapfsi` command line (CONTRACT.md).
 
 use anyhow::Result;
-use clap::{Args, Parser, Subcommand};
+use clap::{Args, Parser, Subcommand, ValueEnum};
 use flapfsi::app::{self, default_out};
 use flapfsi::post::output::OutputDir;
 use std::path::PathBuf;
@@ -27,6 +27,17 @@ struct Common {
     /// Override a case key, e.g. --set wing.density=240 or --set 'hf.elements=[40, 16, 4]'.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
+}
+
+/// The benchmark groups of `flapfsi bench`.
+#[derive(Clone, Copy, ValueEnum)]
+enum BenchWhat {
+    /// ROM set-up, per-beat cost and a 1,000-case sweep.
+    Rom,
+    /// FE in-vacuo flapping: s per wingbeat, Newton iterations, factorizations, element evaluations.
+    Dynamics,
+    /// Cost growth of the high-fidelity model with mesh size, lattice size and wake length.
+    Scaling,
 }
 
 #[derive(Subcommand)]
@@ -141,14 +152,18 @@ enum Command {
         /// Output folder for bench.json (default: results/bench/).
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Instead: cost growth of the high-fidelity model with mesh size, lattice size and wake length
-        /// (scaling.json; minutes).
+        /// What to benchmark: the ROM (default), the FE in-vacuo flapping (one wingbeat on the
+        /// [40, 16, 1] and the paper's [40, 16, 4] mesh; several minutes), or `scaling`: the cost growth of
+        /// the high-fidelity model with mesh size, lattice size and wake length (scaling.json; minutes).
+        #[arg(long, value_enum, default_value = "rom")]
+        what: BenchWhat,
+        /// With `--what dynamics`: the one-layer [40, 16, 1] mesh only.
         #[arg(long)]
-        scaling: bool,
-        /// --scaling: time steps per structural mesh.
+        quick: bool,
+        /// With `--what scaling`: time steps per structural mesh.
         #[arg(long, default_value_t = 20)]
         structure_steps: usize,
-        /// --scaling: steps of the wake-length series (wake grows every step).
+        /// With `--what scaling`: steps of the wake-length series (the wake grows every step).
         #[arg(long, default_value_t = 300)]
         wake_steps: usize,
     },
@@ -314,7 +329,7 @@ fn run(cli: Cli) -> Result<()> {
             println!("{md}");
             println!("wrote {}", out.path.display());
         }
-        Command::Bench { out, scaling: true, structure_steps, wake_steps } => {
+        Command::Bench { out, what: BenchWhat::Scaling, structure_steps, wake_steps, .. } => {
             anyhow::ensure!(structure_steps >= 1 && wake_steps >= 25, "--structure-steps must be at least 1 and --wake-steps at least 25");
             let mut points = app::bench_scaling::structure(&[[10, 4, 1], [20, 8, 1], [40, 16, 1], [40, 16, 2], [40, 16, 4]], structure_steps)?;
             points.extend(app::bench_scaling::fluid(&[[4, 2], [8, 4], [16, 8], [24, 12], [32, 16]], wake_steps)?);
@@ -324,8 +339,11 @@ fn run(cli: Cli) -> Result<()> {
             let out = OutputDir::create(&out.unwrap_or_else(|| PathBuf::from("results/bench")))?;
             out.write_json("scaling.json", &points)?;
         }
-        Command::Bench { out, .. } => {
-            let figures = app::bench::all()?;
+        Command::Bench { out, what, quick, .. } => {
+            let figures = match what {
+                BenchWhat::Dynamics => app::bench::dynamics(if quick { &[[40, 16, 1]] } else { &[[40, 16, 1], [40, 16, 4]] })?,
+                _ => app::bench::all()?,
+            };
             for f in &figures {
                 println!("{:<60} {:>12.3} {:<3} {}", f.name, f.value, f.unit, f.note);
             }

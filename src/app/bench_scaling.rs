@@ -1,4 +1,4 @@
-//! `flapfsi bench --scaling`: how the high-fidelity model's cost grows with mesh size, lattice size and
+//! `flapfsi bench --what scaling`: how the high-fidelity model's cost grows with mesh size, lattice size and
 //! wake length (issue 7, item 3; the report `validation/benchmarks.md` fits the exponents).
 //!
 //! * Structure: the paper's 10 Hz case in vacuo (0.96 rad, 1 ms, HHT −0.05, rigid-motion start) on structured
