@@ -257,12 +257,27 @@ pub enum DragVariant {
     Global,
 }
 
+/// Where the ROM takes its natural frequencies and mode shapes from.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum ModeSource {
+    /// Closed-form Euler–Bernoulli cantilever modes of the uniform strip (the paper's).
+    #[default]
+    Beam,
+    /// The finite-element modes of the case's hf mesh (`hf.elements` or `hf.mesh`), with every modal
+    /// integral evaluated over the FE model: plate modes and non-rectangular planforms.
+    Fe,
+}
+
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Rom {
-    /// Number of retained cantilever modes.
+    /// Number of retained modes (cantilever modes, or the lowest FE modes).
     #[serde(default = "default_modes")]
     pub modes: usize,
+    /// `beam` (the paper's analytic modes) or `fe` (the FE model's modes).
+    #[serde(default)]
+    pub mode_source: ModeSource,
     /// Optional ROM-only Young's modulus (the paper uses 9.5 GPa for DBET, 9.085 GPa for FEA).
     #[serde(default)]
     pub youngs_modulus: Option<f64>,
@@ -293,6 +308,7 @@ impl Default for Rom {
     fn default() -> Self {
         Rom {
             modes: default_modes(),
+            mode_source: ModeSource::default(),
             youngs_modulus: None,
             time_step: default_dt(),
             drag: DragVariant::default(),
@@ -789,14 +805,15 @@ impl Case {
         let period = 1.0 / k.frequency;
         self.check_time_step("rom.time_step", r.time_step, period)?;
         // The highest retained mode must be sampled above its Nyquist rate, or it aliases in the
-        // tip history and the Fourier fit.
+        // tip history and the Fourier fit. FE modes are only known once the mesh is solved: the
+        // ROM checks them when it builds the model (`rom::fe_modes`).
         let f_top = crate::rom::beam::cantilever_frequency_hz(
             w.length,
             self.wing.bending_stiffness(self.rom_youngs_modulus()),
             w.mass_per_length(),
             r.modes,
         );
-        if r.time_step >= 0.5 / f_top {
+        if r.mode_source == ModeSource::Beam && r.time_step >= 0.5 / f_top {
             return Err(Violation::new(
                 "rom.time_step",
                 r.time_step,

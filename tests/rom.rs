@@ -98,7 +98,7 @@ fn small_amplitude_vacuum_response_is_the_forced_oscillator() {
     let r = rom::run(&c, Record::Tip).unwrap();
     assert!(r.tip.steady, "{}", r.tip.steady_change);
     let m = &r.model;
-    let (w, om, zeta) = (m.modes.omega[0], TAU * 10.0, 0.05);
+    let (w, om, zeta) = (m.omega[0], TAU * 10.0, 0.05);
     let q = m.integrals.lambda[0] * 1e-4 * om * om / ((w * w - om * om).powi(2) + (2.0 * zeta * w * om).powi(2)).sqrt();
     let want = (q * m.integrals.tip[0]).abs();
     assert!((r.tip.harmonics_m[0] - want).abs() < 1e-4 * want, "{} vs {want}", r.tip.harmonics_m[0]);

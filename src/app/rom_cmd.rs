@@ -26,6 +26,7 @@ pub fn summary(case: &Case, r: &RomRun) -> Value {
         "wall_time_per_beat_s": r.wall_time_s / r.trajectory.beats as f64,
         "rom": {
             "modes": r.model.n,
+            "mode_source": case.rom.mode_source,
             "drag": case.rom.drag,
             "added_mass": case.rom.added_mass,
             "centrifugal_stiffening": case.rom.centrifugal_stiffening,

@@ -15,6 +15,7 @@ pub struct FixedModel<'a, const N: usize> {
     c_struct: [f64; N],
     forcing: [f64; N],
     soft: [[f64; N]; N],
+    kappa: [f64; N],
     mass_inv: [[f64; N]; N],
     gamma: [f64; N],
     psi: [[f64; N]; N],
@@ -27,8 +28,8 @@ pub struct FixedModel<'a, const N: usize> {
 impl<'a, const N: usize> FixedModel<'a, N> {
     pub fn new(model: &'a DbetModel) -> FixedModel<'a, N> {
         assert_eq!(model.n, N, "fixed-size model of the wrong size");
-        let (omega2, c_struct, forcing, soft, minv) = model.coefficients();
-        let (g, p, c, pairs, exact) = model.tables.full_constants();
+        let (omega2, c_struct, forcing, soft, minv, kappa) = model.coefficients();
+        let (g, p, c, pairs, exact) = model.aero.full_constants();
         let arr = |v: &[f64]| -> [f64; N] { std::array::from_fn(|k| v[k]) };
         let mat = |v: &[f64]| -> [[f64; N]; N] { std::array::from_fn(|k| std::array::from_fn(|j| v[k * N + j])) };
         let quad = (exact && model.variant == DragVariant::Exact).then(|| {
@@ -50,6 +51,7 @@ impl<'a, const N: usize> FixedModel<'a, N> {
             c_struct: arr(c_struct),
             forcing: arr(forcing),
             soft: mat(&soft),
+            kappa: arr(kappa),
             mass_inv: mat(minv),
             gamma: arr(g),
             psi: mat(p),
@@ -70,7 +72,7 @@ impl<'a, const N: usize> FixedModel<'a, N> {
         // evaluation finds the zeros once and takes its own fast path when there are none.
         let uniform = match self.variant {
             DragVariant::Global => Some(if alpha_dot > 0.0 { 1.0 } else if alpha_dot < 0.0 { -1.0 } else { 0.0 }),
-            _ if N == 1 => self.model.tables.uniform_sign(alpha_dot, qd),
+            _ if N == 1 => self.model.aero.uniform_sign(alpha_dot, qd),
             _ => None,
         };
         match uniform {
@@ -93,7 +95,7 @@ impl<'a, const N: usize> FixedModel<'a, N> {
             }
             None => {
                 let mut split = [DragSplit::default(); N];
-                self.model.tables.drag(self.variant, self.half_rho_cd, alpha_dot, qd, &mut split);
+                self.model.aero.drag(self.variant, self.half_rho_cd, alpha_dot, qd, &mut split);
                 for k in 0..N {
                     out[k] = split[k].rigid + split[k].damping;
                 }
@@ -109,7 +111,7 @@ impl<'a, const N: usize> FixedModel<'a, N> {
         let ad2 = s.alpha_dot * s.alpha_dot;
         let mut rhs = [0.0; N];
         for k in 0..N {
-            let mut soft = 0.0;
+            let mut soft = self.kappa[k];
             for j in 0..N {
                 soft += self.soft[k][j] * q[j];
             }

@@ -13,6 +13,8 @@
 
 pub mod beam;
 pub mod drag;
+pub mod fe_modes;
+pub mod fe_surface;
 pub mod fixed;
 pub mod integrals;
 pub mod integrate;

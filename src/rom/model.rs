@@ -35,8 +35,10 @@
 
 use super::beam::{BeamModes, MAX_MODES};
 use super::drag::{DragSplit, DragTables};
+use super::fe_modes::FeModes;
+use super::fe_surface::FeSurface;
 use super::integrals::{ModalIntegrals, Strip};
-use crate::case::{Case, DragVariant};
+use crate::case::{Case, DragVariant, ModeSource};
 use crate::kinematics::{FlapState, Kinematics};
 
 /// Names of the modal force terms, in the order of [`ForceTerms::values`]. The first seven are the
@@ -62,17 +64,61 @@ pub struct ForceTerms {
     pub values: [f64; 11],
 }
 
-/// (omega^2, 2 zeta omega, lambda + tau, I + mu - S, (I + mu)^-1), the last two row-major.
-pub(crate) type Coefficients<'a> = (&'a [f64], &'a [f64], &'a [f64], Vec<f64>, &'a [f64]);
+/// (omega^2, 2 zeta omega, lambda + tau, Sigma + mu - S, (I + mu)^-1, kappa), the matrices row-major.
+pub(crate) type Coefficients<'a> = (&'a [f64], &'a [f64], &'a [f64], Vec<f64>, &'a [f64], &'a [f64]);
+
+/// Where the model's modes came from.
+#[derive(Debug, Clone)]
+pub enum ModeShapes {
+    /// Closed-form cantilever modes of the uniform strip.
+    Beam(BeamModes),
+    /// The FE model's modes ([`super::fe_modes`]).
+    Fe(Box<FeModes>),
+}
+
+/// The drag evaluation: span tables of the beam, or the FE upper-face quadrature.
+#[derive(Debug, Clone)]
+pub enum Aero {
+    Beam(DragTables),
+    Fe(FeSurface),
+}
+
+impl Aero {
+    /// Drag on the first `out.len()` weights (modes, normal force, root moment).
+    #[inline]
+    pub fn drag(&self, variant: DragVariant, half_rho_cd: f64, alpha_dot: f64, qd: &[f64], out: &mut [DragSplit]) {
+        match self {
+            Aero::Beam(t) => t.drag(variant, half_rho_cd, alpha_dot, qd, out),
+            Aero::Fe(s) => s.drag(variant, half_rho_cd, alpha_dot, qd, out),
+        }
+    }
+    /// The sign of the normal velocity if it is uniform over the wing.
+    #[inline]
+    pub(crate) fn uniform_sign(&self, alpha_dot: f64, qd: &[f64]) -> Option<f64> {
+        match self {
+            Aero::Beam(t) => t.uniform_sign(alpha_dot, qd),
+            Aero::Fe(s) => s.uniform_sign(alpha_dot, qd),
+        }
+    }
+    /// Whole-wing drag constants (G, P, C, pairs, C present).
+    pub(crate) fn full_constants(&self) -> (&[f64], &[f64], &[f64], usize, bool) {
+        match self {
+            Aero::Beam(t) => t.full_constants(),
+            Aero::Fe(s) => s.full_constants(),
+        }
+    }
+}
 
 /// The DBET model of one case, ready to integrate.
 #[derive(Debug, Clone)]
 pub struct DbetModel {
     pub n: usize,
-    pub modes: BeamModes,
+    pub shapes: ModeShapes,
+    /// In-vacuo natural frequencies, rad/s.
+    pub omega: Vec<f64>,
     pub strip: Strip,
     pub integrals: ModalIntegrals,
-    pub tables: DragTables,
+    pub aero: Aero,
     pub kinematics: Kinematics,
     pub variant: DragVariant,
     /// 1/2 rho_f C_D.
@@ -84,23 +130,39 @@ pub struct DbetModel {
     c_struct: [f64; MAX_MODES],
     /// lambda + tau (tau zero without added mass).
     forcing: [f64; MAX_MODES],
-    /// I + mu (row-major), the coefficient of alpha_dot^2 q (softening) and of q_ddot.
+    /// I + mu (row-major), the coefficient of q_ddot.
     mass: Vec<f64>,
     mass_inv: Vec<f64>,
+    /// Sigma + mu (row-major), the coefficient of alpha_dot^2 q (centrifugal softening; Sigma = I for
+    /// the beam), and the centrifugal forcing kappa (zero for the beam).
+    softening: Vec<f64>,
+    kappa: [f64; MAX_MODES],
     /// Southwell stiffening matrix S (zero unless enabled).
     southwell: Vec<f64>,
     /// Normal-force and root-moment coefficients of the added-mass load.
     am_force: AddedMassLoads,
 }
 
+/// The mode-source-specific pieces a model is assembled from.
+struct Parts {
+    shapes: ModeShapes,
+    omega: Vec<f64>,
+    integrals: ModalIntegrals,
+    aero: Aero,
+    am_force: AddedMassLoads,
+    /// Sigma (row-major) and kappa: see [`super::fe_modes`].
+    sigma: Vec<f64>,
+    kappa: Vec<f64>,
+}
+
 #[derive(Debug, Clone, Default)]
-struct AddedMassLoads {
+pub(crate) struct AddedMassLoads {
     /// int m_a r, int m_a r^2.
-    r1: f64,
-    r2: f64,
+    pub r1: f64,
+    pub r2: f64,
     /// int m_a phi_j, int m_a r phi_j.
-    phi: Vec<f64>,
-    rphi: Vec<f64>,
+    pub phi: Vec<f64>,
+    pub rphi: Vec<f64>,
 }
 
 /// Errors setting up the model.
@@ -110,11 +172,22 @@ pub enum ModelError {
     Kinematics(#[from] crate::kinematics::KinematicsError),
     #[error("the ROM's modal mass matrix I + mu is singular")]
     SingularMass,
+    /// The FE modes (`rom.mode_source = "fe"`) could not be made from the case's mesh.
+    #[error("rom.mode_source = \"fe\": {0}")]
+    FeModes(String),
+    #[error(
+        "key `rom.time_step` = {time_step} does not resolve the highest retained FE mode ({mode} at {frequency_hz:.1} Hz): \
+         the step must be below 1/(2 f) = {limit:.3e} s, or retain fewer modes"
+    )]
+    FeTimeStep { time_step: f64, mode: usize, frequency_hz: f64, limit: f64 },
 }
 
 impl DbetModel {
     /// Builds the model of a (validated) case.
     pub fn from_case(case: &Case) -> Result<DbetModel, ModelError> {
+        if case.rom.mode_source == ModeSource::Fe {
+            return DbetModel::from_case_fe(case);
+        }
         let kin = Kinematics::from_spec(&case.kinematics, &case.base_dir)?;
         let w = &case.wing;
         let ei = w.bending_stiffness(case.rom_youngs_modulus());
@@ -153,18 +226,107 @@ impl DbetModel {
         let integrals = ModalIntegrals::new(&modes, &strip);
         let tables = DragTables::new(&modes, &strip, variant == DragVariant::Exact);
         let am = if added_mass { 1.0 } else { 0.0 };
+        // Added-mass loads for the normal force and root moment.
+        let ma = am * strip.added_mass_per_length();
+        let rule = super::quadrature::SpanRule::new(0.0, strip.length, 64, 8);
+        let e = strip.root_offset;
+        let am_force = AddedMassLoads {
+            r1: rule.integrate(|y| ma * (y + e)),
+            r2: rule.integrate(|y| ma * (y + e) * (y + e)),
+            phi: (0..n).map(|j| rule.integrate(|y| ma * modes.eval(j, y).0)).collect(),
+            rphi: (0..n).map(|j| rule.integrate(|y| ma * (y + e) * modes.eval(j, y).0)).collect(),
+        };
+        let identity = (0..n * n).map(|i| if i / n == i % n { 1.0 } else { 0.0 }).collect();
+        let parts = Parts {
+            omega: modes.omega.clone(),
+            shapes: ModeShapes::Beam(modes),
+            integrals,
+            aero: Aero::Beam(tables),
+            am_force,
+            sigma: identity,
+            kappa: vec![0.0; n],
+        };
+        DbetModel::assemble(parts, strip, kinematics, variant, drag_coefficient, damping_ratio, added_mass, stiffening)
+    }
+
+    /// The model with the FE modes of the case's hf mesh (`rom.mode_source = "fe"`): the lowest
+    /// `rom.modes` modes of the mesh with the ROM's Young's modulus (`rom.youngs_modulus`, else
+    /// `wing.youngs_modulus`), constants from [`super::fe_modes`].
+    fn from_case_fe(case: &Case) -> Result<DbetModel, ModelError> {
+        let kin = Kinematics::from_spec(&case.kinematics, &case.base_dir)?;
+        let fe_err = |e: &dyn std::fmt::Display| ModelError::FeModes(format!("{e:#}"));
+        let mesh = crate::app::fem_cmd::build_mesh(case).map_err(|e| ModelError::FeModes(format!("{e:#}")))?;
+        let w = &case.wing;
+        let mat = crate::fem::material::StVenantKirchhoff::new(case.rom_youngs_modulus(), w.poisson_ratio, w.density)
+            .map_err(|e| fe_err(&e))?;
+        let source = if case.hf.mesh.is_empty() { format!("hf.elements = {:?}", case.hf.elements) } else { format!("hf.mesh = \"{}\"", case.hf.mesh) };
+        let fe = FeModes::new(&mesh, &mat, case.rom.modes, w.root_offset, case.fluid.density)
+            .map_err(|e| ModelError::FeModes(format!("the modes of the mesh ({source}): {e}")))?;
+        let f_top = fe.omega[case.rom.modes - 1] / std::f64::consts::TAU;
+        if case.rom.time_step >= 0.5 / f_top {
+            return Err(ModelError::FeTimeStep { time_step: case.rom.time_step, mode: case.rom.modes, frequency_hz: f_top, limit: 0.5 / f_top });
+        }
+        let (lo, hi) = mesh.bounds();
+        let strip = Strip {
+            length: hi[1] - lo[1],
+            chord: w.chord,
+            mass_per_length: w.mass_per_length(),
+            root_offset: w.root_offset,
+            fluid_density: case.fluid.density,
+        };
+        let am = if case.rom.added_mass { 1.0 } else { 0.0 };
+        let am_force = fe.surface.added_mass_loads(am * case.fluid.density);
+        let parts = Parts {
+            omega: fe.omega.clone(),
+            integrals: fe.integrals.clone(),
+            aero: Aero::Fe(fe.surface.clone()),
+            am_force,
+            sigma: fe.softening.clone(),
+            kappa: fe.kappa.clone(),
+            shapes: ModeShapes::Fe(Box::new(fe)),
+        };
+        DbetModel::assemble(
+            parts,
+            strip,
+            kin,
+            case.rom.drag,
+            case.fluid.drag_coefficient,
+            w.damping_ratio,
+            case.rom.added_mass,
+            case.rom.centrifugal_stiffening,
+        )
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn assemble(
+        parts: Parts,
+        strip: Strip,
+        kinematics: Kinematics,
+        variant: DragVariant,
+        drag_coefficient: f64,
+        damping_ratio: f64,
+        added_mass: bool,
+        stiffening: bool,
+    ) -> Result<DbetModel, ModelError> {
+        let Parts { shapes, omega, integrals, aero, am_force, sigma, kappa: kap } = parts;
+        let n = omega.len();
+        let am = if added_mass { 1.0 } else { 0.0 };
         let mut omega2 = [0.0; MAX_MODES];
         let mut c_struct = [0.0; MAX_MODES];
         let mut forcing = [0.0; MAX_MODES];
+        let mut kappa = [0.0; MAX_MODES];
         for k in 0..n {
-            omega2[k] = modes.omega[k] * modes.omega[k];
-            c_struct[k] = 2.0 * damping_ratio * modes.omega[k];
+            omega2[k] = omega[k] * omega[k];
+            c_struct[k] = 2.0 * damping_ratio * omega[k];
             forcing[k] = integrals.lambda[k] + am * integrals.tau[k];
+            kappa[k] = kap[k];
         }
         let mut mass = vec![0.0; n * n];
+        let mut softening = vec![0.0; n * n];
         for k in 0..n {
             for j in 0..n {
                 mass[k * n + j] = if k == j { 1.0 } else { 0.0 } + am * integrals.mu[k * n + j];
+                softening[k * n + j] = sigma[k * n + j] + am * integrals.mu[k * n + j];
             }
         }
         let mass_inv = nalgebra::DMatrix::from_row_slice(n, n, &mass)
@@ -176,23 +338,14 @@ impl DbetModel {
         } else {
             vec![0.0; n * n]
         };
-        // Added-mass loads for the normal force and root moment.
-        let ma = am * strip.added_mass_per_length();
-        let rule = super::quadrature::SpanRule::new(0.0, strip.length, 64, 8);
-        let e = strip.root_offset;
-        let am_force = AddedMassLoads {
-            r1: rule.integrate(|y| ma * (y + e)),
-            r2: rule.integrate(|y| ma * (y + e) * (y + e)),
-            phi: (0..n).map(|j| rule.integrate(|y| ma * modes.eval(j, y).0)).collect(),
-            rphi: (0..n).map(|j| rule.integrate(|y| ma * (y + e) * modes.eval(j, y).0)).collect(),
-        };
         Ok(DbetModel {
             n,
             half_rho_cd: 0.5 * strip.fluid_density * drag_coefficient,
-            modes,
+            shapes,
+            omega,
             strip,
             integrals,
-            tables,
+            aero,
             kinematics,
             variant,
             damping_ratio,
@@ -203,17 +356,20 @@ impl DbetModel {
             forcing,
             mass,
             mass_inv,
+            softening,
+            kappa,
             southwell,
             am_force,
         })
     }
 
     /// The matrices of the modal equations, for the fixed-size fast path: omega^2, structural
-    /// damping 2 zeta omega, forcing lambda + tau, and row-major (I + mu - S) and (I + mu)^-1.
+    /// damping 2 zeta omega, forcing lambda + tau, row-major (Sigma + mu - S) and (I + mu)^-1, and the
+    /// centrifugal forcing kappa.
     pub(crate) fn coefficients(&self) -> Coefficients<'_> {
         let n = self.n;
-        let soft = (0..n * n).map(|i| self.mass[i] - self.southwell[i]).collect();
-        (&self.omega2[..n], &self.c_struct[..n], &self.forcing[..n], soft, &self.mass_inv)
+        let soft = (0..n * n).map(|i| self.softening[i] - self.southwell[i]).collect();
+        (&self.omega2[..n], &self.c_struct[..n], &self.forcing[..n], soft, &self.mass_inv, &self.kappa[..n])
     }
 
     /// Modal accelerations q_ddot for the flap state and modal state (q, q_dot).
@@ -221,13 +377,13 @@ impl DbetModel {
     pub fn acceleration(&self, s: &FlapState, q: &[f64], qd: &[f64], qdd: &mut [f64]) {
         let n = self.n;
         let mut drag = [DragSplit::default(); MAX_MODES];
-        self.tables.drag(self.variant, self.half_rho_cd, s.alpha_dot, qd, &mut drag[..n]);
+        self.aero.drag(self.variant, self.half_rho_cd, s.alpha_dot, qd, &mut drag[..n]);
         let ad2 = s.alpha_dot * s.alpha_dot;
         let mut rhs = [0.0; MAX_MODES];
         for k in 0..n {
-            let mut soft = 0.0;
+            let mut soft = self.kappa[k];
             for j in 0..n {
-                soft += (self.mass[k * n + j] - self.southwell[k * n + j]) * q[j];
+                soft += (self.softening[k * n + j] - self.southwell[k * n + j]) * q[j];
             }
             rhs[k] = -s.alpha_ddot * self.forcing[k] - self.omega2[k] * q[k] - self.c_struct[k] * qd[k]
                 + ad2 * soft
@@ -252,18 +408,20 @@ impl DbetModel {
         let n = self.n;
         let am = if self.added_mass { 1.0 } else { 0.0 };
         let mut drag = [DragSplit::default(); MAX_MODES];
-        self.tables.drag(self.variant, self.half_rho_cd, s.alpha_dot, qd, &mut drag[..n]);
+        self.aero.drag(self.variant, self.half_rho_cd, s.alpha_dot, qd, &mut drag[..n]);
         let ad2 = s.alpha_dot * s.alpha_dot;
         let (mut ams, mut ami, mut stiff) = (0.0, 0.0, 0.0);
+        let mut soft = self.kappa[k];
         for j in 0..n {
             let mu = am * self.integrals.mu[k * n + j];
+            soft += (self.softening[k * n + j] - mu) * q[j];
             ams += ad2 * mu * q[j];
             ami -= mu * qdd[j];
             stiff -= ad2 * self.southwell[k * n + j] * q[j];
         }
         let mut v = [
             -s.alpha_ddot * self.integrals.lambda[k],
-            ad2 * q[k],
+            ad2 * soft,
             drag[k].rigid,
             drag[k].damping,
             -s.alpha_ddot * am * self.integrals.tau[k],
@@ -283,7 +441,7 @@ impl DbetModel {
     pub fn fluid_loads(&self, s: &FlapState, q: &[f64], qd: &[f64], qdd: &[f64]) -> (f64, f64) {
         let n = self.n;
         let mut drag = [DragSplit::default(); MAX_MODES + 2];
-        self.tables
+        self.aero
             .drag(self.variant, self.half_rho_cd, s.alpha_dot, qd, &mut drag[..n + 2]);
         let a = &self.am_force;
         let ad2 = s.alpha_dot * s.alpha_dot;
@@ -307,7 +465,7 @@ impl DbetModel {
 
     /// In-vacuo natural frequencies, Hz.
     pub fn natural_frequencies_hz(&self) -> Vec<f64> {
-        self.modes.omega.iter().map(|w| w / std::f64::consts::TAU).collect()
+        self.omega.iter().map(|w| w / std::f64::consts::TAU).collect()
     }
 
     /// Natural frequencies in air from the undamped, non-rotating problem
