@@ -37,6 +37,9 @@ pub fn summary(case: &Case, r: &RomRun) -> Value {
             "in_air_frequencies_hz": r.model.in_air_frequencies_hz(),
         },
     });
+    if let crate::rom::model::ModeShapes::Fe(fe) = &r.model.shapes {
+        s["rom"]["fe_mode_classes"] = json!(fe.classes);
+    }
     s["warnings"] = json!(warnings(case, r));
     if !r.force_peaks_tip_n.is_empty() {
         s["forces"] = json!(r.force_peaks_tip_n);

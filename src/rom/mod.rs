@@ -4,6 +4,9 @@
 //! - [`quadrature`]: Gauss–Legendre rules on the span;
 //! - [`integrals`]: the modal constants (lambda, Gamma, Psi, tau, mu, Southwell S) with root offset;
 //! - [`drag`]: the drag projections in the `local`, `exact` and `global` variants;
+//! - [`fe_modes`], [`fe_surface`]: the same constants from the finite-element model's modes
+//!   (`rom.mode_source = "fe"`): volume integrals with the consistent mass matrix, drag and strip
+//!   added mass over the upper face;
 //! - [`model`]: the modal equations and their force terms (with the paper's typos corrected);
 //! - [`integrate`]: the sub-stepped RK4 integrator at the case's output step;
 //! - [`run`] here: one case end to end, with the physics read-out of Sec. 5.

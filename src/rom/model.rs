@@ -32,6 +32,14 @@
 //!     = -alpha_ddot (lambda + tau) + Q_drag(alpha_dot, q_dot),
 //!
 //! C = diag(2 zeta omega_k) the structural modal damping, Q_drag from [`super::drag`].
+//!
+//! With `rom.mode_source = "fe"` the same Lagrangian is evaluated over the FE model
+//! ([`super::fe_modes`]): I in the softening becomes Sigma = Phi^T M P_yz Phi (the part of each mode
+//! the rotation about x acts on), an extra centrifugal forcing alpha_dot^2 kappa appears (zero for a
+//! symmetric wing), and the drag and added mass are upper-face sums ([`super::fe_surface`]):
+//!
+//!   M q_ddot + C q_dot + [diag(omega^2) - alpha_dot^2 (Sigma + mu) + alpha_dot^2 S] q
+//!     = -alpha_ddot (lambda + tau) + alpha_dot^2 kappa + Q_drag(alpha_dot, q_dot).
 
 use super::beam::{BeamModes, MAX_MODES};
 use super::drag::{DragSplit, DragTables};
