@@ -89,15 +89,30 @@ fn fe_rom_matches_the_beam_rom_on_the_paper_case_in_air() {
     assert!(fe.tip.steady && beam.tip.steady);
 }
 
-/// Issue 4's check: in vacuo at 0.01 rad the FE time-domain model (`flapfsi hf`, HHT(-0.05), 1 ms) and
-/// the ROM with the FE modes of the SAME mesh agree within 2% in H1 and peak. Coarse [6, 2, 1] mesh
-/// (2 s of FE) with two modes (the third, at 502 Hz, is not resolved at 1 ms), zeta = 0.05, six beats
-/// from the rigid-motion start. Measured: H1 0.07% apart (HHT's period error and dissipation at
-/// omega dt = 0.2), peak 1.6% — the FE's third harmonic, which grows as A^3 (a geometric
-/// nonlinearity already at W_tip/h = 0.37, resonant at 3 f ~ f1; validation/rom_fe.md), so at 0.001 rad
-/// the peaks agree to 0.05%. Tolerances: 0.5% on H1, the issue's 2% on the peak.
+/// Issue 4's check: in vacuo at 0.01 rad the FE time-domain model (`fem::dynamics`, HHT(-0.05), 1 ms)
+/// and the ROM with the FE modes of the SAME mesh agree within 2% in H1 and peak. Coarse [6, 2, 1]
+/// mesh (2 s of FE) with two ROM modes (the third, at 502 Hz, is not resolved at 1 ms), zeta = 0.05,
+/// six beats from the rigid-motion start; the FE damped by 2 zeta w1 M (`fe_vacuum_mass_damped`: with
+/// the case's Rayleigh damping the FE carries a spurious cubic damping force, validation/rom_fe.md).
+/// Both are then linear: measured H1 0.09% and peak 0.07% apart (HHT's period error and dissipation
+/// at omega dt = 0.2 and the quasi-static part of the unretained modes); tolerance 0.5%, well inside
+/// the issue's 2%.
 #[test]
 fn fe_rom_matches_fe_dynamics_in_vacuo_at_small_amplitude() {
+    let c = vacuum_case("[6, 2, 1]", 0.01, &["rom.modes=2"]);
+    let r = rom::run(&c, Record::Tip).unwrap();
+    let (fe, _) = fe_vacuum_mass_damped(&c, r.model.natural_frequencies_hz()[0]);
+    println!("FE H1 {:.5e} peak {:.5e}; ROM-fe H1 {:.5e} peak {:.5e}", fe.harmonics_m[0], fe.peak_m, r.tip.harmonics_m[0], r.tip.peak_m);
+    assert!(rel(fe.harmonics_m[0], r.tip.harmonics_m[0]) < 5e-3, "H1 FE {} ROM {}", fe.harmonics_m[0], r.tip.harmonics_m[0]);
+    assert!(rel(fe.peak_m, r.tip.peak_m) < 5e-3, "peak FE {} ROM {}", fe.peak_m, r.tip.peak_m);
+}
+
+/// The same through `flapfsi hf` (the case's Rayleigh damping, zeta at f1 and f2): H1 still agrees
+/// (0.07%), but the peak only to 1.6% — the third harmonic of the stiffness-proportional damping's
+/// spurious cubic force (validation/rom_fe.md). Tolerances 0.5% (H1) and the issue's 2% (peak).
+#[test]
+#[ignore]
+fn fe_rom_matches_flapfsi_hf_in_vacuo_at_small_amplitude() {
     let c = vacuum_case("[6, 2, 1]", 0.01, &["rom.modes=2"]);
     let fe = flapfsi::app::hf_cmd::run(&c, &tmp_out("small"), None).unwrap();
     let r = rom::run(&c, Record::Tip).unwrap();
@@ -188,6 +203,34 @@ fn vacuum_case(elements: &str, amplitude: f64, extra: &[&str]) -> Case {
     case(&refs)
 }
 
+/// The FE model of a vacuum case run directly with `fem::dynamics` (HHT(-0.05), `hf.time_step`,
+/// `run.beats` from the rigid-motion start) with mass-proportional damping C = 2 zeta w1 M, w1 the
+/// FE f1: the first mode gets exactly the ROM's zeta, and no stiffness-proportional term acts on
+/// the second-order in-plane velocities of bending (validation/rom_fe.md). Returns the tip analysis
+/// and the Newton iterations per step.
+fn fe_vacuum_mass_damped(c: &Case, f1_hz: f64) -> (flapfsi::post::tip::TipAnalysis, f64) {
+    use flapfsi::fem::dynamics::{DynamicsOptions, Integrator, Start};
+    let mesh = flapfsi::app::fem_cmd::build_mesh(c).unwrap();
+    let mat = flapfsi::app::fem_cmd::material(c).unwrap();
+    let root = mesh.node_set("root").unwrap().to_vec();
+    let tip = mesh.node_set("tip_mid").unwrap().to_vec();
+    let kin = flapfsi::kinematics::Kinematics::from_spec(&c.kinematics, &c.base_dir).unwrap();
+    let motion = |t: f64| kin.at(t);
+    let zeta = c.wing.damping_ratio;
+    let opts = DynamicsOptions { rayleigh: (2.0 * zeta * std::f64::consts::TAU * f1_hz, 0.0), ..Default::default() };
+    let mut it = Integrator::new(&mesh, &mat, &root, c.wing.root_offset, &motion, 0.0, Start::RigidMotion, opts).unwrap();
+    let steps = (kin.period() / c.hf.time_step).round() as usize;
+    let dt = kin.period() / steps as f64;
+    let mut h = flapfsi::post::tip::TipHistory::default();
+    h.push(0.0, kin.at(0.0).alpha, 0.0);
+    for i in 0..steps * c.run.beats {
+        it.step(dt, i + 1).unwrap();
+        h.push((i + 1) as f64 * dt, it.flap().alpha, it.tip_deflection(&tip));
+    }
+    let fe = flapfsi::post::tip::analyse(&h, &kin, c.run.beats, c.run.steady_tolerance).unwrap();
+    (fe, it.stats.iterations as f64 / it.stats.steps as f64)
+}
+
 #[test]
 #[ignore]
 fn probe_vacuum() {
@@ -226,5 +269,103 @@ fn probe_history() {
     println!("FE change {:.3e} ROM change {:.3e}", fe.tip.steady_change, r.tip.steady_change);
     for i in (0..a.t.len().min(b.t.len())).step_by(5) {
         println!("{:.4} {:.5e} {:.5e} {:.3e}", a.t[i], a.w_tip[i], b.w_tip[i], a.w_tip[i] - b.w_tip[i]);
+    }
+}
+
+/// Report (validation/rom_fe.md): ROM-fe on the paper case in air with mesh refinement, against the
+/// beam ROM with the same E and with E matched to the FE f1 (printed).
+#[test]
+#[ignore]
+fn report_in_air_mesh_refinement() {
+    let f_beam = DbetModel::from_case(&case(&[])).unwrap().natural_frequencies_hz()[0];
+    for modes in [1, 3] {
+        let m = format!("rom.modes={modes}");
+        let b0 = rom::run(&case(&[&m, "rom.time_step=5e-4"]), Record::Tip).unwrap();
+        println!("modes {modes}: beam E 9.5e9 f1 {f_beam:.3} peak {:.5e} H1 {:.5e}", b0.tip.peak_m, b0.tip.harmonics_m[0]);
+        for el in ["[10, 4, 1]", "[20, 8, 1]", "[40, 16, 1]", "[80, 32, 1]", "[40, 16, 4]"] {
+            let e = format!("hf.elements={el}");
+            let fe = rom::run(&fe_case(&[&m, "rom.time_step=5e-4", &e]), Record::Tip).unwrap();
+            let f_fe = fe.model.natural_frequencies_hz()[0];
+            let matched = 9.5e9 * (f_fe / f_beam).powi(2);
+            let b = rom::run(&case(&[&m, "rom.time_step=5e-4", &format!("rom.youngs_modulus={matched}")]), Record::Tip).unwrap();
+            println!(
+                "  {el}: fe f1 {f_fe:.3} peak {:.5e} H1 {:.5e} | beam(f1 matched, E {matched:.4e}) peak {:.5e} H1 {:.5e} | fe/beam peak {:.4} H1 {:.4}",
+                fe.tip.peak_m, fe.tip.harmonics_m[0], b.tip.peak_m, b.tip.harmonics_m[0],
+                fe.tip.peak_m / b.tip.peak_m, fe.tip.harmonics_m[0] / b.tip.harmonics_m[0]
+            );
+        }
+    }
+}
+
+/// Probe (validation/rom_fe.md): is the FE's third harmonic at small amplitude a Newton-tolerance
+/// artefact? The [10, 4, 1] wing at 0.01 rad, 6 beats, zeta = 0.05, default solver against full
+/// Newton at tolerance 1e-12; H1 and H3 of the last beat by a direct DFT (printed).
+#[test]
+#[ignore]
+fn probe_fe_solver_tolerance() {
+    use flapfsi::fem::dynamics::{rayleigh_coefficients, DynamicsOptions, Integrator, Start};
+    let div: [usize; 3] = [10, 4, 1];
+    let amp: f64 = std::env::var("AMP").ok().and_then(|s| s.parse().ok()).unwrap_or(0.01);
+    let mesh = flapfsi::fem::mesh::Mesh::wing(0.05, 0.02, 1.7e-4, div).unwrap();
+    let mat = flapfsi::fem::material::StVenantKirchhoff::new(9.085e9, 0.3, 1200.0).unwrap();
+    let root = mesh.node_set("root").unwrap().to_vec();
+    let tip = mesh.node_set("tip_mid").unwrap().to_vec();
+    let modes = flapfsi::fem::modal::solve(&mesh, &mat, &root, 2).unwrap();
+    let tau = std::f64::consts::TAU;
+    let ray = rayleigh_coefficients(0.05, tau * modes.frequencies_hz[0], tau * modes.frequencies_hz[1]);
+    let kin = flapfsi::kinematics::Kinematics::sine(10.0, amp);
+    let motion = move |t: f64| kin.at(t);
+    for (name, opts) in [
+        ("default", DynamicsOptions { rayleigh: ray, ..Default::default() }),
+        ("full Newton 1e-12", DynamicsOptions { rayleigh: ray, tolerance: 1e-12, reuse_factorization: false, ..Default::default() }),
+        ("mass-proportional damping 2 zeta w1 M", DynamicsOptions { rayleigh: (2.0 * 0.05 * tau * modes.frequencies_hz[0], 0.0), ..Default::default() }),
+    ] {
+        if std::env::var("ONLY_MASS").is_ok() && !name.starts_with("mass") {
+            continue;
+        }
+        let mut it = Integrator::new(&mesh, &mat, &root, 0.0, &motion, 0.0, Start::RigidMotion, opts).unwrap();
+        let mut w = vec![];
+        for i in 0..600 {
+            it.step(1e-3, i + 1).unwrap();
+            w.push(it.tip_deflection(&tip));
+        }
+        let last = &w[500..600];
+        let h = |k: f64| {
+            let (mut c, mut s) = (0.0, 0.0);
+            for (i, v) in last.iter().enumerate() {
+                let ph = tau * k * (i + 1) as f64 / 100.0;
+                c += v * ph.cos();
+                s += v * ph.sin();
+            }
+            2.0 * (c * c + s * s).sqrt() / 100.0
+        };
+        println!("{name}: H1 {:.6e} H3 {:.4e} iterations/step {:.2}", h(1.0), h(3.0), it.stats.iterations as f64 / it.stats.steps as f64);
+    }
+}
+
+/// Report (validation/rom_fe.md): FE (`fem::dynamics`, HHT(-0.05), 1 ms, MASS-proportional damping
+/// 2 zeta w1 M — see the report for why not Rayleigh) against ROM-fe on the same mesh, in vacuo, over
+/// growing amplitude; the ROM with and without Southwell stiffening. EL, AMPS, E (root offset) from the
+/// environment; printed.
+#[test]
+#[ignore]
+fn report_amplitude_sweep() {
+    let el = std::env::var("EL").unwrap_or("[10, 4, 1]".into());
+    let amps: Vec<f64> = std::env::var("AMPS").unwrap_or("0.01".into()).split(',').map(|s| s.parse().unwrap()).collect();
+    let offset = std::env::var("E").unwrap_or("0".into());
+    for a in amps {
+        let off = format!("wing.root_offset={offset}");
+        let c = vacuum_case(&el, a, &["rom.modes=3", &off]);
+        let r = rom::run(&c, Record::Tip).unwrap();
+        let t0 = std::time::Instant::now();
+        let (fe, its) = fe_vacuum_mass_damped(&c, r.model.natural_frequencies_hz()[0]);
+        let wall = t0.elapsed().as_secs_f64();
+        let s = rom::run(&vacuum_case(&el, a, &["rom.modes=3", &off, "rom.centrifugal_stiffening=true"]), Record::Tip).unwrap();
+        println!(
+            "| {el} | {a} | {:.4e} | {:.4e} | {:.3e} | {:.4e} | {:.4e} | {:.4e} | {:.4e} | {:.4} | {:.4} | {:.4} | {:.4} | {:.2e} | {wall:.0} s | {:.2} |",
+            fe.harmonics_m[0], fe.peak_m, fe.harmonics_m[2], r.tip.harmonics_m[0], r.tip.peak_m, s.tip.harmonics_m[0], s.tip.peak_m,
+            fe.harmonics_m[0] / r.tip.harmonics_m[0], fe.peak_m / r.tip.peak_m, fe.harmonics_m[0] / s.tip.harmonics_m[0], fe.peak_m / s.tip.peak_m,
+            fe.steady_change, its
+        );
     }
 }
