@@ -2,9 +2,9 @@
 
 use flapfsi::app::paper::PAPER_CASES;
 use flapfsi::case::{Case, Override};
+use flapfsi::rom;
 use flapfsi::rom::integrate::Record;
 use flapfsi::rom::model::{DbetModel, ModeShapes};
-use flapfsi::rom;
 use std::path::Path;
 
 fn case(sets: &[&str]) -> Case {
@@ -48,7 +48,9 @@ fn fe_modes_of_the_rectangular_wing_reproduce_the_beam_integrals() {
     ] {
         assert!(rel(x, y) < tol, "{name}: FE {x} vs beam {y}");
     }
-    let ModeShapes::Fe(m) = &fe.shapes else { panic!("fe model without FE modes") };
+    let ModeShapes::Fe(m) = &fe.shapes else {
+        panic!("fe model without FE modes")
+    };
     let n = fe.n;
     for k in 0..n {
         for j in 0..n {
@@ -84,8 +86,18 @@ fn fe_rom_matches_the_beam_rom_on_the_paper_case_in_air() {
         "in air: ROM-fe f1 {f_fe:.3} Hz peak {:.5e} H1 {:.5e}; ROM-beam (E {matched:.4e}) peak {:.5e} H1 {:.5e}; ROM-beam (E 9.5e9, f1 {f_beam:.3}) peak {:.5e} H1 {:.5e}",
         fe.tip.peak_m, fe.tip.harmonics_m[0], beam.tip.peak_m, beam.tip.harmonics_m[0], plain.tip.peak_m, plain.tip.harmonics_m[0]
     );
-    assert!(rel(fe.tip.peak_m, beam.tip.peak_m) < 1e-2, "peak FE {} beam {}", fe.tip.peak_m, beam.tip.peak_m);
-    assert!(rel(fe.tip.harmonics_m[0], beam.tip.harmonics_m[0]) < 1e-2, "H1 FE {} beam {}", fe.tip.harmonics_m[0], beam.tip.harmonics_m[0]);
+    assert!(
+        rel(fe.tip.peak_m, beam.tip.peak_m) < 1e-2,
+        "peak FE {} beam {}",
+        fe.tip.peak_m,
+        beam.tip.peak_m
+    );
+    assert!(
+        rel(fe.tip.harmonics_m[0], beam.tip.harmonics_m[0]) < 1e-2,
+        "H1 FE {} beam {}",
+        fe.tip.harmonics_m[0],
+        beam.tip.harmonics_m[0]
+    );
     assert!(fe.tip.steady && beam.tip.steady);
 }
 
@@ -102,8 +114,16 @@ fn fe_rom_matches_fe_dynamics_in_vacuo_at_small_amplitude() {
     let c = vacuum_case("[6, 2, 1]", 0.01, &["rom.modes=2"]);
     let r = rom::run(&c, Record::Tip).unwrap();
     let (fe, _) = fe_vacuum_mass_damped(&c, r.model.natural_frequencies_hz()[0]);
-    println!("FE H1 {:.5e} peak {:.5e}; ROM-fe H1 {:.5e} peak {:.5e}", fe.harmonics_m[0], fe.peak_m, r.tip.harmonics_m[0], r.tip.peak_m);
-    assert!(rel(fe.harmonics_m[0], r.tip.harmonics_m[0]) < 5e-3, "H1 FE {} ROM {}", fe.harmonics_m[0], r.tip.harmonics_m[0]);
+    println!(
+        "FE H1 {:.5e} peak {:.5e}; ROM-fe H1 {:.5e} peak {:.5e}",
+        fe.harmonics_m[0], fe.peak_m, r.tip.harmonics_m[0], r.tip.peak_m
+    );
+    assert!(
+        rel(fe.harmonics_m[0], r.tip.harmonics_m[0]) < 5e-3,
+        "H1 FE {} ROM {}",
+        fe.harmonics_m[0],
+        r.tip.harmonics_m[0]
+    );
     assert!(rel(fe.peak_m, r.tip.peak_m) < 5e-3, "peak FE {} ROM {}", fe.peak_m, r.tip.peak_m);
 }
 
@@ -117,8 +137,18 @@ fn fe_rom_matches_flapfsi_hf_in_vacuo_at_small_amplitude() {
     let fe = flapfsi::app::hf_cmd::run(&c, &tmp_out("small"), None).unwrap();
     let r = rom::run(&c, Record::Tip).unwrap();
     assert!(rel(r.model.natural_frequencies_hz()[0], fe.natural_frequencies_hz[0]) < 1e-9);
-    assert!(rel(fe.tip.harmonics_m[0], r.tip.harmonics_m[0]) < 5e-3, "H1 FE {} ROM {}", fe.tip.harmonics_m[0], r.tip.harmonics_m[0]);
-    assert!(rel(fe.tip.peak_m, r.tip.peak_m) < 2e-2, "peak FE {} ROM {}", fe.tip.peak_m, r.tip.peak_m);
+    assert!(
+        rel(fe.tip.harmonics_m[0], r.tip.harmonics_m[0]) < 5e-3,
+        "H1 FE {} ROM {}",
+        fe.tip.harmonics_m[0],
+        r.tip.harmonics_m[0]
+    );
+    assert!(
+        rel(fe.tip.peak_m, r.tip.peak_m) < 2e-2,
+        "peak FE {} ROM {}",
+        fe.tip.peak_m,
+        r.tip.peak_m
+    );
 }
 
 /// The tapered wing `meshes/tapered_wing_40x16x2.inp` (chord 2.667 cm at the root to 1.333 cm at the
@@ -130,7 +160,11 @@ fn fe_rom_matches_flapfsi_hf_in_vacuo_at_small_amplitude() {
 #[test]
 fn tapered_wing_runs_with_fe_modes() {
     let mesh = concat!(env!("CARGO_MANIFEST_DIR"), "/meshes/tapered_wing_40x16x2.inp");
-    let tap = rom::run(&fe_case(&[&format!("hf.mesh=\"{mesh}\""), "rom.youngs_modulus=9.085e9"]), Record::Tip).unwrap();
+    let tap = rom::run(
+        &fe_case(&[&format!("hf.mesh=\"{mesh}\""), "rom.youngs_modulus=9.085e9"]),
+        Record::Tip,
+    )
+    .unwrap();
     let rect = rom::run(&fe_case(&["rom.youngs_modulus=9.085e9"]), Record::Tip).unwrap();
     let ModeShapes::Fe(m) = &tap.model.shapes else { panic!() };
     let area: f64 = m.surface.area.iter().sum();
@@ -148,14 +182,21 @@ fn tapered_wing_runs_with_fe_modes() {
     );
     assert!(ft > fr, "f1 tapered {ft} rect {fr}");
     assert!(tap.model.integrals.lambda[0] < rect.model.integrals.lambda[0]);
-    assert!(tap.tip.steady && tap.tip.peak_m > 0.0 && tap.tip.peak_m < rect.tip.peak_m, "peak tapered {} rect {}", tap.tip.peak_m, rect.tip.peak_m);
+    assert!(
+        tap.tip.steady && tap.tip.peak_m > 0.0 && tap.tip.peak_m < rect.tip.peak_m,
+        "peak tapered {} rect {}",
+        tap.tip.peak_m,
+        rect.tip.peak_m
+    );
 }
 
 /// An FE mode above the output step's Nyquist rate is refused with an error naming `rom.time_step`
 /// (the case validation cannot know the FE frequencies, so the model build checks them).
 #[test]
 fn unresolved_fe_mode_is_a_clear_error() {
-    let e = DbetModel::from_case(&fe_case(&["hf.elements=[6, 2, 1]", "rom.modes=3"])).unwrap_err().to_string();
+    let e = DbetModel::from_case(&fe_case(&["hf.elements=[6, 2, 1]", "rom.modes=3"]))
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("rom.time_step") && e.contains("513.4 Hz"), "{e}");
 }
 
@@ -165,15 +206,38 @@ fn probe_integrals() {
     let beam = DbetModel::from_case(&case(&["rom.modes=3", "rom.time_step=5e-4", "rom.youngs_modulus=9.085e9"])).unwrap();
     let p = |m: &DbetModel| {
         let i = &m.integrals;
-        println!("f {:?}\n lambda {:?}\n gamma {:?}\n psi {:?}\n tau {:?}\n mu {:?}\n S {:?}\n tip {:?}\n I {:e}", m.natural_frequencies_hz(), i.lambda, i.gamma, i.psi, i.tau, i.mu, i.southwell, i.tip, i.rotary_inertia);
+        println!(
+            "f {:?}\n lambda {:?}\n gamma {:?}\n psi {:?}\n tau {:?}\n mu {:?}\n S {:?}\n tip {:?}\n I {:e}",
+            m.natural_frequencies_hz(),
+            i.lambda,
+            i.gamma,
+            i.psi,
+            i.tau,
+            i.mu,
+            i.southwell,
+            i.tip,
+            i.rotary_inertia
+        );
     };
     p(&beam);
-    for el in ["[10,4,1]", "[20,8,1]", "[40,16,1]", "[80,32,1]"] {
+    for el in ["[10,4,1]", "[20,8,1]", "[40,16,1]", "[80,32,1]", "[40,16,4]"] {
         let t = std::time::Instant::now();
-        let m = DbetModel::from_case(&case(&["rom.modes=3", "rom.time_step=5e-4", "rom.youngs_modulus=9.085e9", "rom.mode_source=\"fe\"", &format!("hf.elements={el}")])).unwrap();
+        let m = DbetModel::from_case(&case(&[
+            "rom.modes=3",
+            "rom.time_step=5e-4",
+            "rom.youngs_modulus=9.085e9",
+            "rom.mode_source=\"fe\"",
+            &format!("hf.elements={el}"),
+        ]))
+        .unwrap();
         println!("{el}: {:.2} s", t.elapsed().as_secs_f64());
         p(&m);
-        if let flapfsi::rom::model::ModeShapes::Fe(f) = &m.shapes { println!(" classes {:?} sigma {:?} kappa {:?} gyro {:e}", f.classes, f.softening, f.kappa, f.gyroscopic_max); }
+        if let flapfsi::rom::model::ModeShapes::Fe(f) = &m.shapes {
+            println!(
+                " classes {:?} sigma {:?} kappa {:?} gyro {:e}",
+                f.classes, f.softening, f.kappa, f.gyroscopic_max
+            );
+        }
     }
 }
 
@@ -217,7 +281,10 @@ fn fe_vacuum_mass_damped(c: &Case, f1_hz: f64) -> (flapfsi::post::tip::TipAnalys
     let kin = flapfsi::kinematics::Kinematics::from_spec(&c.kinematics, &c.base_dir).unwrap();
     let motion = |t: f64| kin.at(t);
     let zeta = c.wing.damping_ratio;
-    let opts = DynamicsOptions { rayleigh: (2.0 * zeta * std::f64::consts::TAU * f1_hz, 0.0), ..Default::default() };
+    let opts = DynamicsOptions {
+        rayleigh: (2.0 * zeta * std::f64::consts::TAU * f1_hz, 0.0),
+        ..Default::default()
+    };
     let mut it = Integrator::new(&mesh, &mat, &root, c.wing.root_offset, &motion, 0.0, Start::RigidMotion, opts).unwrap();
     let steps = (kin.period() / c.hf.time_step).round() as usize;
     let dt = kin.period() / steps as f64;
@@ -235,7 +302,11 @@ fn fe_vacuum_mass_damped(c: &Case, f1_hz: f64) -> (flapfsi::post::tip::TipAnalys
 #[ignore]
 fn probe_vacuum() {
     let el = std::env::var("EL").unwrap_or("[10,4,1]".into());
-    let amps: Vec<f64> = std::env::var("AMPS").unwrap_or("0.01".into()).split(',').map(|s| s.parse().unwrap()).collect();
+    let amps: Vec<f64> = std::env::var("AMPS")
+        .unwrap_or("0.01".into())
+        .split(',')
+        .map(|s| s.parse().unwrap())
+        .collect();
     let modes = std::env::var("MODES").unwrap_or("3".into());
     let extra = std::env::var("EXTRA").unwrap_or_default();
     let mut sets: Vec<String> = extra.split(';').filter(|s| !s.is_empty()).map(String::from).collect();
@@ -268,7 +339,13 @@ fn probe_history() {
     let (a, b) = (&fe.history, &r.trajectory.tip);
     println!("FE change {:.3e} ROM change {:.3e}", fe.tip.steady_change, r.tip.steady_change);
     for i in (0..a.t.len().min(b.t.len())).step_by(5) {
-        println!("{:.4} {:.5e} {:.5e} {:.3e}", a.t[i], a.w_tip[i], b.w_tip[i], a.w_tip[i] - b.w_tip[i]);
+        println!(
+            "{:.4} {:.5e} {:.5e} {:.3e}",
+            a.t[i],
+            a.w_tip[i],
+            b.w_tip[i],
+            a.w_tip[i] - b.w_tip[i]
+        );
     }
 }
 
@@ -281,13 +358,20 @@ fn report_in_air_mesh_refinement() {
     for modes in [1, 3] {
         let m = format!("rom.modes={modes}");
         let b0 = rom::run(&case(&[&m, "rom.time_step=5e-4"]), Record::Tip).unwrap();
-        println!("modes {modes}: beam E 9.5e9 f1 {f_beam:.3} peak {:.5e} H1 {:.5e}", b0.tip.peak_m, b0.tip.harmonics_m[0]);
+        println!(
+            "modes {modes}: beam E 9.5e9 f1 {f_beam:.3} peak {:.5e} H1 {:.5e}",
+            b0.tip.peak_m, b0.tip.harmonics_m[0]
+        );
         for el in ["[10, 4, 1]", "[20, 8, 1]", "[40, 16, 1]", "[80, 32, 1]", "[40, 16, 4]"] {
             let e = format!("hf.elements={el}");
             let fe = rom::run(&fe_case(&[&m, "rom.time_step=5e-4", &e]), Record::Tip).unwrap();
             let f_fe = fe.model.natural_frequencies_hz()[0];
             let matched = 9.5e9 * (f_fe / f_beam).powi(2);
-            let b = rom::run(&case(&[&m, "rom.time_step=5e-4", &format!("rom.youngs_modulus={matched}")]), Record::Tip).unwrap();
+            let b = rom::run(
+                &case(&[&m, "rom.time_step=5e-4", &format!("rom.youngs_modulus={matched}")]),
+                Record::Tip,
+            )
+            .unwrap();
             println!(
                 "  {el}: fe f1 {f_fe:.3} peak {:.5e} H1 {:.5e} | beam(f1 matched, E {matched:.4e}) peak {:.5e} H1 {:.5e} | fe/beam peak {:.4} H1 {:.4}",
                 fe.tip.peak_m, fe.tip.harmonics_m[0], b.tip.peak_m, b.tip.harmonics_m[0],
@@ -316,9 +400,29 @@ fn probe_fe_solver_tolerance() {
     let kin = flapfsi::kinematics::Kinematics::sine(10.0, amp);
     let motion = move |t: f64| kin.at(t);
     for (name, opts) in [
-        ("default", DynamicsOptions { rayleigh: ray, ..Default::default() }),
-        ("full Newton 1e-12", DynamicsOptions { rayleigh: ray, tolerance: 1e-12, reuse_factorization: false, ..Default::default() }),
-        ("mass-proportional damping 2 zeta w1 M", DynamicsOptions { rayleigh: (2.0 * 0.05 * tau * modes.frequencies_hz[0], 0.0), ..Default::default() }),
+        (
+            "default",
+            DynamicsOptions {
+                rayleigh: ray,
+                ..Default::default()
+            },
+        ),
+        (
+            "full Newton 1e-12",
+            DynamicsOptions {
+                rayleigh: ray,
+                tolerance: 1e-12,
+                reuse_factorization: false,
+                ..Default::default()
+            },
+        ),
+        (
+            "mass-proportional damping 2 zeta w1 M",
+            DynamicsOptions {
+                rayleigh: (2.0 * 0.05 * tau * modes.frequencies_hz[0], 0.0),
+                ..Default::default()
+            },
+        ),
     ] {
         if std::env::var("ONLY_MASS").is_ok() && !name.starts_with("mass") {
             continue;
@@ -339,7 +443,12 @@ fn probe_fe_solver_tolerance() {
             }
             2.0 * (c * c + s * s).sqrt() / 100.0
         };
-        println!("{name}: H1 {:.6e} H3 {:.4e} iterations/step {:.2}", h(1.0), h(3.0), it.stats.iterations as f64 / it.stats.steps as f64);
+        println!(
+            "{name}: H1 {:.6e} H3 {:.4e} iterations/step {:.2}",
+            h(1.0),
+            h(3.0),
+            it.stats.iterations as f64 / it.stats.steps as f64
+        );
     }
 }
 
@@ -351,7 +460,11 @@ fn probe_fe_solver_tolerance() {
 #[ignore]
 fn report_amplitude_sweep() {
     let el = std::env::var("EL").unwrap_or("[10, 4, 1]".into());
-    let amps: Vec<f64> = std::env::var("AMPS").unwrap_or("0.01".into()).split(',').map(|s| s.parse().unwrap()).collect();
+    let amps: Vec<f64> = std::env::var("AMPS")
+        .unwrap_or("0.01".into())
+        .split(',')
+        .map(|s| s.parse().unwrap())
+        .collect();
     let offset = std::env::var("E").unwrap_or("0".into());
     for a in amps {
         let off = format!("wing.root_offset={offset}");
@@ -360,7 +473,11 @@ fn report_amplitude_sweep() {
         let t0 = std::time::Instant::now();
         let (fe, its) = fe_vacuum_mass_damped(&c, r.model.natural_frequencies_hz()[0]);
         let wall = t0.elapsed().as_secs_f64();
-        let s = rom::run(&vacuum_case(&el, a, &["rom.modes=3", &off, "rom.centrifugal_stiffening=true"]), Record::Tip).unwrap();
+        let s = rom::run(
+            &vacuum_case(&el, a, &["rom.modes=3", &off, "rom.centrifugal_stiffening=true"]),
+            Record::Tip,
+        )
+        .unwrap();
         println!(
             "| {el} | {a} | {:.4e} | {:.4e} | {:.3e} | {:.4e} | {:.4e} | {:.4e} | {:.4e} | {:.4} | {:.4} | {:.4} | {:.4} | {:.2e} | {wall:.0} s | {:.2} |",
             fe.harmonics_m[0], fe.peak_m, fe.harmonics_m[2], r.tip.harmonics_m[0], r.tip.peak_m, s.tip.harmonics_m[0], s.tip.peak_m,

@@ -109,7 +109,13 @@ impl FeModes {
         let p_yz = |v: &[f64]| -> Vec<f64> { v.iter().enumerate().map(|(d, x)| if d % 3 == 0 { 0.0 } else { *x }).collect() };
         let cross_x = |v: &[f64]| -> Vec<f64> {
             // e_x x (a, b, c) = (0, -c, b) per node
-            (0..nd).map(|d| match d % 3 { 1 => -v[d + 1], 2 => v[d - 1], _ => 0.0 }).collect()
+            (0..nd)
+                .map(|d| match d % 3 {
+                    1 => -v[d + 1],
+                    2 => v[d - 1],
+                    _ => 0.0,
+                })
+                .collect()
         };
         let mut gram = vec![0.0; n * n];
         let mut softening = vec![0.0; n * n];
@@ -129,8 +135,14 @@ impl FeModes {
         let surface = FeSurface::new(mesh, &shapes, root_offset)?;
         let (gamma, psi) = surface.gamma_psi();
         let (tau, mu) = surface.added_mass_per_density();
-        let (tau, mu) = (tau.iter().map(|v| v * fluid_density).collect(), mu.iter().map(|v| v * fluid_density).collect());
-        let tip_w: Vec<f64> = shapes.iter().map(|p| tip.iter().map(|&i| p[3 * i + 2]).sum::<f64>() / tip.len() as f64).collect();
+        let (tau, mu) = (
+            tau.iter().map(|v| v * fluid_density).collect(),
+            mu.iter().map(|v| v * fluid_density).collect(),
+        );
+        let tip_w: Vec<f64> = shapes
+            .iter()
+            .map(|p| tip.iter().map(|&i| p[3 * i + 2]).sum::<f64>() / tip.len() as f64)
+            .collect();
         let integrals = ModalIntegrals {
             n,
             lambda,
@@ -157,7 +169,14 @@ impl FeModes {
 }
 
 /// S_kj = Phi_k^T dK Phi_j: the tangent's derivative along the centrifugal deflection per alpha_dot^2.
-fn southwell(mesh: &Mesh, material: &dyn Material, root: &[usize], shapes: &[Vec<f64>], load: &[f64], span: f64) -> Result<Vec<f64>, FeModesError> {
+fn southwell(
+    mesh: &Mesh,
+    material: &dyn Material,
+    root: &[usize],
+    shapes: &[Vec<f64>],
+    load: &[f64],
+    span: f64,
+) -> Result<Vec<f64>, FeModesError> {
     let n = shapes.len();
     let nd = mesh.n_dofs();
     let mask = mesh.clamp_mask(root);

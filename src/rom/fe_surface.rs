@@ -86,7 +86,11 @@ pub enum SurfaceError {
 impl FeSurface {
     /// The quadrature of `mesh`'s upper face for the global mode vectors `modes` (3 per node).
     pub fn new(mesh: &Mesh, modes: &[Vec<f64>], root_offset: f64) -> Result<FeSurface, SurfaceError> {
-        let faces = mesh.face_sets.get("upper").filter(|f| !f.is_empty()).ok_or(SurfaceError::NoUpperFace)?;
+        let faces = mesh
+            .face_sets
+            .get("upper")
+            .filter(|f| !f.is_empty())
+            .ok_or(SurfaceError::NoUpperFace)?;
         let n = modes.len();
         let g = 1.0 / 3f64.sqrt();
         let (mut r, mut area, mut x, mut dy, mut yv) = (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
@@ -97,14 +101,28 @@ impl FeSurface {
             let nodes: [usize; 4] = std::array::from_fn(|i| mesh.elements[e][FACES[f][i]]);
             let p: [[f64; 3]; 4] = std::array::from_fn(|i| mesh.nodes[nodes[i]]);
             for (s, t) in [(-g, -g), (g, -g), (g, g), (-g, g)] {
-                let nv = [(1.0 - s) * (1.0 - t), (1.0 + s) * (1.0 - t), (1.0 + s) * (1.0 + t), (1.0 - s) * (1.0 + t)].map(|v| 0.25 * v);
+                let nv = [
+                    (1.0 - s) * (1.0 - t),
+                    (1.0 + s) * (1.0 - t),
+                    (1.0 + s) * (1.0 + t),
+                    (1.0 - s) * (1.0 + t),
+                ]
+                .map(|v| 0.25 * v);
                 let ds = [-(1.0 - t), 1.0 - t, 1.0 + t, -(1.0 + t)].map(|v| 0.25 * v);
                 let dt = [-(1.0 - s), -(1.0 + s), 1.0 + s, 1.0 - s].map(|v| 0.25 * v);
                 let comb = |w: &[f64; 4], c: usize| (0..4).map(|i| w[i] * p[i][c]).sum::<f64>();
                 let xs = [comb(&ds, 0), comb(&ds, 1), comb(&ds, 2)];
                 let xt = [comb(&dt, 0), comb(&dt, 1), comb(&dt, 2)];
-                let cr = [xs[1] * xt[2] - xs[2] * xt[1], xs[2] * xt[0] - xs[0] * xt[2], xs[0] * xt[1] - xs[1] * xt[0]];
-                let (span_d, chord_d) = if xs[1].abs() > xt[1].abs() { (xs[1], xt[1]) } else { (xt[1], xs[1]) };
+                let cr = [
+                    xs[1] * xt[2] - xs[2] * xt[1],
+                    xs[2] * xt[0] - xs[0] * xt[2],
+                    xs[0] * xt[1] - xs[1] * xt[0],
+                ];
+                let (span_d, chord_d) = if xs[1].abs() > xt[1].abs() {
+                    (xs[1], xt[1])
+                } else {
+                    (xt[1], xs[1])
+                };
                 if chord_d.abs() > 1e-9 * span_d.abs() {
                     return Err(SurfaceError::NotStrips { element: e, face: f });
                 }
@@ -131,7 +149,14 @@ impl FeSurface {
         for p in 0..np {
             let rp = r[p];
             for a in 0..wts {
-                let w = area[p] * if a < n { phi[a * np + p] } else if a == n { 1.0 } else { rp };
+                let w = area[p]
+                    * if a < n {
+                        phi[a * np + p]
+                    } else if a == n {
+                        1.0
+                    } else {
+                        rp
+                    };
                 g_full[a] += w * rp * rp;
                 let mut idx = 0;
                 for i in 0..n {
@@ -147,7 +172,21 @@ impl FeSurface {
         let ratio_min = (0..np).map(|p| ratio(0, p)).fold(f64::INFINITY, f64::min);
         let ratio_max = (0..np).map(|p| ratio(0, p)).fold(f64::NEG_INFINITY, f64::max);
         let ratio_abs = (0..n).map(|k| (0..np).map(|p| ratio(k, p).abs()).fold(0.0, f64::max)).collect();
-        Ok(FeSurface { n, r, area, x, phi, g_full, p_full, c_full, pairs, ratio_min, ratio_max, ratio_abs, strips })
+        Ok(FeSurface {
+            n,
+            r,
+            area,
+            x,
+            phi,
+            g_full,
+            p_full,
+            c_full,
+            pairs,
+            ratio_min,
+            ratio_max,
+            ratio_abs,
+            strips,
+        })
     }
 
     /// Gamma_k, Psi_kj (row-major), and the drag constants, for the modal integrals.
@@ -175,7 +214,11 @@ impl FeSurface {
     /// Added-mass normal force and root-moment coefficients (heave only: pitch gives no net force).
     pub(crate) fn added_mass_loads(&self, fluid_density: f64) -> AddedMassLoads {
         let n = self.n;
-        let mut out = AddedMassLoads { phi: vec![0.0; n], rphi: vec![0.0; n], ..Default::default() };
+        let mut out = AddedMassLoads {
+            phi: vec![0.0; n],
+            rphi: vec![0.0; n],
+            ..Default::default()
+        };
         for s in &self.strips {
             let m = s.dy * strip_added_mass(s.chord, fluid_density).0;
             out.r1 += m * s.r;
@@ -198,7 +241,15 @@ impl FeSurface {
     /// of phi_1 / r exactly; for several modes |sum| <= sum |q_dot_k| max |phi_k / r| bounds it.
     #[inline]
     pub(crate) fn uniform_sign(&self, alpha_dot: f64, qd: &[f64]) -> Option<f64> {
-        let sgn = |v: f64| if v > 0.0 { 1.0 } else if v < 0.0 { -1.0 } else { 0.0 };
+        let sgn = |v: f64| {
+            if v > 0.0 {
+                1.0
+            } else if v < 0.0 {
+                -1.0
+            } else {
+                0.0
+            }
+        };
         if self.n == 1 {
             let (a, b) = (alpha_dot + qd[0] * self.ratio_min, alpha_dot + qd[0] * self.ratio_max);
             if a == 0.0 && b == 0.0 {
@@ -207,7 +258,9 @@ impl FeSurface {
             return (sgn(a) * sgn(b) > 0.0).then(|| sgn(a));
         }
         let bound: f64 = qd.iter().zip(&self.ratio_abs).map(|(q, m)| q.abs() * m).sum();
-        (alpha_dot.abs() > bound).then(|| sgn(alpha_dot)).or((alpha_dot == 0.0 && bound == 0.0).then_some(0.0))
+        (alpha_dot.abs() > bound)
+            .then(|| sgn(alpha_dot))
+            .or((alpha_dot == 0.0 && bound == 0.0).then_some(0.0))
     }
 
     /// The drag projected on the first `out.len()` weights (modes, normal force, root moment), as
@@ -222,7 +275,15 @@ impl FeSurface {
             return;
         }
         let quadratic = variant == DragVariant::Exact;
-        let sgn = |v: f64| if v > 0.0 { 1.0 } else if v < 0.0 { -1.0 } else { 0.0 };
+        let sgn = |v: f64| {
+            if v > 0.0 {
+                1.0
+            } else if v < 0.0 {
+                -1.0
+            } else {
+                0.0
+            }
+        };
         let uniform = match variant {
             DragVariant::Global => Some(sgn(alpha_dot)),
             _ => self.uniform_sign(alpha_dot, qd),
@@ -262,7 +323,13 @@ impl FeSurface {
             let damp = 2.0 * alpha_dot * r * wdot + if quadratic { wdot * wdot } else { 0.0 };
             let c = half_rho_cd * s * self.area[p];
             for (a, o) in out.iter_mut().enumerate().take(weights) {
-                let w = if a < n { self.phi[a * np + p] } else if a == n { 1.0 } else { r };
+                let w = if a < n {
+                    self.phi[a * np + p]
+                } else if a == n {
+                    1.0
+                } else {
+                    r
+                };
                 o.rigid -= c * rigid * w;
                 o.damping -= c * damp * w;
             }
@@ -308,11 +375,19 @@ fn strips(
         let a_sum: f64 = pts.iter().map(|&p| area[p]).sum();
         let xm = pts.iter().map(|&p| area[p] * x[p]).sum::<f64>() / a_sum;
         let sxx: f64 = pts.iter().map(|&p| area[p] * (x[p] - xm).powi(2)).sum();
-        let heave = (0..n).map(|k| pts.iter().map(|&p| area[p] * phi[k * np + p]).sum::<f64>() / a_sum).collect();
+        let heave = (0..n)
+            .map(|k| pts.iter().map(|&p| area[p] * phi[k * np + p]).sum::<f64>() / a_sum)
+            .collect();
         let pitch = (0..n)
             .map(|k| pts.iter().map(|&p| area[p] * (x[p] - xm) * phi[k * np + p]).sum::<f64>() / sxx)
             .collect();
-        out.push(ChordStrip { r: r[pts[0]], dy: d, chord: a_sum / d, heave, pitch });
+        out.push(ChordStrip {
+            r: r[pts[0]],
+            dy: d,
+            chord: a_sum / d,
+            heave,
+            pitch,
+        });
         i = j;
     }
     Ok(out)
