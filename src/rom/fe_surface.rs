@@ -392,3 +392,83 @@ fn strips(
     }
     Ok(out)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A z-displacement field on every node as a global "mode" vector.
+    fn field(mesh: &Mesh, f: impl Fn([f64; 3]) -> f64) -> Vec<f64> {
+        let mut v = vec![0.0; mesh.n_dofs()];
+        for (i, x) in mesh.nodes.iter().enumerate() {
+            v[3 * i + 2] = f(*x);
+        }
+        v
+    }
+
+    /// Exactness: for the bilinear field w = y + 0.3 x y on a rectangular c x L plate the 2 x 2 Gauss
+    /// sums are exact (integrands at most cubic in y and x along each face), so with r = y + e:
+    /// Gamma = c int r^2 y dy, Psi = (c + 0.09 c^3 / 12) int r y^2 dy, strip heave a = y, pitch b = 0.3 y, and
+    /// tau = m_a int r y dy, mu = int (m_a y^2 + I_a 0.09 y^2) dy — to round-off (1e-12).
+    #[test]
+    fn surface_sums_are_exact_for_a_bilinear_field() {
+        let (l, c, e) = (0.05, 0.02, 0.01);
+        let mesh = Mesh::wing(l, c, 1.7e-4, [8, 4, 1]).unwrap();
+        let s = FeSurface::new(&mesh, &[field(&mesh, |x| x[1] + 0.3 * x[0] * x[1])], e).unwrap();
+        let (g, p) = s.gamma_psi();
+        let int = |k: i32| (l + e).powi(k + 1) / (k + 1) as f64 - e.powi(k + 1) / (k + 1) as f64; // int_e^(L+e) r^k dr
+        // int r^2 y dy = int r^2 (r - e) dr
+        let gamma = c * (int(3) - e * int(2));
+        let psi = (c + 0.09 * c.powi(3) / 12.0) * (int(3) - 2.0 * e * int(2) + e * e * int(1));
+        assert!((g[0] - gamma).abs() < 1e-12 * gamma, "{} vs {gamma}", g[0]);
+        assert!((p[0] - psi).abs() < 1e-12 * psi, "{} vs {psi}", p[0]);
+        for st in &s.strips {
+            let y = st.r - e;
+            assert!((st.chord - c).abs() < 1e-14 && (st.heave[0] - y).abs() < 1e-14 && (st.pitch[0] - 0.3 * y).abs() < 1e-13);
+        }
+        let (tau, mu) = s.added_mass_per_density();
+        let (ma, ia) = strip_added_mass(c, 1.0);
+        let (t_want, m_want) = (ma * (l.powi(3) / 3.0 + e * l * l / 2.0), (ma + 0.09 * ia) * l.powi(3) / 3.0);
+        assert!((tau[0] - t_want).abs() < 1e-12 * t_want && (mu[0] - m_want).abs() < 1e-12 * m_want);
+    }
+
+    /// Drag with a sign change along the span: the per-point sum converges to the exact integral at
+    /// first order in the point spacing (the sign is sampled per point). With alpha_dot = 1, e = 0 and
+    /// w_dot = -2 y^2 / L the normal velocity v = y (1 - 2 y / L) changes sign at L/2, and the
+    /// local-variant normal force (weight 1, 1/2 rho C_D = 1/2) is -1/2 c int (y^2 - 4 y^3 / L) sgn(v) dy
+    /// in closed form; halving the spacing must cut the error by at least 0.7 and the finest
+    /// ([40, 2, 1]) be below 1%.
+    #[test]
+    fn per_point_drag_converges_across_a_sign_change() {
+        let (l, c) = (0.05, 0.02);
+        let exact = {
+            // antiderivative of the local variant's (r^2 + 2 r wdot), r = y, wdot = -2 y^2 / L
+            let big_f = |y: f64| y.powi(3) / 3.0 - y.powi(4) / l;
+            -0.5 * c * ((big_f(0.5 * l) - big_f(0.0)) - (big_f(l) - big_f(0.5 * l)))
+        };
+        let mut errs = Vec::new();
+        for ns in [10, 20, 40] {
+            let mesh = Mesh::wing(l, c, 1.7e-4, [ns, 2, 1]).unwrap();
+            let s = FeSurface::new(&mesh, &[field(&mesh, |x| -2.0 * x[1] * x[1] / l)], 0.0).unwrap();
+            let mut out = vec![super::super::drag::DragSplit::default(); 3];
+            s.drag(DragVariant::Local, 0.5, 1.0, &[1.0], &mut out);
+            let got = out[1].rigid + out[1].damping;
+            errs.push((got - exact).abs() / exact.abs());
+        }
+        println!("per-point drag errors {errs:?}");
+        assert!(errs[2] < 1e-2 && errs[1] < 0.7 * errs[0] && errs[2] < 0.7 * errs[1], "errors {errs:?}");
+    }
+
+    /// Meshes the strip theory cannot use are refused with the documented errors.
+    #[test]
+    fn unusable_meshes_are_refused() {
+        let mut skew = Mesh::wing(0.05, 0.02, 1.7e-4, [4, 2, 1]).unwrap();
+        skew.map_nodes(|x| [x[0], x[1] + 0.2 * x[0] * (x[1] / 0.05), x[2]]);
+        let m = field(&skew, |x| x[1]);
+        assert!(matches!(FeSurface::new(&skew, &[m], 0.0), Err(SurfaceError::NotStrips { .. })));
+        let mut no_upper = Mesh::wing(0.05, 0.02, 1.7e-4, [4, 2, 1]).unwrap();
+        no_upper.face_sets.remove("upper");
+        let m = field(&no_upper, |x| x[1]);
+        assert!(matches!(FeSurface::new(&no_upper, &[m], 0.0), Err(SurfaceError::NoUpperFace)));
+    }
+}
