@@ -190,6 +190,45 @@ fn tapered_wing_runs_with_fe_modes() {
     );
 }
 
+/// With FE modes (three, torsion among them) and every option on — root offset, exact drag,
+/// stiffening, added mass, damping — the fixed-size integrator path, the general modal acceleration
+/// and the sum of the recorded force terms are the same right-hand side (round-off, 1e-12), at a
+/// state with and without a sign change of the normal velocity along the span.
+#[test]
+fn fe_force_terms_and_fast_path_balance() {
+    for drag in ["exact", "local", "global"] {
+        let c = fe_case(&[
+            "hf.elements=[10, 4, 1]",
+            "rom.modes=3",
+            "rom.time_step=5e-4",
+            &format!("rom.drag={drag}"),
+            "rom.centrifugal_stiffening=true",
+            "wing.damping_ratio=0.02",
+            "wing.root_offset=0.005",
+        ]);
+        let m = DbetModel::from_case(&c).unwrap();
+        let fixed = flapfsi::rom::fixed::FixedModel::<3>::new(&m);
+        for (t, qd) in [(0.0123, [0.3, -0.1, 0.05]), (0.0251, [2.0 / m.integrals.tip[0], 0.0, 0.0])] {
+            let q = [1e-3, -2e-4, 5e-5];
+            let s = m.kinematics.at(t);
+            let mut qdd = [0.0; 3];
+            m.acceleration(&s, &q, &qd, &mut qdd);
+            let fast = fixed.acceleration(&s, &q, &qd);
+            for k in 0..3 {
+                let total = m.force_terms(&s, &q, &qd, &qdd, k).values[10];
+                let sc = qdd[k].abs().max(1.0);
+                assert!((total - qdd[k]).abs() < 1e-12 * sc, "{drag} mode {k}: terms {total} vs {}", qdd[k]);
+                assert!(
+                    (fast[k] - qdd[k]).abs() < 1e-12 * sc,
+                    "{drag} mode {k}: fast {} vs {}",
+                    fast[k],
+                    qdd[k]
+                );
+            }
+        }
+    }
+}
+
 /// An FE mode above the output step's Nyquist rate is refused with an error naming `rom.time_step`
 /// (the case validation cannot know the FE frequencies, so the model build checks them).
 #[test]

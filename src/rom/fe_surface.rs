@@ -417,7 +417,7 @@ mod tests {
         let s = FeSurface::new(&mesh, &[field(&mesh, |x| x[1] + 0.3 * x[0] * x[1])], e).unwrap();
         let (g, p) = s.gamma_psi();
         let int = |k: i32| (l + e).powi(k + 1) / (k + 1) as f64 - e.powi(k + 1) / (k + 1) as f64; // int_e^(L+e) r^k dr
-        // int r^2 y dy = int r^2 (r - e) dr
+                                                                                                  // int r^2 y dy = int r^2 (r - e) dr
         let gamma = c * (int(3) - e * int(2));
         let psi = (c + 0.09 * c.powi(3) / 12.0) * (int(3) - 2.0 * e * int(2) + e * e * int(1));
         assert!((g[0] - gamma).abs() < 1e-12 * gamma, "{} vs {gamma}", g[0]);
@@ -432,8 +432,9 @@ mod tests {
         assert!((tau[0] - t_want).abs() < 1e-12 * t_want && (mu[0] - m_want).abs() < 1e-12 * m_want);
     }
 
-    /// Drag with a sign change along the span: the per-point sum converges to the exact integral at
-    /// first order in the point spacing (the sign is sampled per point). With alpha_dot = 1, e = 0 and
+    /// Drag with a sign change along the span: the per-point sum converges to the exact integral as
+    /// the points are refined (at least first order in their spacing, as the sign is sampled per
+    /// point; measured 2.7e-3, 6.7e-4, 1.7e-4 here, where the zero falls on a face boundary). With alpha_dot = 1, e = 0 and
     /// w_dot = -2 y^2 / L the normal velocity v = y (1 - 2 y / L) changes sign at L/2, and the
     /// local-variant normal force (weight 1, 1/2 rho C_D = 1/2) is -1/2 c int (y^2 - 4 y^3 / L) sgn(v) dy
     /// in closed form; halving the spacing must cut the error by at least 0.7 and the finest
@@ -456,7 +457,10 @@ mod tests {
             errs.push((got - exact).abs() / exact.abs());
         }
         println!("per-point drag errors {errs:?}");
-        assert!(errs[2] < 1e-2 && errs[1] < 0.7 * errs[0] && errs[2] < 0.7 * errs[1], "errors {errs:?}");
+        assert!(
+            errs[2] < 1e-2 && errs[1] < 0.7 * errs[0] && errs[2] < 0.7 * errs[1],
+            "errors {errs:?}"
+        );
     }
 
     /// Meshes the strip theory cannot use are refused with the documented errors.
