@@ -52,7 +52,7 @@ pub struct FeModes {
     /// lambda, Gamma, Psi, tau, mu, S and the W_tip weights.
     pub integrals: ModalIntegrals,
     pub surface: FeSurface,
-    /// Largest |Phi_k^T M [e_x]x Phi_j| (the neglected gyroscopic coupling), sqrt(kg)^0 units.
+    /// Largest |Phi_k^T M [e_x]x Phi_j| (the neglected gyroscopic coupling; dimensionless, 1 would be strong).
     pub gyroscopic_max: f64,
 }
 
