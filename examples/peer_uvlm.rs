@@ -24,6 +24,7 @@
 //! (and the prescribed-wake reset) only, excluding the lattice and solver set-up.
 
 use clap::{Parser, ValueEnum};
+use flapfsi::fluid::biot_savart::direct_sum;
 use flapfsi::fluid::lattice::{Edge, Lattice};
 use flapfsi::fluid::uvlm::{squire_growth, steady, Pose, StepInput, Uvlm, UvlmConfig};
 use nalgebra::{Matrix3, Vector3};
@@ -75,9 +76,12 @@ struct Args {
     /// Flapping frequency, Hz.
     #[arg(long, default_value_t = 50.0)]
     freq: f64,
-    /// Flapping amplitude, degrees (steady mode: the angle of attack).
+    /// Flapping amplitude, degrees.
     #[arg(long, default_value_t = 10.0)]
     amp: f64,
+    /// Angle of attack of the steady mode, degrees.
+    #[arg(long, default_value_t = 2.0)]
+    alpha: f64,
     /// Time step, s (default: one chordwise panel of travel, c / (nc U)).
     #[arg(long)]
     dt: Option<f64>,
@@ -100,6 +104,11 @@ struct Args {
     /// Keep at most this many wake rows (Ptera's `max_wake_rows`); 0 keeps the whole wake.
     #[arg(long, default_value_t = 0)]
     wake_rows: usize,
+    /// Attribution experiment, not part of the matched case: add the Kutta–Joukowski force of the
+    /// trailing-edge bound segments with the effective strength Γ_k − Γ_{k−1} (what Ptera's back-leg
+    /// force does; flapfsi treats the shedding edge as force-free). Prescribed wake only.
+    #[arg(long)]
+    te_force: bool,
     /// CSV history output.
     #[arg(long)]
     out: Option<std::path::PathBuf>,
@@ -168,6 +177,27 @@ fn prescribe_wake(uvlm: &mut Uvlm, before: &[Vec<Vec<Vector3<f64>>>]) -> anyhow:
     Ok(())
 }
 
+/// Σ_j ρ (Γ_k − Γ_{k−1}) (V_rel × l) over the trailing-edge bound segments (ring order, as in
+/// `fluid::loads`), V_rel = induced velocity of the whole system (bound + wake at solve time) minus the
+/// segment's own velocity, direct sums with the solver's core.
+fn te_segment_force(uvlm: &Uvlm, gamma_prev: &[f64], grid_velocity: &[Vector3<f64>]) -> Vector3<f64> {
+    let l = &uvlm.lattice;
+    let mut segs = uvlm.wake_segments();
+    segs.extend(uvlm.bound_segments());
+    let ring_v = l.ring_field(grid_velocity);
+    let rc = uvlm.config.core_radius;
+    let mut f = Vector3::zeros();
+    for j in 0..l.ns {
+        let k = l.pi(l.nc - 1, j);
+        let (ia, ib) = (l.gi(l.nc, j + 1), l.gi(l.nc, j));
+        let (pa, pb) = (uvlm.rings_inertial[ia], uvlm.rings_inertial[ib]);
+        let mid = 0.5 * (pa + pb);
+        let v_rel = direct_sum(&mid, &segs, rc) - 0.5 * (ring_v[ia] + ring_v[ib]);
+        f += uvlm.config.density * (uvlm.gamma[k] - gamma_prev[k]) * v_rel.cross(&(pb - pa));
+    }
+    f
+}
+
 fn run_flap(a: &Args) -> anyhow::Result<()> {
     let dt = a.dt.unwrap_or(a.chord / (a.nc as f64 * a.speed));
     let lat = lattice(a)?;
@@ -176,6 +206,8 @@ fn run_flap(a: &Args) -> anyhow::Result<()> {
     let q_s = 0.5 * a.density * a.speed * a.speed * a.chord * a.span;
     let mut rows = Vec::with_capacity(a.steps);
     let mut total = 0.0;
+    anyhow::ensure!(!a.te_force || a.wake == Wake::Prescribed, "--te-force needs --wake prescribed (the wake at solve time)");
+    let mut gamma_prev = vec![0.0; uvlm.lattice.n()];
     for k in 0..a.steps {
         let t = k as f64 * dt;
         let v = grid_velocity(a, &grid, k, dt);
@@ -187,6 +219,8 @@ fn run_flap(a: &Args) -> anyhow::Result<()> {
             prescribe_wake(&mut uvlm, &before)?;
         }
         let wall = t0.elapsed().as_secs_f64();
+        let f = if a.te_force { f + te_segment_force(&uvlm, &gamma_prev, &v) } else { f };
+        gamma_prev = uvlm.gamma.clone();
         total += wall;
         rows.push((k, t, flap_angle(a, t), f.z / q_s, f.x / q_s, wall));
     }
@@ -211,7 +245,7 @@ fn run_flap(a: &Args) -> anyhow::Result<()> {
 /// Steady lift slope of the same lattice two ways: the steady VLM (flat wake 1000 chords long) and an
 /// impulsively started UVLM run held at the angle of attack for `steps` steps (the Ptera-like route).
 fn run_steady(a: &Args) -> anyhow::Result<()> {
-    let alpha = a.amp.to_radians();
+    let alpha = a.alpha.to_radians();
     let lat = lattice(a)?;
     let u = a.speed * Vector3::new(alpha.cos(), 0.0, alpha.sin());
     let q_s = 0.5 * a.density * a.speed * a.speed * a.chord * a.span;
@@ -242,7 +276,7 @@ fn run_steady(a: &Args) -> anyhow::Result<()> {
     }
     println!(
         "{{\"mode\":\"steady\",\"alpha_deg\":{},\"CLa_steady_vlm\":{cla_steady:.6},\"CLa_uvlm_final\":{:.6},\"steps\":{},\"wall_total_s\":{total:.6}}}",
-        a.amp,
+        a.alpha,
         cl / alpha,
         a.steps
     );

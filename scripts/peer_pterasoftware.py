@@ -52,7 +52,7 @@ def flapfsi(exe, case, extra, out_csv=None):
     r = sh(cmd, capture_output=True, text=True, env=dict(os.environ, FLAPFSI_PROFILE="1"))
     summary = json.loads(r.stdout.strip().splitlines()[-1])
     prof = np.array([[float(x) for x in re.findall(r"([0-9.]+) ms", line)] for line in r.stderr.splitlines() if "rhs+solve" in line])
-    if len(prof):
+    if len(prof) > 1:
         summary["profile_ms"] = prof[1:].mean(axis=0).tolist()  # solve, loads, convection
     if out_csv:
         d = np.genfromtxt(out_csv, delimiter=",", names=True)
@@ -174,10 +174,10 @@ def main():
     t, cl, _, _, _ = ptera_unsteady(ps, c, n_imp, 0.0, alpha_deg=c.alpha)
     st["ptera_uvlm_impulsive"] = float(cl[-1] / math.radians(c.alpha))
     for name, extra in [("flapfsi", []), ("flapfsi_tip_inset", ["--span-inset", "0.25"])]:
-        s = flapfsi(exe, c, ["--mode", "steady", "--amp", c.alpha, "--steps", n_imp] + extra)
+        s = flapfsi(exe, c, ["--mode", "steady", "--alpha", c.alpha, "--steps", n_imp] + extra)
         st[name + "_steady_vlm"] = s["CLa_steady_vlm"]
         st[name + "_uvlm_impulsive"] = s["CLa_uvlm_final"]
-        s0 = flapfsi(exe, c, ["--mode", "steady", "--amp", c.alpha, "--steps", 1, "--core", "1e-9"] + extra)
+        s0 = flapfsi(exe, c, ["--mode", "steady", "--alpha", c.alpha, "--steps", 1, "--core", "1e-9"] + extra)
         st[name + "_steady_vlm_no_core"] = s0["CLa_steady_vlm"]
     for k, v in st.items():
         print(f"  {k:40s} C_La = {v:.4f} /rad ({100 * (v / KP_AR25 - 1):+.2f}% vs K&P {KP_AR25})")
@@ -192,7 +192,9 @@ def main():
     variants = [("flapfsi_prescribed", ["--wake", "prescribed", "--kinematics", "backward"]),
                 ("flapfsi_prescribed_exact_velocity", ["--wake", "prescribed", "--kinematics", "exact"]),
                 ("flapfsi_prescribed_tip_inset", ["--wake", "prescribed", "--kinematics", "backward", "--span-inset", "0.25"]),
-                ("flapfsi_free", ["--wake", "free", "--kinematics", "backward"])]
+                ("flapfsi_free", ["--wake", "free", "--kinematics", "backward"]),
+                # attribution only: Ptera's force on the shed trailing-edge segment added to flapfsi's loads
+                ("flapfsi_prescribed_te_force", ["--wake", "prescribed", "--kinematics", "backward", "--te-force"])]
     if c.free:
         fsteps = int(round(c.free_cycles / (c.freq * c.dt)))
         t, cl, cd, t_run, t_setup = ptera_unsteady(ps, c, fsteps, c.amp, prescribed=False)
@@ -200,7 +202,7 @@ def main():
         variants.append(("flapfsi_free_short", ["--wake", "free", "--kinematics", "backward", "--steps", fsteps]))
     for name, extra in variants:
         best = None
-        for _ in range(2):  # shared machine: best of two
+        for _ in range(2 if name == "flapfsi_prescribed" else 1):  # shared machine: the timing run best of two
             s = flapfsi(exe, c, ["--steps", steps] + extra, out_csv=c.out / f"{name}.csv")
             if best is None or s["wall_per_step_s"] < best["wall_per_step_s"]:
                 best = s
@@ -211,7 +213,7 @@ def main():
     cmp = []
     pairs = [("flapfsi_prescribed", "ptera_prescribed"), ("flapfsi_prescribed_exact_velocity", "ptera_prescribed"),
              ("flapfsi_prescribed_tip_inset", "ptera_prescribed"), ("flapfsi_free", "ptera_prescribed"),
-             ("flapfsi_free", "flapfsi_prescribed")]
+             ("flapfsi_prescribed_te_force", "ptera_prescribed"), ("flapfsi_free", "flapfsi_prescribed")]
     if c.free:
         pairs.append(("flapfsi_free_short", "ptera_free"))
     for a, b in pairs:
@@ -274,7 +276,7 @@ def write_report(c, res, runs, steps):
     L.append("Regenerate: `scripts/peer_pterasoftware.sh` (creates the venv with `pterasoftware==5.1.0` if missing, "
              "builds `examples/peer_uvlm.rs`, runs both, writes this file and the PNG). Generated "
              f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())} on {os.cpu_count()} cores (machine shared with other sessions: "
-             "wall times are noisy; flapfsi best of two runs).\n")
+             "wall times are noisy; flapfsi_prescribed best of two runs).\n")
     L.append("## Case\n")
     L.append(f"Rigid flat rectangular wing, chord {c.chord} m, span {c.span} m (root to tip, free wing: AR {c.span / c.chord:g}), "
              f"{c.nc} chordwise x {c.ns} spanwise uniform panels, freestream U = {c.speed} m/s along the chord, rho = {c.rho}, "
@@ -299,6 +301,17 @@ def write_report(c, res, runs, steps):
         if k in st:
             L.append(f"| {label} | {st[k]:.4f} | {100 * (st[k] / KP_AR25 - 1):+.2f}% |")
     L.append("")
+    if "ptera_uvlm_impulsive" in st and "flapfsi_uvlm_impulsive" in st:
+        L.append(f"Same lattice, no core: Ptera's steady ring VLM and flapfsi's steady VLM differ by "
+                 f"{100 * (st['ptera_steady_ring_vlm'] / st['flapfsi_steady_vlm_no_core'] - 1):+.3f}%. Both are "
+                 f"{100 * (st['ptera_steady_ring_vlm'] / KP_AR25 - 1):+.1f}% above Katz & Plotkin on this lattice because the rings "
+                 f"end on the tip edges (first-order tip error; flapfsi's quarter-panel tip inset brings it to "
+                 f"{100 * (st['flapfsi_tip_inset_steady_vlm_no_core'] / KP_AR25 - 1):+.2f}%). The cores of the unsteady solvers "
+                 f"raise the lift slope: Ptera's UVLM (Scully-type core r_c0 = 0.03 c on the bound rings too) by "
+                 f"{100 * (st['ptera_uvlm_impulsive'] / st['ptera_steady_ring_vlm'] - 1):+.2f}% over its steady solver, flapfsi's "
+                 f"(Vatistas n = 2, same radius) by {100 * (st['flapfsi_uvlm_impulsive'] / st['flapfsi_steady_vlm_no_core'] - 1):+.2f}%: "
+                 f"the two unsteady solvers differ by {100 * (st['flapfsi_uvlm_impulsive'] / st['ptera_uvlm_impulsive'] - 1):+.2f}% "
+                 "in steady lift on the same lattice, a difference of core profile that carries into the flapping case.\n")
     L.append("## 2. Flapping: forces side by side\n")
     L.append(f"![C_L and C_D histories]({c.report.with_suffix('.png').name})\n")
     L.append("Differences over the last cycle, max and RMS of (run - reference), relative to the reference's "
