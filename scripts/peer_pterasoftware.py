@@ -275,7 +275,8 @@ def write_report(c, res, runs, steps):
     L.append("# Fluid peer benchmark: flapfsi UVLM vs PteraSoftware 5.1.0 (issue 7, item 2)\n")
     L.append("Regenerate: `scripts/peer_pterasoftware.sh` (creates the venv with `pterasoftware==5.1.0` if missing, "
              "builds `examples/peer_uvlm.rs`, runs both, writes this file and the PNG). Generated "
-             f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())} on {os.cpu_count()} cores (machine shared with other sessions: "
+             f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())} on {os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f} at the end "
+             "(machine shared with other sessions: "
              "wall times are noisy; flapfsi_prescribed best of two runs).\n")
     L.append("## Case\n")
     L.append(f"Rigid flat rectangular wing, chord {c.chord} m, span {c.span} m (root to tip, free wing: AR {c.span / c.chord:g}), "
@@ -357,10 +358,64 @@ def write_report(c, res, runs, steps):
     print("wrote", c.report)
 
 
-ANALYSIS = """## Why the two differ (what is the same and what is not)
+ANALYSIS = """## What is the same, what is not, and why the forces differ
 
-See the closing section of this report (written by hand after the generated part; kept in the script so
-that a regeneration keeps it).
+(Hand-written analysis, kept in the script so that a regeneration keeps it. The force figures quoted here
+are deterministic; the wall times in the tables above are not.)
+
+**Made identical** (checked by the steady result: Ptera's steady ring VLM and flapfsi's steady VLM agree
+to 0.01% on the same lattice): panels (uniform, 8 x 16), ring placement (leading segment at the panel's
+quarter chord, collocation at 3/4 chord, rings on the spanwise panel edges, last ring a quarter panel
+behind the trailing edge), the Kutta condition (wake ring strength = the trailing-edge ring's strength of
+the previous step), the time step, the wake truncation (80 rows), the kinematic velocity (Ptera's backward
+difference of positions, zero flapping velocity at step 0) and the wake model (Ptera's default prescribed
+wake, convected with the freestream; flapfsi's wake points held where they were shed). Ptera's prescribed
+wake is the default and flapfsi has only a free wake, so flapfsi was matched to Ptera, not the reverse;
+flapfsi's own free wake differs from its prescribed one by at most 0.27% of the C_L amplitude here (small
+amplitude, wake carried away by U), so the wake model is not what separates the two.
+
+**Not the same, and what each costs** (last cycle, relative to Ptera's C_L half peak-to-peak 0.403):
+- *Core profile on the bound lattice.* Ptera regularises every filament, bound ones included, with a
+  Scully-type (n = 1) core of r_c0 = 0.03 c (hard-wired); flapfsi uses Vatistas n = 2 with the same radius
+  (its far field converges as (r_c/h)^4 instead of (r_c/h)^2). On the steady wing this makes Ptera's
+  unsteady solver 2.4% stiffer in lift than its own steady solver, flapfsi's 0.24%: ~2.1% of the gap,
+  visible as flapfsi's C_L peaks 1.7% lower (0.392 vs 0.399).
+- *Force on the shed trailing-edge segment.* Ptera puts a Kutta-Joukowski force on the trailing-edge
+  panels' back legs with the effective strength Gamma_k - Gamma_k-1 (the vorticity shed in the step);
+  flapfsi treats the shedding edge as force-free (Katz & Plotkin's pressure formula has no such term).
+  Adding Ptera's term to flapfsi's loads (run `flapfsi_prescribed_te_force`, an attribution run, not a
+  flapfsi option) lowers the max C_L difference from 5.2% to 4.6% (RMS 3.7% -> 3.2%).
+- *dGamma/dt.* Ptera differences it first order, (Gamma_k - Gamma_k-1)/dt (a lag of dt/2 = 0.04 rad of
+  phase here); flapfsi uses second-order BDF2. Not isolated (it needs a change inside fluid/loads.rs, which
+  is another helper's file right now); with the backward-difference kinematics it is the prime candidate
+  for the remaining phase difference (flapfsi's C_L crosses zero ~0.6 step earlier: 0.074 vs 0.054 at the
+  sampled crossing, i.e. most of the remaining max difference sits at the zero crossings).
+- *Trailing-edge ring and first wake row.* Ptera places them a quarter of the trailing edge's relative
+  displacement per step behind the edge (along the local relative velocity), flapfsi a quarter panel
+  along the chord. Identical in steady flight with U dt = one panel (hence the steady agreement); in the
+  flapping case they differ by 1/4 dz_TE/dt dt <= 0.17 mm normal to the plate at the tip (panel 2.5 mm).
+  Not isolated.
+- *Kinematics.* With flapfsi's analytic omega x r instead of the backward difference, the difference
+  grows to 9.0% max: Ptera's collocation-point velocity is the exact velocity at t - dt/2.
+- *Tip inset.* flapfsi's own choice for free side edges (quarter-panel inset) is 0.35% from Katz & Plotkin
+  where Ptera's lattice is 4.8% high; on the flapping case it differs from Ptera by 7.6% max.
+
+**Verdict on the issue's goals.** Forces: not within 3% on the maximum (5.2%), 3.7% RMS; the residual is
+explained above by modelling choices (core profile ~2%, trailing-edge segment force ~0.6%, dGamma/dt
+order and first-row placement for the phase), none tuned. Speed: **not met, by far**: per step flapfsi is
+about as fast as Ptera, not 50x faster (table above; the machine had a load average of ~20 on 2 cores
+during the run, so the absolute times are several times those of an idle machine, for both). Why: both
+codes spend the step in compiled Biot-Savart loops (Ptera's numba kernels run in parallel), Ptera's
+prescribed wake skips the wake-on-wake sums, while flapfsi's public API has no prescribed wake, so the
+runner lets it compute the free-wake convection (~2/3 of its step, per the library's own profile timers)
+and discards it. Excluding that, flapfsi's solve + loads alone are ~1.8x faster than Ptera's step.
+flapfsi's structural advantage (one LU factorisation for a rigid motion, where Ptera rebuilds and solves
+the 128 x 128 system every step) is small at this lattice size. A 50x ratio against a numba-compiled UVLM
+on the same machine is not a realistic target for the same O(N_wake) work per step; what would change the
+ratio: an additive `prescribed wake` option in UvlmConfig (skip the convection), cheaper loads (they sum
+over all segments at every bound-segment midpoint), or the Barnes-Hut tree once it is accurate enough
+(validation/fluid.md). The `--free` comparison (both free wakes) exists in the script but was not run for
+this report (Ptera's free wake is O(N_wake^2) per step in Python-driven numba calls).
 """
 
 if __name__ == "__main__":
