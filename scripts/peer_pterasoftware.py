@@ -403,12 +403,14 @@ amplitude, wake carried away by U), so the wake model is not what separates the 
 **Verdict on the issue's goals.** Forces: not within 3% on the maximum (5.2%), 3.7% RMS; the residual is
 explained above by modelling choices (core profile ~2%, trailing-edge segment force ~0.6%, dGamma/dt
 order and first-row placement for the phase), none tuned. Speed: **not met, by far**: per step flapfsi is
-about as fast as Ptera, not 50x faster (table above; the machine had a load average of ~20 on 2 cores
-during the run, so the absolute times are several times those of an idle machine, for both). Why: both
+about as fast as Ptera, not 50x faster (flapfsi_prescribed vs Ptera: 0.6x and 1.04x in two runs of the
+script; the machine had a load average of 15-20 on 2 cores during both, so the absolute times are several
+times those of an idle machine, for both codes, and vary 2x between runs). Why: both
 codes spend the step in compiled Biot-Savart loops (Ptera's numba kernels run in parallel), Ptera's
 prescribed wake skips the wake-on-wake sums, while flapfsi's public API has no prescribed wake, so the
 runner lets it compute the free-wake convection (~2/3 of its step, per the library's own profile timers)
-and discards it. Excluding that, flapfsi's solve + loads alone are ~1.8x faster than Ptera's step.
+and discards it. Excluding that, flapfsi's solve + loads alone were 1.8x and 3.0x faster than Ptera's
+step in the two runs.
 flapfsi's structural advantage (one LU factorisation for a rigid motion, where Ptera rebuilds and solves
 the 128 x 128 system every step) is small at this lattice size. A 50x ratio against a numba-compiled UVLM
 on the same machine is not a realistic target for the same O(N_wake) work per step; what would change the
