@@ -21,7 +21,7 @@ Before that, the steady lift slope of the same wing against Katz & Plotkin's lif
 Usage (normally through scripts/peer_pterasoftware.sh, which provides the venv):
   python scripts/peer_pterasoftware.py [--cycles 3] [--free] [--out DIR] [--report FILE]
 """
-import argparse, json, math, os, re, subprocess, sys, time
+import argparse, json, math, os, re, resource, subprocess, sys, time
 from pathlib import Path
 
 import numpy as np
@@ -49,8 +49,12 @@ def flapfsi(exe, case, extra, out_csv=None):
     """Runs the flapfsi side; with FLAPFSI_PROFILE set the library reports per step the time of the
     solve, the loads and the free-wake convection, summed here (ms per step, steps 2..)."""
     cmd = [exe] + case_args(case) + extra + (["--out", out_csv] if out_csv else [])
+    ru0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     r = sh(cmd, capture_output=True, text=True, env=dict(os.environ, FLAPFSI_PROFILE="1"))
+    ru1 = resource.getrusage(resource.RUSAGE_CHILDREN)
     summary = json.loads(r.stdout.strip().splitlines()[-1])
+    # CPU time of the whole child process (all threads; includes its few-ms set-up), less load-sensitive
+    summary["cpu_s"] = (ru1.ru_utime - ru0.ru_utime) + (ru1.ru_stime - ru0.ru_stime)
     prof = np.array([[float(x) for x in re.findall(r"([0-9.]+) ms", line)] for line in r.stderr.splitlines() if "rhs+solve" in line])
     if len(prof) > 1:
         summary["profile_ms"] = prof[1:].mean(axis=0).tolist()  # solve, loads, convection
@@ -104,9 +108,10 @@ def ptera_unsteady(ps, c, steps, amp_deg, alpha_deg=0.0, prescribed=True):
     solver = ps.unsteady_ring_vortex_lattice_method.UnsteadyRingVortexLatticeMethodSolver(
         ps.problems.UnsteadyProblem(movement=mv))
     t_setup = time.perf_counter() - t0
-    t1 = time.perf_counter()
+    t1, c1 = time.perf_counter(), time.process_time()
     solver.run(prescribed_wake=prescribed, calculate_streamlines=False, show_progress=False)
     t_run = time.perf_counter() - t1
+    ptera_unsteady.cpu = time.process_time() - c1  # CPU time of run(), all threads of this process
     q_s = 0.5 * c.rho * c.speed ** 2 * c.chord * c.span
     lift_dir = np.array([-math.sin(math.radians(alpha_deg)), 0.0, math.cos(math.radians(alpha_deg))])
     drag_dir = np.array([math.cos(math.radians(alpha_deg)), 0.0, math.sin(math.radians(alpha_deg))])
@@ -188,7 +193,7 @@ def main():
     ptera_unsteady(ps, c, 8, c.amp)  # numba JIT compile, not timed
     runs = {}
     t, cl, cd, t_run, t_setup = ptera_unsteady(ps, c, steps, c.amp, prescribed=True)
-    runs["ptera_prescribed"] = dict(t=t, CL=cl, CD=cd, per_step=t_run / steps, setup=t_setup)
+    runs["ptera_prescribed"] = dict(t=t, CL=cl, CD=cd, per_step=t_run / steps, setup=t_setup, cpu_per_step=ptera_unsteady.cpu / steps)
     variants = [("flapfsi_prescribed", ["--wake", "prescribed", "--kinematics", "backward"]),
                 ("flapfsi_prescribed_exact_velocity", ["--wake", "prescribed", "--kinematics", "exact"]),
                 ("flapfsi_prescribed_tip_inset", ["--wake", "prescribed", "--kinematics", "backward", "--span-inset", "0.25"]),
@@ -198,7 +203,7 @@ def main():
     if c.free:
         fsteps = int(round(c.free_cycles / (c.freq * c.dt)))
         t, cl, cd, t_run, t_setup = ptera_unsteady(ps, c, fsteps, c.amp, prescribed=False)
-        runs["ptera_free"] = dict(t=t, CL=cl, CD=cd, per_step=t_run / fsteps, setup=t_setup)
+        runs["ptera_free"] = dict(t=t, CL=cl, CD=cd, per_step=t_run / fsteps, setup=t_setup, cpu_per_step=ptera_unsteady.cpu / fsteps)
         variants.append(("flapfsi_free_short", ["--wake", "free", "--kinematics", "backward", "--steps", fsteps]))
     for name, extra in variants:
         best = None
@@ -206,7 +211,8 @@ def main():
             s = flapfsi(exe, c, ["--steps", steps] + extra, out_csv=c.out / f"{name}.csv")
             if best is None or s["wall_per_step_s"] < best["wall_per_step_s"]:
                 best = s
-        runs[name] = dict(t=best["t"], CL=best["CL"], CD=best["CD"], per_step=best["wall_per_step_s"],
+        steps_run = int(best["steps"])
+        runs[name] = dict(t=best["t"], CL=best["CL"], CD=best["CD"], per_step=best["wall_per_step_s"], cpu_per_step=best["cpu_s"] / steps_run,
                           wake_rings=best["wake_rings"], threads=best["threads"], profile_ms=best.get("profile_ms"))
 
     # --- 3. differences over the last cycle
@@ -339,14 +345,18 @@ def write_report(c, res, runs, steps):
              "steps (numba JIT compiled beforehand by a short warm-up run, not counted; `calculate_streamlines=False`); "
              "its problem construction (the geometry of every step, done before `run()`) is listed separately. "
              "Both on all cores (rayon / numba threads).\n")
-    L.append("| run | ms / step | Ptera set-up (s) | flapfsi profile: solve / loads / wake convection (ms per step) |\n|---|---|---|---|")
+    L.append("CPU time (all threads, user + system; Ptera: `time.process_time()` around `run()`, flapfsi: the child process's "
+             "rusage, which includes its few-millisecond set-up) is less sensitive to the other sessions' load than wall time.\n")
+    L.append("| run | wall ms / step | CPU ms / step | Ptera set-up (s) | flapfsi profile: solve / loads / wake convection (wall ms per step) |\n|---|---|---|---|---|")
     for k, v in runs.items():
         prof = " / ".join(f"{x:.2f}" for x in v["profile_ms"]) if v.get("profile_ms") else ""
-        L.append(f"| {k} | {1e3 * v['per_step']:.3f} | {v['setup']:.2f} | |" if "setup" in v else f"| {k} | {1e3 * v['per_step']:.3f} | | {prof} |")
+        cpu = f"{1e3 * v['cpu_per_step']:.3f}"
+        L.append(f"| {k} | {1e3 * v['per_step']:.3f} | {cpu} | {v['setup']:.2f} | |" if "setup" in v else f"| {k} | {1e3 * v['per_step']:.3f} | {cpu} | | {prof} |")
     L.append("")
     for r in res["compare"]:
         if r["reference"].startswith("ptera"):
-            L.append(f"- {r['run']} vs {r['reference']}: flapfsi {r['speedup']:.2f}x faster per step")
+            L.append(f"- {r['run']} vs {r['reference']}: flapfsi {r['speedup']:.2f}x faster per step in wall time, "
+                     f"{runs[r['reference']]['cpu_per_step'] / runs[r['run']]['cpu_per_step']:.2f}x in CPU time")
     pf = runs["flapfsi_prescribed"].get("profile_ms")
     if pf:
         L.append(f"- flapfsi_prescribed without its discarded free-wake convection (solve + loads only, from the library's "
@@ -403,14 +413,14 @@ amplitude, wake carried away by U), so the wake model is not what separates the 
 **Verdict on the issue's goals.** Forces: not within 3% on the maximum (5.2%), 3.7% RMS; the residual is
 explained above by modelling choices (core profile ~2%, trailing-edge segment force ~0.6%, dGamma/dt
 order and first-row placement for the phase), none tuned. Speed: **not met, by far**: per step flapfsi is
-about as fast as Ptera, not 50x faster (flapfsi_prescribed vs Ptera: 0.6x and 1.04x in two runs of the
-script; the machine had a load average of 15-20 on 2 cores during both, so the absolute times are several
-times those of an idle machine, for both codes, and vary 2x between runs). Why: both
+*slower* than Ptera, not 50x faster: flapfsi_prescribed vs Ptera 0.51x in CPU time and 0.50x in wall time
+in the run tabulated above (0.6x and 1.04x wall in two earlier runs of the script; the machine had a load
+average of 9-20 on 2 cores, so wall times vary 2x between runs; the CPU times are the steadier figure). Why: both
 codes spend the step in compiled Biot-Savart loops (Ptera's numba kernels run in parallel), Ptera's
 prescribed wake skips the wake-on-wake sums, while flapfsi's public API has no prescribed wake, so the
 runner lets it compute the free-wake convection (~2/3 of its step, per the library's own profile timers)
-and discards it. Excluding that, flapfsi's solve + loads alone were 1.8x and 3.0x faster than Ptera's
-step in the two runs.
+and discards it. Excluding that, flapfsi's solve + loads alone were 1.6x faster than Ptera's step in
+wall time in the tabulated run (1.8x and 3.0x in the earlier two).
 flapfsi's structural advantage (one LU factorisation for a rigid motion, where Ptera rebuilds and solves
 the 128 x 128 system every step) is small at this lattice size. A 50x ratio against a numba-compiled UVLM
 on the same machine is not a realistic target for the same O(N_wake) work per step; what would change the
