@@ -188,6 +188,24 @@ pub struct Fluid {
     /// Barnes–Hut opening angle of the wake sums; 0 = direct sums (the default, see validation/fluid.md).
     #[serde(default = "default_tree_opening")]
     pub tree_opening: f64,
+    /// Wake rows (time steps) per edge kept as vortex rings; older rings become amalgamated vortex
+    /// particles (the far wake); 0 keeps the whole wake as rings (the reference).
+    #[serde(default = "default_wake_ring_rows")]
+    pub wake_ring_rows: usize,
+    /// Hierarchical coarsening of the ring wake: keep at most this many rows of each age width (1, 2, 4, …
+    /// steps), merging the oldest pairs; 0 keeps every shed row.
+    #[serde(default = "default_wake_coarsening")]
+    pub wake_coarsening: usize,
+    /// Side of the cubes in which far-wake particles are amalgamated, in chordwise panels (of the lattice);
+    /// 0 = no amalgamation.
+    #[serde(default = "default_wake_cell")]
+    pub wake_cell: f64,
+    /// Far-wake particles older than this many flap periods are dropped; 0 keeps them.
+    #[serde(default)]
+    pub wake_lifetime: f64,
+    /// Blow-up detector: stop when a wake point moves faster than this many times the fastest wing point.
+    #[serde(default = "default_blowup_factor")]
+    pub blowup_factor: f64,
     /// Steps between VTK outputs of the lattice and wake (`flapfsi aero`); 0 = none.
     #[serde(default = "default_output_interval")]
     pub output_interval: usize,
@@ -212,6 +230,18 @@ fn default_tree_opening() -> f64 {
     // direct sums: at 0.5 the tree's ~1.5% velocity error made the paper case's free wake and loads
     // visibly noisier, and on that clustered wake it was not faster (validation/fluid.md)
     0.0
+}
+fn default_wake_ring_rows() -> usize {
+    0
+}
+fn default_wake_coarsening() -> usize {
+    0
+}
+fn default_wake_cell() -> f64 {
+    0.0
+}
+fn default_blowup_factor() -> f64 {
+    crate::fluid::uvlm::DEFAULT_BLOWUP_FACTOR
 }
 fn default_core_growth() -> f64 {
     1.0
@@ -239,6 +269,11 @@ impl Default for Fluid {
             core_growth: default_core_growth(),
             wake_truncation: 0,
             tree_opening: default_tree_opening(),
+            wake_ring_rows: default_wake_ring_rows(),
+            wake_cell: default_wake_cell(),
+            wake_lifetime: 0.0,
+            wake_coarsening: default_wake_coarsening(),
+            blowup_factor: default_blowup_factor(),
             output_interval: default_output_interval(),
         }
     }
@@ -766,6 +801,9 @@ impl Case {
             }
         }
         non_negative("fluid.core_growth", self.fluid.core_growth)?;
+        non_negative("fluid.wake_cell", self.fluid.wake_cell)?;
+        non_negative("fluid.wake_lifetime", self.fluid.wake_lifetime)?;
+        positive("fluid.blowup_factor", self.fluid.blowup_factor)?;
         finite("fluid.tree_opening", self.fluid.tree_opening)?;
         if !(0.0..1.0).contains(&self.fluid.tree_opening) {
             return Err(Violation::new(

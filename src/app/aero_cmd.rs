@@ -66,6 +66,11 @@ pub fn uvlm_config(case: &Case) -> UvlmConfig {
     cfg.theta = f.tree_opening;
     cfg.bound_core_for_wake = case.wing.chord / f.panels[1] as f64;
     cfg.core_growth = crate::fluid::uvlm::squire_growth(crate::fluid::uvlm::NU_AIR, f.core_growth);
+    cfg.ring_rows = (f.wake_ring_rows > 0).then_some(f.wake_ring_rows);
+    cfg.coarsen_rows = (f.wake_coarsening > 0).then_some(f.wake_coarsening);
+    cfg.particle_cell = f.wake_cell * case.wing.chord / f.panels[1] as f64;
+    cfg.blowup_factor = f.blowup_factor;
+    cfg.particle_lifetime = (f.wake_lifetime > 0.0).then(|| f.wake_lifetime / case.kinematics.frequency);
     cfg
 }
 
@@ -185,6 +190,10 @@ pub fn run(case: &Case, out: &OutputDir) -> Result<AeroRun> {
             "core_radius_m": uvlm_config(case).core_radius,
             "wake_truncation": case.fluid.wake_truncation,
             "tree_opening": case.fluid.tree_opening,
+            "wake_ring_rows": case.fluid.wake_ring_rows,
+            "wake_coarsening": case.fluid.wake_coarsening,
+            "wake_cell_m": uvlm_config(case).particle_cell,
+            "wake_lifetime_periods": case.fluid.wake_lifetime,
             "wake_points": r.wake_points,
             "wake_rings": r.wake_rings,
             "density": case.fluid.density,

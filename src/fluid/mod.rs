@@ -5,6 +5,7 @@
 //! - [`biot_savart`]: the regularised segment kernel (Vatistas n = 2 core);
 //! - [`tree`]: Barnes–Hut sums over many segments (wake), direct sum as θ = 0;
 //! - [`uvlm`]: no-penetration solve, wake shedding and free-wake convection;
+//! - [`particles`]: the far wake as amalgamated vortex particles;
 //! - [`loads`]: Kutta–Joukowski + dΓ/dt loads per panel, totals, moment;
 //! - [`quasi_steady`]: the paper's drag law per panel and the added-mass operator.
 //!
@@ -29,6 +30,7 @@
 pub mod biot_savart;
 pub mod lattice;
 pub mod loads;
+pub mod particles;
 pub mod quasi_steady;
 pub mod tree;
 pub mod uvlm;

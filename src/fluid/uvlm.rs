@@ -29,6 +29,7 @@
 use super::biot_savart::{ring as ring_velocity, Segment};
 use super::lattice::{Edge, Lattice, LatticeError};
 use super::loads::{assemble, vector_area, Loads, SegmentLoadInput};
+use super::particles::{amalgamate, Particle};
 use super::tree::SegmentTree;
 use faer::linalg::solvers::{PartialPivLu, Solve};
 use faer::Mat;
@@ -95,7 +96,24 @@ pub struct UvlmConfig {
     /// continuous sheet does not; wake points passing the plate at reversal are otherwise flung off. 0 = the
     /// wake core radius.
     pub bound_core_for_wake: f64,
+    /// Keep the newest this many rows of each sheet as vortex rings and convert older rings into vortex
+    /// particles (the far wake, [`super::particles`]); `None` keeps the whole wake as rings (the reference).
+    pub ring_rows: Option<usize>,
+    /// Hierarchical coarsening of the ring wake: at most this many ring rows of each width (1, 2, 4, …
+    /// steps); `None` keeps every shed row.
+    pub coarsen_rows: Option<usize>,
+    /// Far-wake particles older than this (s) are dropped; `None` keeps them.
+    pub particle_lifetime: Option<f64>,
+    /// Side of the cubes in which far-wake particles are amalgamated, m; 0 = no amalgamation.
+    pub particle_cell: f64,
+    /// Blow-up detector: the run stops when a wake point would move faster than this many times the
+    /// fastest wing point seen so far.
+    pub blowup_factor: f64,
 }
+
+/// Default of [`UvlmConfig::blowup_factor`]: in the paper's case the fastest wake point moves at up to
+/// about 2 times the tip speed while the wake is healthy (validation/fluid.md).
+pub const DEFAULT_BLOWUP_FACTOR: f64 = 10.0;
 
 /// Kinematic viscosity of air at 20 °C, m²/s.
 pub const NU_AIR: f64 = 1.5e-5;
@@ -108,7 +126,21 @@ pub fn squire_growth(nu: f64, delta: f64) -> f64 {
 impl UvlmConfig {
     /// Trailing-edge shedding (core 1e-4 m, direct sums θ = 0, whole wake, fixed cores).
     pub fn trailing_edge(density: f64, dt: f64) -> UvlmConfig {
-        UvlmConfig { density, core_radius: 1e-4, shedding: vec![Edge::Trailing], wake_rows: None, theta: 0.0, dt, core_growth: 0.0, bound_core_for_wake: 0.0 }
+        UvlmConfig {
+            density,
+            core_radius: 1e-4,
+            shedding: vec![Edge::Trailing],
+            wake_rows: None,
+            theta: 0.0,
+            dt,
+            core_growth: 0.0,
+            bound_core_for_wake: 0.0,
+            ring_rows: None,
+            coarsen_rows: None,
+            particle_cell: 0.0,
+            particle_lifetime: None,
+            blowup_factor: DEFAULT_BLOWUP_FACTOR,
+        }
     }
     /// All free edges (leading, tip, trailing) shed.
     pub fn all_free_edges(density: f64, dt: f64) -> UvlmConfig {
@@ -128,6 +160,8 @@ pub struct WakeSheet {
     pub rows: Vec<Vec<Vector3<f64>>>,
     /// Ring strengths between rows r and r + 1 (vertex order along the chain).
     pub strength: Vec<Vec<f64>>,
+    /// Time steps each ring row spans (1 when shed; doubled by each coarsening merge).
+    pub width: Vec<usize>,
 }
 
 impl WakeSheet {
@@ -140,9 +174,13 @@ impl WakeSheet {
 
     /// The sheet's vortex segments with net strengths (shared segments merged); the core of a segment of
     /// age τ is (rc0² + g τ)^½ with g = 4 · 1.25643 · ν δ (`core_growth`, Squire's diffusion of a
-    /// Lamb–Oseen core; τ = row · dt).
+    /// Lamb–Oseen core; τ = the age of the point row in steps times dt).
     fn segments(&self, out: &mut Vec<Segment>, rc0: f64, growth: f64, dt: f64) {
-        let core = |age_rows: f64| (rc0 * rc0 + growth * age_rows * dt).sqrt();
+        let ages = self.ages();
+        let core = |r: f64| {
+            let age = if r.fract() == 0.0 { ages[r as usize] } else { 0.5 * (ages[r as usize] + ages[r as usize + 1]) };
+            (rc0 * rc0 + growth * age * dt).sqrt()
+        };
         let nr = self.rows.len();
         let ns = self.chain.len() - 1;
         let g = |r: isize, s: isize| -> f64 {
@@ -169,6 +207,104 @@ impl WakeSheet {
                     }
                 }
             }
+        }
+    }
+}
+
+impl WakeSheet {
+    /// Age of each point row in time steps (row 0: 0).
+    fn ages(&self) -> Vec<f64> {
+        let mut a = Vec::with_capacity(self.rows.len());
+        let mut acc = 0.0;
+        for r in 0..self.rows.len() {
+            a.push(acc);
+            acc += self.width.get(r).copied().unwrap_or(1) as f64;
+        }
+        a
+    }
+
+    /// Hierarchical row coarsening: keeps at most `k` ring rows of each width; when a width has more,
+    /// its two oldest rows (adjacent, widths grow with age) merge into one of twice the width by dropping
+    /// the point row between them. The merged strength per span segment keeps the rings' impulse
+    /// magnitude, g = (g₁ |S₁| + g₂ |S₂|) / |S| (S₁, S₂, S the vector areas of the two rings and of the
+    /// merged one; exact for coplanar rings), unless the merged ring has less than half the two rings'
+    /// area — the sheet folds back there at stroke reversal, and dividing by the vanishing area made the
+    /// wake blow up within a beat — where the area-weighted mean (g₁ |S₁| + g₂ |S₂|) / (|S₁| + |S₂|) is
+    /// used. So |g| ≤ 2 max(|g₁|, |g₂|). The sheet keeps its topology; the vorticity of the dropped row
+    /// is smeared over the merged ring.
+    pub fn coarsen(&mut self, k: usize) {
+        let k = k.max(1);
+        loop {
+            let mut merged = false;
+            let mut r = 0;
+            while r < self.width.len() {
+                let w = self.width[r];
+                let mut e = r;
+                while e < self.width.len() && self.width[e] == w {
+                    e += 1;
+                }
+                if e - r > k {
+                    // merge rings e-2 and e-1 (the two oldest of width w)
+                    let (a, b) = (e - 2, e - 1);
+                    let ns = self.strength[a].len();
+                    let mut g = vec![0.0; ns];
+                    for s in 0..ns {
+                        let ring = |q: usize, r0: usize, r1: usize| [self.rows[r0][q], self.rows[r0][q + 1], self.rows[r1][q + 1], self.rows[r1][q]];
+                        let w1 = vector_area(&ring(s, a, a + 1)).norm();
+                        let w2 = vector_area(&ring(s, b, b + 1)).norm();
+                        let wm = vector_area(&ring(s, a, b + 1)).norm();
+                        let (g1, g2) = (self.strength[a][s], self.strength[b][s]);
+                        g[s] = if wm >= 0.5 * (w1 + w2) && wm > 0.0 {
+                            (g1 * w1 + g2 * w2) / wm
+                        } else if w1 + w2 > 0.0 {
+                            (g1 * w1 + g2 * w2) / (w1 + w2)
+                        } else {
+                            0.5 * (g1 + g2)
+                        };
+                    }
+                    self.strength[a] = g;
+                    self.strength.remove(b);
+                    self.rows.remove(b);
+                    self.width[a] = 2 * w;
+                    self.width.remove(b);
+                    merged = true;
+                    break;
+                }
+                r = e;
+            }
+            if !merged {
+                return;
+            }
+        }
+    }
+
+    /// Converts the oldest ring row into particles (its net segments; the row in front stays as the back
+    /// of the next ring row) and removes it.
+    fn pop_oldest_ring_row(&mut self, out: &mut Vec<Particle>, rc0: f64, growth: f64, dt: f64) {
+        let ages = self.ages();
+        let Some(g) = self.strength.pop() else { return };
+        self.width.pop();
+        let r = self.strength.len();
+        let back = self.rows.pop().expect("one more row than rings");
+        let front = &self.rows[r];
+        let (a0, a1) = (ages[r], ages[r + 1]);
+        let age_s = 0.5 * (a0 + a1) * dt;
+        let core = |age_rows: f64| (rc0 * rc0 + growth * age_rows * dt).sqrt();
+        let ns = g.len();
+        let mut push = |a: Vector3<f64>, b: Vector3<f64>, gamma: f64, c: f64| {
+            if gamma != 0.0 && a != b {
+                // free particles keep their cores overlapping (core ≥ length): with thinner cores a
+                // particle wake goes unstable within a beat (validation/fluid.md)
+                out.push(Particle::from_segment(&Segment { a, b, gamma, core: c.max((b - a).norm()) }, age_s));
+            }
+        };
+        for s in 0..ns {
+            push(front[s], front[s + 1], g[s], core(a0));
+            push(back[s + 1], back[s], g[s], core(a1));
+        }
+        for s in 0..=ns {
+            let gl = if s > 0 { g[s - 1] } else { 0.0 } - if s < ns { g[s] } else { 0.0 };
+            push(front[s], back[s], gl, core(0.5 * (a0 + a1)));
         }
     }
 }
@@ -200,6 +336,13 @@ pub struct Uvlm {
     pub loads: Loads,
     /// Vortex impulse at the last solve (before the wake was convected), for the force cross-check.
     pub impulse_at_solve: Vector3<f64>,
+    /// Far-wake vortex particles (inertial).
+    pub particles: Vec<Particle>,
+    /// Fastest wake point of the last accepted step and fastest wing point so far, m/s.
+    pub wake_speed_max: f64,
+    pub wing_speed_max: f64,
+    /// A trial solve awaiting `accept`.
+    trial: Option<Trial>,
 }
 
 /// What the caller hands the UVLM at each step.
@@ -256,6 +399,12 @@ impl Uvlm {
         if !(config.dt > 0.0) || !config.dt.is_finite() {
             return Err(UvlmError::Config(format!("time step {} must be positive", config.dt)));
         }
+        if config.ring_rows == Some(0) || config.coarsen_rows == Some(0) || !(config.particle_cell >= 0.0) || !(config.blowup_factor > 0.0) {
+            return Err(UvlmError::Config(format!(
+                "ring rows {:?} must be at least 1, particle cell {} non-negative, blow-up factor {} positive",
+                config.ring_rows, config.particle_cell, config.blowup_factor
+            )));
+        }
         if !(config.core_radius >= 0.0) || !(config.theta >= 0.0 && config.theta < 1.0) || !(config.density >= 0.0) {
             return Err(UvlmError::Config(format!(
                 "core radius {} and density {} must be non-negative and theta {} in [0, 1)",
@@ -269,7 +418,7 @@ impl Uvlm {
                 continue;
             }
             let (chain, adj) = lattice.edge_chain(*e);
-            sheets.push(WakeSheet { edge: *e, chain, adj, rows: Vec::new(), strength: Vec::new() });
+            sheets.push(WakeSheet { edge: *e, chain, adj, rows: Vec::new(), strength: Vec::new(), width: Vec::new() });
         }
         Ok(Uvlm {
             lattice,
@@ -287,6 +436,10 @@ impl Uvlm {
             normals_inertial: Vec::new(),
             loads: Loads::default(),
             impulse_at_solve: Vector3::zeros(),
+            particles: Vec::new(),
+            wake_speed_max: 0.0,
+            wing_speed_max: 0.0,
+            trial: None,
         })
     }
 
@@ -298,19 +451,20 @@ impl Uvlm {
         Ok(())
     }
 
-    /// All wake segments (inertial, merged net strengths).
+    /// All wake segments (inertial, merged net strengths), the far-wake particles as short segments.
     pub fn wake_segments(&self) -> Vec<Segment> {
         let mut out = Vec::new();
         let c = &self.config;
         for s in &self.sheets {
             s.segments(&mut out, c.core_radius, c.core_growth, c.dt);
         }
+        out.extend(self.particles.iter().filter_map(|p| p.as_segment()));
         out
     }
 
-    /// Number of wake points and wake rings.
+    /// Number of wake points (ring-sheet points and particles) and wake rings.
     pub fn wake_size(&self) -> (usize, usize) {
-        let p = self.sheets.iter().map(|s| s.rows.iter().map(|r| r.len()).sum::<usize>()).sum();
+        let p = self.sheets.iter().map(|s| s.rows.iter().map(|r| r.len()).sum::<usize>()).sum::<usize>() + self.particles.len();
         let r = self.sheets.iter().map(|s| s.strength.iter().map(|g| g.len()).sum::<usize>()).sum();
         (p, r)
     }
@@ -352,47 +506,114 @@ impl Uvlm {
                 i_w += g * vector_area(&r);
             }
         }
+        for p in &self.particles {
+            i_w += 0.5 * p.x.cross(&p.alpha);
+        }
         self.config.density * (i_b + i_w)
     }
 
-    /// One time step: move the lattice, shed, solve, compute loads, convect the wake. On divergence the
-    /// state of the previous step's wake is kept and an error names the step.
+    /// One time step: [`Uvlm::solve_trial`] then [`Uvlm::accept`]. On divergence the wake of the
+    /// previous step is kept and an error names the step.
     pub fn step(&mut self, input: &StepInput) -> Result<&Loads, UvlmError> {
-        let l = &self.lattice;
-        let n = l.n();
+        self.solve_trial(input)?;
+        self.accept()?;
+        Ok(&self.loads)
+    }
+
+    /// Trial solve of the next step for the given surface pose and velocities: sheds the new wake row
+    /// (provisionally), solves for the bound circulations and computes the loads, but neither convects
+    /// the wake nor advances the step. Calling it again before [`Uvlm::accept`] first undoes the previous
+    /// trial (same wake, new surface shape/velocities: coupling iterations within one time step; call
+    /// [`Uvlm::set_shape`] in between for a new body-frame shape). The fields `gamma`, `gamma_dot`, `loads`,
+    /// the inertial geometry and `impulse_at_solve` hold the trial's values until the next trial or accept.
+    pub fn solve_trial(&mut self, input: &StepInput) -> Result<&Loads, UvlmError> {
+        if let Some(tr) = self.trial.take() {
+            self.undo_trial(tr);
+        }
         let step = self.step + 1;
-        let np = l.grid.len();
+        let np = self.lattice.grid.len();
         if input.grid_velocity.len() != np {
             return Err(UvlmError::InputSize { step, what: "grid velocities", got: input.grid_velocity.len(), expected: np });
         }
-        let rc = self.config.core_radius;
-        if self.lu.is_none() {
-            self.lu = Some(influence(l, rc, &[]).partial_piv_lu());
-            self.factorisations += 1;
+        if let Some(q) = input.grid_velocity.iter().position(|v| !v.iter().all(|c| c.is_finite())) {
+            return Err(UvlmError::Diverged { step, t: input.t, what: format!("grid velocity of point {q} is not finite") });
         }
+        let committed = Committed {
+            gamma: self.gamma.clone(),
+            gamma_dot: self.gamma_dot.clone(),
+            gamma_prev: self.gamma_prev.clone(),
+            rings_inertial: self.rings_inertial.clone(),
+            colloc_inertial: self.colloc_inertial.clone(),
+            normals_inertial: self.normals_inertial.clone(),
+            loads: self.loads.clone(),
+            impulse_at_solve: self.impulse_at_solve,
+        };
         let pose = input.pose;
-        self.rings_inertial = l.rings.iter().map(|p| pose.apply(p)).collect();
-        self.colloc_inertial = l.colloc.iter().map(|p| pose.apply(p)).collect();
-        self.normals_inertial = l.normals.iter().map(|v| pose.rot * v).collect();
-        let ring_v = l.ring_field(input.grid_velocity);
-        let colloc_v = l.colloc_field(input.grid_velocity);
-
-        // shed: a new row 0 on the moved edge, the ring behind it with the previous edge circulation
+        self.rings_inertial = self.lattice.rings.iter().map(|p| pose.apply(p)).collect();
+        self.colloc_inertial = self.lattice.colloc.iter().map(|p| pose.apply(p)).collect();
+        self.normals_inertial = self.lattice.normals.iter().map(|v| pose.rot * v).collect();
+        // shed (provisionally): a new row 0 on the moved edge, the ring behind it with the last accepted
+        // edge circulation
+        let mut first = Vec::with_capacity(self.sheets.len());
         for sh in &mut self.sheets {
             let row: Vec<Vector3<f64>> = sh.chain.iter().map(|&g| self.rings_inertial[g]).collect();
+            first.push(sh.rows.is_empty());
             if !sh.rows.is_empty() {
                 let g: Vec<f64> = sh.adj.iter().map(|&(p, sign)| -sign * self.gamma[p]).collect();
                 sh.rows.insert(0, row);
                 sh.strength.insert(0, g);
-                if let Some(max) = self.config.wake_rows {
-                    sh.strength.truncate(max.max(1));
-                    sh.rows.truncate(max.max(1) + 1);
-                }
+                sh.width.insert(0, 1);
             } else {
                 sh.rows.push(row);
             }
         }
+        let wing_speed = input.grid_velocity.iter().map(|v| v.norm()).fold(0.0, f64::max);
+        let tr = Trial { committed, first, t: input.t, wing_speed };
+        match self.solve_and_load(input, step) {
+            Ok(()) => {
+                self.trial = Some(tr);
+                Ok(&self.loads)
+            }
+            Err(e) => {
+                self.undo_trial(tr);
+                Err(e)
+            }
+        }
+    }
 
+    /// Restores the state before a trial solve (removes the provisional wake row).
+    fn undo_trial(&mut self, tr: Trial) {
+        for (sh, first) in self.sheets.iter_mut().zip(&tr.first) {
+            if *first {
+                sh.rows.clear();
+            } else {
+                sh.rows.remove(0);
+                sh.strength.remove(0);
+                sh.width.remove(0);
+            }
+        }
+        let c = tr.committed;
+        self.gamma = c.gamma;
+        self.gamma_dot = c.gamma_dot;
+        self.gamma_prev = c.gamma_prev;
+        self.rings_inertial = c.rings_inertial;
+        self.colloc_inertial = c.colloc_inertial;
+        self.normals_inertial = c.normals_inertial;
+        self.loads = c.loads;
+        self.impulse_at_solve = c.impulse_at_solve;
+    }
+
+    /// No-penetration solve and loads with the (provisionally shed) wake.
+    fn solve_and_load(&mut self, input: &StepInput, step: usize) -> Result<(), UvlmError> {
+        let n = self.lattice.n();
+        let rc = self.config.core_radius;
+        if self.lu.is_none() {
+            self.lu = Some(influence(&self.lattice, rc, &[]).partial_piv_lu());
+            self.factorisations += 1;
+        }
+        let l = &self.lattice;
+        let ring_v = l.ring_field(input.grid_velocity);
+        let colloc_v = l.colloc_field(input.grid_velocity);
         let prof = std::env::var_os("FLAPFSI_PROFILE").is_some();
         let tp = std::time::Instant::now();
         let wake = self.wake_segments();
@@ -418,15 +639,6 @@ impl Uvlm {
         let mut all = wake;
         all.extend(self.bound_segments());
         let tree = SegmentTree::build(&all, self.config.theta, rc);
-        let vel = |x: &Vector3<f64>| tree.velocity(x);
-        let nw = all.len() - 4 * n;
-        let smooth_tree = (self.config.bound_core_for_wake > rc).then(|| {
-            for s in &mut all[nw..] {
-                s.core = self.config.bound_core_for_wake;
-            }
-            SegmentTree::build(&all, self.config.theta, rc)
-        });
-        let vel_wake = |x: &Vector3<f64>| smooth_tree.as_ref().map_or_else(|| tree.velocity(x), |t| t.velocity(x));
         let l = &self.lattice;
         let mut seg_in: Vec<(usize, Vector3<f64>, Vector3<f64>, Vector3<f64>)> = Vec::with_capacity(4 * n);
         for j in 0..l.ns {
@@ -448,7 +660,7 @@ impl Uvlm {
         }
         let segs: Vec<SegmentLoadInput> = seg_in
             .par_iter()
-            .map(|&(ring, lv, mid, vs)| SegmentLoadInput { ring, l: lv, mid, v_rel: vel(&mid) - vs })
+            .map(|&(ring, lv, mid, vs)| SegmentLoadInput { ring, l: lv, mid, v_rel: tree.velocity(&mid) - vs })
             .collect();
         let rings: Vec<[Vector3<f64>; 4]> = (0..l.ns).flat_map(|j| (0..l.nc).map(move |i| (i, j))).map(|(i, j)| self.ring_inertial(i, j)).collect();
         let va: Vec<Vector3<f64>> = rings.iter().map(vector_area).collect();
@@ -467,20 +679,54 @@ impl Uvlm {
         if !self.loads.force.iter().all(|v| v.is_finite()) {
             return Err(UvlmError::Diverged { step, t: input.t, what: "the total force is not finite".into() });
         }
-
-        let t_loads = tp.elapsed().as_secs_f64();
         self.impulse_at_solve = self.impulse();
-        // convect every wake point with the local velocity
-        let pts: Vec<Vector3<f64>> = self.sheets.iter().flat_map(|s| s.rows.iter().flatten().copied()).collect();
-        let moved: Vec<Vector3<f64>> = pts.par_iter().map(|p| p + dt * vel_wake(p)).collect();
-        let vmax = 1e4;
-        if let Some(q) = moved.iter().zip(&pts).position(|(a, b)| !a.iter().all(|v| v.is_finite()) || (a - b).norm() > vmax * dt) {
-            return Err(UvlmError::Diverged { step, t: input.t, what: format!("wake point {q} moved faster than {vmax} m/s (wake blow-up)") });
-        }
         if prof {
-            eprintln!("step {step}: rhs+solve {:.1} ms, loads {:.1} ms, convection {:.1} ms", 1e3 * t_rhs, 1e3 * (t_loads - t_rhs), 1e3 * (tp.elapsed().as_secs_f64() - t_loads));
+            eprintln!("step {step}: rhs+solve {:.2} ms, loads {:.2} ms ({} wake segments)", 1e3 * t_rhs, 1e3 * (tp.elapsed().as_secs_f64() - t_rhs), all.len() - 4 * n);
         }
-        let mut it = moved.into_iter();
+        Ok(())
+    }
+
+    /// Accepts the last trial solve: convects the wake (rows and particles) with the local velocity of the
+    /// whole vortex system (explicit Euler), converts rings older than `ring_rows` into particles and
+    /// amalgamates them, drops rows beyond `wake_rows`, and advances the step. Stops with
+    /// [`UvlmError::Diverged`] (state of the previous step kept) when a wake point would move faster than
+    /// `blowup_factor` times the fastest wing point seen so far.
+    pub fn accept(&mut self) -> Result<(), UvlmError> {
+        let Some(tr) = self.trial.take() else {
+            return Err(UvlmError::Config("accept() without a preceding solve_trial()".into()));
+        };
+        let step = self.step + 1;
+        let tp = std::time::Instant::now();
+        let rc = self.config.core_radius;
+        let dt = self.config.dt;
+        let mut all = self.wake_segments();
+        let bound_core = self.config.bound_core_for_wake.max(rc);
+        all.extend(self.bound_segments().into_iter().map(|mut s| {
+            s.core = bound_core;
+            s
+        }));
+        let tree = SegmentTree::build(&all, self.config.theta, rc);
+        let pts: Vec<Vector3<f64>> = self.sheets.iter().flat_map(|s| s.rows.iter().flatten().copied()).chain(self.particles.iter().map(|p| p.x)).collect();
+        let vel: Vec<Vector3<f64>> = pts.par_iter().map(|p| tree.velocity(p)).collect();
+        let wing = self.wing_speed_max.max(tr.wing_speed);
+        let limit = if wing > 0.0 { self.config.blowup_factor * wing } else { 1e4 };
+        let (q, vmax) = vel.iter().enumerate().map(|(q, v)| (q, v.norm())).fold((0, 0.0f64), |a, b| if !(b.1 <= a.1) { b } else { a });
+        if !(vmax <= limit) {
+            let t = tr.t;
+            self.undo_trial(tr);
+            return Err(UvlmError::Diverged {
+                step,
+                t,
+                what: format!(
+                    "wake blow-up: wake point {q} of {} would move at {vmax:.3e} m/s, more than {} times the wing's fastest point ({wing:.3e} m/s)",
+                    pts.len(),
+                    self.config.blowup_factor
+                ),
+            });
+        }
+        self.wake_speed_max = vmax;
+        self.wing_speed_max = wing;
+        let mut it = pts.iter().zip(&vel).map(|(p, v)| p + dt * v);
         for sh in &mut self.sheets {
             for row in &mut sh.rows {
                 for p in row.iter_mut() {
@@ -488,10 +734,67 @@ impl Uvlm {
                 }
             }
         }
+        for p in &mut self.particles {
+            p.x = it.next().expect("same count");
+            p.core = (p.core * p.core + self.config.core_growth * dt).sqrt();
+            p.age += dt;
+        }
+        if let Some(life) = self.config.particle_lifetime {
+            self.particles.retain(|p| p.age <= life);
+        }
+        // far wake: rings beyond `ring_rows` become particles, rows beyond `wake_rows` are dropped (the
+        // next trial sheds one more ring, so keep one less here)
+        let c = &self.config;
+        for sh in &mut self.sheets {
+            if let Some(max) = c.wake_rows {
+                let keep = max.max(1) - 1;
+                sh.strength.truncate(keep);
+                sh.width.truncate(keep);
+                sh.rows.truncate(keep + 1);
+            }
+            if let Some(k) = c.coarsen_rows {
+                sh.coarsen(k);
+            }
+            if let Some(keep) = c.ring_rows {
+                while sh.strength.len() > keep.max(1) - 1 {
+                    sh.pop_oldest_ring_row(&mut self.particles, c.core_radius, c.core_growth, dt);
+                }
+            }
+        }
+        if c.ring_rows.is_some() && c.particle_cell > 0.0 {
+            self.particles = amalgamate(&self.particles, c.particle_cell, 1.0);
+        }
+        if std::env::var_os("FLAPFSI_PROFILE").is_some() {
+            eprintln!("step {step}: convection {:.2} ms ({} points, {} particles, max wake speed {vmax:.3} m/s)", 1e3 * tp.elapsed().as_secs_f64(), pts.len(), self.particles.len());
+        }
         self.step = step;
-        self.t = input.t;
-        Ok(&self.loads)
+        self.t = tr.t;
+        Ok(())
     }
+}
+
+/// The accepted state a trial solve overwrites (restored when the trial is redone or fails).
+#[derive(Debug, Clone)]
+struct Committed {
+    gamma: Vec<f64>,
+    gamma_dot: Vec<f64>,
+    gamma_prev: Vec<f64>,
+    rings_inertial: Vec<Vector3<f64>>,
+    colloc_inertial: Vec<Vector3<f64>>,
+    normals_inertial: Vec<Vector3<f64>>,
+    loads: Loads,
+    impulse_at_solve: Vector3<f64>,
+}
+
+/// A trial solve awaiting [`Uvlm::accept`].
+#[derive(Debug, Clone)]
+struct Trial {
+    committed: Committed,
+    /// Per sheet: whether the provisional row was the sheet's first.
+    first: Vec<bool>,
+    t: f64,
+    /// Fastest grid point of the trial's input, m/s.
+    wing_speed: f64,
 }
 
 /// Steady vortex-lattice solution of a lattice at rest in a uniform stream `u_inf`, with a flat wake

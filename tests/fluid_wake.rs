@@ -1,0 +1,143 @@
+//! The far-wake simplifications and the step split of the UVLM: trial solves, the blow-up detector,
+//! hierarchical row coarsening and particle conversion.
+//!
+//! Sources and tolerances:
+//! - `solve_trial` + `accept` is the same computation as `step`, whatever trials came before: identical
+//!   (bit for bit) circulations, loads and wake.
+//! - Coarsening merges rings by a least-squares fit of their vortex impulse; for a flat (coplanar) wake
+//!   the merged ring's vector area is the sum of the two, so the impulse is kept to rounding (1e-12).
+//! - Impulsively started AR 200 wing (Wagner function, BENCHMARKS.md): with the far wake coarsened the
+//!   normalised lift stays within 5% of Wagner from s = 4 (issue 5's tolerance) and within 1% of the
+//!   all-ring run (the far wake only sets the slow tail of the response; measured: 0.04%).
+
+use flapfsi::fluid::lattice::Lattice;
+use flapfsi::fluid::uvlm::{steady, Pose, StepInput, Uvlm, UvlmConfig, UvlmError};
+use nalgebra::Vector3;
+
+/// AR `ar` flat wing, chord 1, impulsively started at angle `a`; `tune` edits the configuration.
+fn impulsive(ar: f64, ns: usize, nc: usize, a: f64, steps: usize, tune: impl Fn(&mut UvlmConfig)) -> (Vec<f64>, Uvlm) {
+    let lat = Lattice::rectangular(ar, 1.0, ns, nc, 0.25).unwrap().with_span_inset(0.25, 0.25).unwrap();
+    let u_rel = Vector3::new(a.cos(), 0.0, a.sin());
+    let (_, st) = steady(&lat, u_rel, 1.0, 1e-8, 1e3);
+    let lift_dir = Vector3::new(-a.sin(), 0.0, a.cos());
+    let cl_steady = st.force.dot(&lift_dir);
+    let dt = 1.0 / nc as f64;
+    let mut cfg = UvlmConfig::trailing_edge(1.0, dt);
+    cfg.core_radius = 1e-3;
+    tune(&mut cfg);
+    let mut uvlm = Uvlm::new(lat, cfg).unwrap();
+    let gv = vec![-u_rel; uvlm.lattice.grid.len()];
+    let mut out = Vec::new();
+    for k in 1..=steps {
+        let t = k as f64 * dt;
+        let pose = Pose { rot: nalgebra::Matrix3::identity(), trans: -u_rel * t };
+        let l = uvlm.step(&StepInput { t, pose, grid_velocity: &gv, moment_point: Vector3::zeros() }).unwrap();
+        out.push(l.force.dot(&lift_dir) / cl_steady);
+    }
+    (out, uvlm)
+}
+
+#[test]
+fn trial_solves_then_accept_equal_one_step() {
+    let lat = Lattice::rectangular(0.05, 0.02, 6, 3, 0.25).unwrap();
+    let mk = || {
+        let mut c = UvlmConfig::all_free_edges(1.25, 1e-3);
+        c.core_radius = 2e-3;
+        c.coarsen_rows = Some(3);
+        Uvlm::new(lat.clone(), c).unwrap()
+    };
+    let (mut a, mut b) = (mk(), mk());
+    let input = |k: usize, scale: f64| {
+        let t = k as f64 * 1e-3;
+        let al = 0.9 * (20.0 * std::f64::consts::PI * t).sin();
+        let ad = scale * 0.9 * 20.0 * std::f64::consts::PI * (20.0 * std::f64::consts::PI * t).cos();
+        let pose = Pose::flap(al, Vector3::zeros());
+        let gv: Vec<Vector3<f64>> = lat.grid.iter().map(|p| Vector3::new(ad, 0.0, 0.0).cross(&pose.apply(p))).collect();
+        (t, pose, gv)
+    };
+    for k in 1..=30 {
+        let (t, pose, gv) = input(k, 1.0);
+        let la = a.step(&StepInput { t, pose, grid_velocity: &gv, moment_point: Vector3::zeros() }).unwrap().clone();
+        // two coupling iterations with wrong velocities and a wrong pose first
+        for s in [0.5, 1.3] {
+            let (_, _, gw) = input(k, s);
+            b.solve_trial(&StepInput { t, pose: Pose::flap(0.1 * s, Vector3::zeros()), grid_velocity: &gw, moment_point: Vector3::zeros() }).unwrap();
+        }
+        let lb = b.solve_trial(&StepInput { t, pose, grid_velocity: &gv, moment_point: Vector3::zeros() }).unwrap().clone();
+        b.accept().unwrap();
+        assert_eq!(la.force, lb.force, "step {k}");
+        assert_eq!(a.gamma, b.gamma, "step {k}");
+    }
+    assert_eq!(a.wake_segments(), b.wake_segments());
+    assert!(matches!(b.accept(), Err(UvlmError::Config(_))), "accept without a trial must be an error");
+}
+
+#[test]
+fn blow_up_detector_names_the_step_and_keeps_the_wake() {
+    let lat = Lattice::rectangular(0.05, 0.02, 4, 2, 0.25).unwrap();
+    let mut c = UvlmConfig::all_free_edges(1.25, 1e-3);
+    c.core_radius = 2e-3;
+    // a detector this tight fires as soon as a wake point moves faster than 5% of the wing speed: at
+    // the first convection (the shed edge rows of a plate moving normal to itself)
+    c.blowup_factor = 0.05;
+    let mut u = Uvlm::new(lat.clone(), c).unwrap();
+    let gv = vec![Vector3::new(0.0, 0.0, 1.0); lat.grid.len()];
+    let mut err = None;
+    for k in 1..=5 {
+        let t = k as f64 * 1e-3;
+        let pose = Pose { rot: nalgebra::Matrix3::identity(), trans: Vector3::new(0.0, 0.0, t) };
+        let before = u.wake_size();
+        match u.step(&StepInput { t, pose, grid_velocity: &gv, moment_point: Vector3::zeros() }) {
+            Ok(_) => {}
+            Err(e) => {
+                assert_eq!(u.wake_size(), before, "the wake of the last good step is kept");
+                err = Some((k, e));
+                break;
+            }
+        }
+    }
+    let (k, e) = err.expect("the detector must fire");
+    let msg = e.to_string();
+    assert!(msg.contains(&format!("step {k}")) && msg.contains("wake blow-up"), "{msg}");
+    assert_eq!(u.step, k - 1);
+}
+
+#[test]
+fn coarsening_keeps_a_flat_wakes_impulse() {
+    // the wake of an impulsive start (40 rows), projected flat so that every ring is coplanar
+    let (_, a) = impulsive(8.0, 8, 4, 2f64.to_radians(), 40, |_| {});
+    let mut flat = a.sheets[0].clone();
+    // flatten the sheet onto z = 0 so every ring is coplanar
+    for row in &mut flat.rows {
+        for p in row.iter_mut() {
+            p.z = 0.0;
+        }
+    }
+    let imp = |s: &flapfsi::fluid::uvlm::WakeSheet| s.rings().fold(Vector3::zeros(), |acc, (r, g)| acc + g * flapfsi::fluid::loads::vector_area(&r));
+    let i0 = imp(&flat);
+    let n0 = flat.strength.len();
+    flat.coarsen(4);
+    let i1 = imp(&flat);
+    assert!(flat.strength.len() < n0 / 2, "{} rows of {n0}", flat.strength.len());
+    assert!((i1 - i0).norm() <= 1e-12 * i0.norm(), "impulse {i0:?} -> {i1:?}");
+}
+
+/// Wagner response with the far wake coarsened (4 rows per width) against the all-ring wake.
+#[test]
+fn coarsened_wake_keeps_the_wagner_response() {
+    let a = 2f64.to_radians();
+    let (rings, u0) = impulsive(200.0, 20, 8, a, 80, |_| {});
+    let (coarse, u1) = impulsive(200.0, 20, 8, a, 80, |c| c.coarsen_rows = Some(4));
+    println!("wake rings: all {}, coarsened {}", u0.wake_size().1, u1.wake_size().1);
+    assert!(u1.wake_size().1 * 4 < u0.wake_size().1);
+    for (k, s) in [(15usize, 4.0), (39, 10.0), (79, 20.0)] {
+        let w = match s as i64 {
+            4 => 0.7580,
+            10 => 0.8750,
+            _ => 0.9366,
+        };
+        println!("s = {s}: rings {:.4}, coarsened {:.4}, Wagner {w}", rings[k], coarse[k]);
+        assert!((coarse[k] / w - 1.0).abs() < 0.05, "s = {s}: {} vs Wagner {w}", coarse[k]);
+        assert!((coarse[k] / rings[k] - 1.0).abs() < 0.01, "s = {s}: {} vs all rings {}", coarse[k], rings[k]);
+    }
+}
