@@ -201,7 +201,7 @@ pub struct Fluid {
     #[serde(default = "default_wake_cell")]
     pub wake_cell: f64,
     /// Far-wake particles older than this many flap periods are dropped; 0 keeps them.
-    #[serde(default)]
+    #[serde(default = "default_wake_lifetime")]
     pub wake_lifetime: f64,
     /// Blow-up detector: stop when a wake point moves faster than this many times the fastest wing point.
     #[serde(default = "default_blowup_factor")]
@@ -231,14 +231,20 @@ fn default_tree_opening() -> f64 {
     // visibly noisier, and on that clustered wake it was not faster (validation/fluid.md)
     0.0
 }
+// far wake as amalgamated particles after 50 steps, cells of one chordwise panel, dropped after two
+// periods: five beats of the paper's case without blow-up (the all-ring wake blows up in beat 4);
+// validation/fluid.md measures the effect of each
 fn default_wake_ring_rows() -> usize {
-    0
+    50
 }
 fn default_wake_coarsening() -> usize {
     0
 }
 fn default_wake_cell() -> f64 {
-    0.0
+    1.0
+}
+fn default_wake_lifetime() -> f64 {
+    2.0
 }
 fn default_blowup_factor() -> f64 {
     crate::fluid::uvlm::DEFAULT_BLOWUP_FACTOR
@@ -271,7 +277,7 @@ impl Default for Fluid {
             tree_opening: default_tree_opening(),
             wake_ring_rows: default_wake_ring_rows(),
             wake_cell: default_wake_cell(),
-            wake_lifetime: 0.0,
+            wake_lifetime: default_wake_lifetime(),
             wake_coarsening: default_wake_coarsening(),
             blowup_factor: default_blowup_factor(),
             output_interval: default_output_interval(),

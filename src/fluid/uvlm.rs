@@ -20,8 +20,27 @@
 //! The root edge is attached to the drive in the paper's case and does not shed there; a free plate (the
 //! drag test) may shed from all four edges.
 //!
-//! **Wake truncation.** Rows older than `wake_rows` steps are dropped (a far-wake simplification whose effect
-//! on the loads is measured in `validation/fluid.md`); by default the whole wake is kept.
+//! **Far wake.** Three optional simplifications, each measured against the all-ring wake in
+//! `validation/fluid.md` (all off by default here; `flapfsi aero` takes them from the case):
+//! - `ring_rows`: rings older than this many steps become vortex particles ([`super::particles`]),
+//!   amalgamated in cubes of side `particle_cell` and dropped after `particle_lifetime`; particles are
+//!   convected but not stretched, which is what keeps the paper's case from blowing up in beat 4;
+//! - `coarsen_rows`: hierarchical merging of old ring rows (at most k rows of each width 1, 2, 4, …
+//!   steps), which keeps the ring topology; it reproduces Wagner's response but made the paper's case
+//!   blow up earlier (beat 3);
+//! - `wake_rows`: rows older than this are dropped.
+//!
+//! **Blow-up detector.** Before the wake is moved, its fastest point is compared with the fastest wing
+//! point seen so far; beyond `blowup_factor` times that the step fails with [`UvlmError::Diverged`]
+//! naming the step and time, and the state of the last good step is kept.
+//!
+//! **Step split (for coupling).** [`Uvlm::step`] is [`Uvlm::solve_trial`] followed by [`Uvlm::accept`].
+//! `solve_trial(input)` sheds the new wake row provisionally, solves for the circulations and computes
+//! the loads for the given pose and grid velocities, without convecting the wake; it can be called any
+//! number of times within one time step (coupling iterations: same wake, new surface shape via
+//! [`Uvlm::set_shape`] and new velocities), each call first undoing the previous trial. `accept()` then
+//! convects the wake with the last trial's circulations, applies the far-wake simplifications and
+//! advances the step.
 //!
 //! **Fast sums.** Wake and bound velocities at the collocation points, the segment midpoints and the wake
 //! points are evaluated with the Barnes–Hut tree of [`super::tree`] (θ = 0 gives the direct sum).
