@@ -5,7 +5,8 @@
 //! `"quasi-steady"` the paper's drag law per panel plus the 3-D added-mass operator is used. Writes
 //! `forces.csv` (t, alpha, body-frame normal force, moment about the rotation axis), `forces.png/svg`,
 //! `summary.json`, and (UVLM) VTK polydata of the lattice (pressure jump, circulation, force) and the wake
-//! every `fluid.output_interval` steps with `lattice.pvd` and `wake.pvd`. A diverging run stops with an
+//! every `fluid.output_interval` steps with `lattice.pvd`, `wake.pvd` and (far-wake vortex particles)
+//! `particles.pvd`. A diverging run stops with an
 //! error naming the step, after writing what it has computed so far.
 
 use crate::case::{Case, FluidModel, Shedding};
@@ -92,6 +93,7 @@ pub fn run(case: &Case, out: &OutputDir) -> Result<AeroRun> {
     let t0 = std::time::Instant::now();
     let mut lattice_pvd = Vec::new();
     let mut wake_pvd = Vec::new();
+    let mut particle_pvd = Vec::new();
     let vtk_dir = out.path.join("vtk");
     match case.fluid.model {
         FluidModel::Uvlm => {
@@ -125,6 +127,9 @@ pub fn run(case: &Case, out: &OutputDir) -> Result<AeroRun> {
                     let name = format!("wake_{k:06}.vtp");
                     write_wake_vtp(&vtk_dir.join(&name), &uvlm)?;
                     wake_pvd.push((t, name));
+                    let name = format!("particles_{k:06}.vtp");
+                    write_particles_vtp(&vtk_dir.join(&name), &uvlm)?;
+                    particle_pvd.push((t, name));
                 }
             }
             let (p, w) = uvlm.wake_size();
@@ -165,6 +170,7 @@ pub fn run(case: &Case, out: &OutputDir) -> Result<AeroRun> {
     if !lattice_pvd.is_empty() {
         write_pvd(&vtk_dir.join("lattice.pvd"), &lattice_pvd)?;
         write_pvd(&vtk_dir.join("wake.pvd"), &wake_pvd)?;
+        write_pvd(&vtk_dir.join("particles.pvd"), &particle_pvd)?;
     }
     let model = match case.fluid.model {
         FluidModel::Uvlm => "uvlm",
@@ -285,4 +291,30 @@ fn write_wake_vtp(path: &Path, u: &Uvlm) -> Result<()> {
     }
     let n = g.len();
     save(path, vtp(pts, n, vec![("circulation", 1, g), ("edge", 1, edge)]))
+}
+
+/// The far-wake vortex particles as vertices with their vector strength (m³/s) and core radius (m).
+fn write_particles_vtp(path: &Path, u: &Uvlm) -> Result<()> {
+    let n = u.particles.len();
+    let pts: Vec<f64> = u.particles.iter().flat_map(|p| [p.x.x, p.x.y, p.x.z]).collect();
+    let alpha: Vec<f64> = u.particles.iter().flat_map(|p| [p.alpha.x, p.alpha.y, p.alpha.z]).collect();
+    let core: Vec<f64> = u.particles.iter().map(|p| p.core).collect();
+    let mut attrs = Attributes::new();
+    attrs.point.push(Attribute::generic("alpha", 3).with_data(alpha));
+    attrs.point.push(Attribute::generic("core", 1).with_data(core));
+    let vtk = Vtk {
+        version: Version::new_xml(1, 0),
+        title: String::from("flapfsi far-wake particles"),
+        byte_order: ByteOrder::LittleEndian,
+        file_path: None,
+        data: DataSet::inline(PolyDataPiece {
+            points: pts.into(),
+            verts: Some(VertexNumbers::XML { connectivity: (0..n as u64).collect(), offsets: (1..=n as u64).collect() }),
+            lines: None,
+            polys: None,
+            strips: None,
+            data: attrs,
+        }),
+    };
+    save(path, vtk)
 }
