@@ -5,7 +5,7 @@
 //!    error and log-log fits of the cost exponent.
 //! 2. UVLM time per step on the paper's flapping case (10 Hz, 0.96 rad, 1 ms, all free edges) against
 //!    the bound panels, for the all-ring wake (direct sums, the reference) and the far-wake particle model
-//!    (50 ring rows, particles amalgamated in one-panel cells, two-period lifetime), with the wake size.
+//!    (50 ring rows, particles amalgamated in quarter-chord cells, two-period lifetime), with the wake size.
 //! 3. With `FLUID_BENCH_FULL=1`: the paper's rigid-wing run, 16 x 8, 5 beats, particle far wake, per beat.
 //!
 //! Each figure is the best of `FLUID_BENCH_REPEAT` (default 3) repeats: the machine is shared.
@@ -68,7 +68,7 @@ fn paper_uvlm(ns: usize, nc: usize, particles: bool, theta: f64) -> Uvlm {
     cfg.theta = theta;
     if particles {
         cfg.ring_rows = Some(50);
-        cfg.particle_cell = panel;
+        cfg.particle_cell = 0.25 * 0.02;
         cfg.particle_lifetime = Some(0.2);
     }
     Uvlm::new(lat, cfg).unwrap()

@@ -196,8 +196,8 @@ pub struct Fluid {
     /// steps), merging the oldest pairs; 0 keeps every shed row.
     #[serde(default = "default_wake_coarsening")]
     pub wake_coarsening: usize,
-    /// Side of the cubes in which far-wake particles are amalgamated, in chordwise panels (of the lattice);
-    /// 0 = no amalgamation.
+    /// Side of the cubes in which far-wake particles are amalgamated, as a fraction of the chord
+    /// (0.25: 5 mm on the paper's wing; one chord panel at 8 × 4, two at 16 × 8); 0 = no amalgamation.
     #[serde(default = "default_wake_cell")]
     pub wake_cell: f64,
     /// Far-wake particles older than this many flap periods are dropped; 0 keeps them.
@@ -231,7 +231,7 @@ fn default_tree_opening() -> f64 {
     // visibly noisier, and on that clustered wake it was not faster (validation/fluid.md)
     0.0
 }
-// far wake as amalgamated particles after 50 steps, cells of one chordwise panel, dropped after two
+// far wake as amalgamated particles after 50 steps, cells of a quarter chord, dropped after two
 // periods: five beats of the paper's case without blow-up (the all-ring wake blows up in beat 4);
 // validation/fluid.md measures the effect of each
 fn default_wake_ring_rows() -> usize {
@@ -241,7 +241,8 @@ fn default_wake_coarsening() -> usize {
     0
 }
 fn default_wake_cell() -> f64 {
-    1.0
+    // one-panel cells (2.5 mm) at 16 x 8 let the wake blow up in beat 3; 5 mm cells do not
+    0.25
 }
 fn default_wake_lifetime() -> f64 {
     2.0

@@ -75,7 +75,7 @@ fn paper_case_first_reversals_without_blow_up() {
 }
 
 /// Five beats of the paper's 10 Hz case (8 x 4 lattice, all free edges shedding) with the far-wake
-/// particle model of the case defaults (50 ring rows, particles amalgamated in one-panel cells, two-period
+/// particle model of the case defaults (50 ring rows, particles amalgamated in quarter-chord cells, two-period
 /// lifetime): the blow-up detector (wake point faster than 10 x the tip speed) must not fire, and the
 /// last-beat peak |F_n| must stay below 30 mN (5 x the quasi-steady C_D = 3.4 model's 6.5 mN: the two
 /// models differ in physics, the all-ring wake reaches 0.86 N in beat 4). Long (about 10 min of CPU):

@@ -69,7 +69,7 @@ pub fn uvlm_config(case: &Case) -> UvlmConfig {
     cfg.core_growth = crate::fluid::uvlm::squire_growth(crate::fluid::uvlm::NU_AIR, f.core_growth);
     cfg.ring_rows = (f.wake_ring_rows > 0).then_some(f.wake_ring_rows);
     cfg.coarsen_rows = (f.wake_coarsening > 0).then_some(f.wake_coarsening);
-    cfg.particle_cell = f.wake_cell * case.wing.chord / f.panels[1] as f64;
+    cfg.particle_cell = f.wake_cell * case.wing.chord;
     cfg.blowup_factor = f.blowup_factor;
     cfg.particle_lifetime = (f.wake_lifetime > 0.0).then(|| f.wake_lifetime / case.kinematics.frequency);
     cfg
