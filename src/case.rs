@@ -244,6 +244,64 @@ impl Default for Fluid {
     }
 }
 
+/// Partitioned coupling scheme of `flapfsi hf` with a fluid ([`crate::fsi::coupling`]).
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum CouplingScheme {
+    /// Interface quasi-Newton with inverse-Jacobian least squares and reuse of past steps (default).
+    #[default]
+    IqnIls,
+    /// Fixed-point iterations with Aitken's dynamic relaxation.
+    Aitken,
+    /// One pass per step with the previous step's loads (explicit; for comparison).
+    Weak,
+}
+
+/// Fluid-structure coupling of the high-fidelity run.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Fsi {
+    #[serde(default)]
+    pub scheme: CouplingScheme,
+    /// Relative interface-load residual at which a step's coupling iterations stop.
+    #[serde(default = "default_fsi_tolerance")]
+    pub tolerance: f64,
+    /// Coupling iterations per step before the run stops with an error.
+    #[serde(default = "default_fsi_iterations")]
+    pub max_iterations: usize,
+    /// Past time steps whose IQN-ILS secant columns are reused.
+    #[serde(default = "default_fsi_reuse")]
+    pub reuse_steps: usize,
+    /// Relaxation factor of the first iteration (Aitken) or of an iteration without secant columns (IQN-ILS).
+    #[serde(default = "default_fsi_relaxation")]
+    pub initial_relaxation: f64,
+}
+
+fn default_fsi_tolerance() -> f64 {
+    1e-4
+}
+fn default_fsi_iterations() -> usize {
+    50
+}
+fn default_fsi_reuse() -> usize {
+    8
+}
+fn default_fsi_relaxation() -> f64 {
+    0.5
+}
+
+impl Default for Fsi {
+    fn default() -> Self {
+        Fsi {
+            scheme: CouplingScheme::default(),
+            tolerance: default_fsi_tolerance(),
+            max_iterations: default_fsi_iterations(),
+            reuse_steps: default_fsi_reuse(),
+            initial_relaxation: default_fsi_relaxation(),
+        }
+    }
+}
+
 /// How the ROM evaluates the drag integral (eqs. 2.10–2.13 of the paper).
 #[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
 #[serde(rename_all = "kebab-case")]
@@ -485,6 +543,8 @@ pub struct Case {
     pub rom: Rom,
     #[serde(default)]
     pub hf: Hf,
+    #[serde(default)]
+    pub fsi: Fsi,
     #[serde(default)]
     pub load: Load,
     #[serde(default)]
@@ -806,6 +866,22 @@ impl Case {
                     r.modes, f_top, 0.5 / f_top
                 ),
             ));
+        }
+
+        let c = &self.fsi;
+        positive("fsi.tolerance", c.tolerance)?;
+        if c.tolerance >= 1.0 {
+            return Err(Violation::new("fsi.tolerance", c.tolerance, "a relative residual tolerance must be below 1"));
+        }
+        if c.max_iterations == 0 || c.max_iterations > 1000 {
+            return Err(Violation::new("fsi.max_iterations", c.max_iterations as f64, "allow between 1 and 1000 coupling iterations per step"));
+        }
+        if c.reuse_steps > 100 {
+            return Err(Violation::new("fsi.reuse_steps", c.reuse_steps as f64, "reuse at most 100 past steps"));
+        }
+        finite("fsi.initial_relaxation", c.initial_relaxation)?;
+        if !(c.initial_relaxation > 0.0 && c.initial_relaxation <= 1.0) {
+            return Err(Violation::new("fsi.initial_relaxation", c.initial_relaxation, "a relaxation factor must lie in (0, 1]"));
         }
 
         let h = &self.hf;

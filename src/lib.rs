@@ -9,6 +9,7 @@
 //! - [`rom`]: DBET + assumed modes (paper Sec. 2a), with the Sec. 5 physics read-out;
 //! - [`fem`]: the structural finite elements (meshes, enhanced-strain brick, assembly, modal, statics);
 //! - [`fluid`]: vortex-ring lattice, UVLM with edge separation and free wake, quasi-steady panel model;
+//! - [`fsi`]: partitioned coupling of the two (conservative interface mapping, weak / Aitken / IQN-ILS);
 //! - [`post`]: Fourier analysis of the tip history, output files, plots;
 //! - [`app`]: the command-line subcommands as library functions.
 
@@ -16,6 +17,7 @@ pub mod app;
 pub mod case;
 pub mod fem;
 pub mod fluid;
+pub mod fsi;
 pub mod kinematics;
 pub mod numeric;
 pub mod post;

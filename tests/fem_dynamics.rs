@@ -210,12 +210,13 @@ fn restart_equals_uninterrupted_run() {
     assert_eq!(full.tip.peak_m, resumed.tip.peak_m);
 }
 
-/// `flapfsi hf` with a fluid model is refused with the issue-6 message and the vacuum hint.
+/// `flapfsi hf --restart` of a coupled run is refused with a message naming the cause (the fluid state is
+/// not checkpointed), rather than restarting the structure alone.
 #[test]
-fn hf_with_fluid_is_refused() {
-    let e = flapfsi::app::hf_cmd::run(&case_with(&[]), &tmp_out("uvlm"), None).unwrap_err();
+fn hf_restart_with_fluid_is_refused() {
+    let e = flapfsi::app::hf_cmd::run(&case_with(&[]), &tmp_out("uvlm"), Some(std::path::Path::new("somewhere"))).unwrap_err();
     let m = format!("{e:#}");
-    assert!(m.contains("not implemented yet (issue 6)") && m.contains("--set fluid.model=vacuum"), "{m}");
+    assert!(m.contains("--restart") && m.contains("not checkpointed"), "{m}");
 }
 
 /// Observed temporal convergence order of the in-vacuo flapping response (issue 4): W_tip at t = 0.05 s

@@ -41,7 +41,7 @@ pub struct AeroRun {
 }
 
 /// Rest-frame grid of the planform, indexed as in [`Lattice`].
-fn planform_grid(case: &Case) -> Vec<Vector3<f64>> {
+pub(crate) fn planform_grid(case: &Case) -> Vec<Vector3<f64>> {
     let [ns, nc] = case.fluid.panels;
     let (len, c) = (case.wing.length, case.wing.chord);
     let mut g = Vec::with_capacity((ns + 1) * (nc + 1));
@@ -210,7 +210,7 @@ pub fn run(case: &Case, out: &OutputDir) -> Result<AeroRun> {
     Ok(r)
 }
 
-fn vtp(points: Vec<f64>, quads: usize, cell: Vec<(&str, u32, Vec<f64>)>) -> Vtk {
+pub(crate) fn vtp(points: Vec<f64>, quads: usize, cell: Vec<(&str, u32, Vec<f64>)>) -> Vtk {
     let mut attrs = Attributes::new();
     for (name, nc, v) in cell {
         attrs.cell.push(Attribute::generic(name, nc).with_data(v));
@@ -233,14 +233,14 @@ fn vtp(points: Vec<f64>, quads: usize, cell: Vec<(&str, u32, Vec<f64>)>) -> Vtk 
     }
 }
 
-fn save(path: &Path, vtk: Vtk) -> Result<()> {
+pub(crate) fn save(path: &Path, vtk: Vtk) -> Result<()> {
     let mut buf = Vec::new();
     vtk.write_xml(&mut buf).map_err(|e| anyhow::anyhow!("cannot encode VTK file {}: {e}", path.display()))?;
     write_atomic(path, &buf).with_context(|| format!("cannot write {}", path.display()))
 }
 
 /// The bound rings as quads with pressure jump, circulation and panel force.
-fn write_lattice_vtp(path: &Path, u: &Uvlm) -> Result<()> {
+pub(crate) fn write_lattice_vtp(path: &Path, u: &Uvlm) -> Result<()> {
     let l = &u.lattice;
     let mut pts = Vec::new();
     for j in 0..l.ns {
@@ -255,7 +255,7 @@ fn write_lattice_vtp(path: &Path, u: &Uvlm) -> Result<()> {
 }
 
 /// The wake rings as quads with their circulation and the edge that shed them.
-fn write_wake_vtp(path: &Path, u: &Uvlm) -> Result<()> {
+pub(crate) fn write_wake_vtp(path: &Path, u: &Uvlm) -> Result<()> {
     let mut pts = Vec::new();
     let mut g = Vec::new();
     let mut edge = Vec::new();

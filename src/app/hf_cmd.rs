@@ -1,5 +1,6 @@
 //! `flapfsi hf CASE`: the high-fidelity run. With `fluid.model = "vacuum"` this is the nonlinear
-//! finite-element wing flapping in vacuo ([`crate::fem::dynamics`]); the coupled fluid models are issue 6.
+//! finite-element wing flapping in vacuo ([`crate::fem::dynamics`]); with a fluid the coupled run of
+//! [`crate::app::hf_fsi`].
 //!
 //! Outputs (CONTRACT.md): `summary.json`, `tip.csv` (`t,alpha,w_tip` every step), `tip_vs_phase.png/.svg`,
 //! a VTK time series `vtk/state_NNNNN.vtu` + `hf.pvd` (displacement, velocity, Cauchy stress at the
@@ -40,6 +41,8 @@ pub struct HfRun {
     pub time_step_s: f64,
     /// Steps per beat.
     pub steps_per_beat: usize,
+    /// The coupled fluid's results (None in vacuo).
+    pub fluid: Option<crate::app::hf_fsi::FsiSummary>,
 }
 
 /// The integration scheme named by the case.
@@ -112,14 +115,10 @@ fn write_tip_csv(out: &OutputDir, h: &TipHistory) -> Result<()> {
 /// Runs the in-vacuo high-fidelity model of a case, writing its files into `out`; with `restart`, continues
 /// from the checkpoint in that folder (written by an earlier run of the same case).
 pub fn run(case: &Case, out: &OutputDir, restart: Option<&Path>) -> Result<HfRun> {
-    match case.fluid.model {
-        FluidModel::Vacuum => {}
-        m => bail!(
-            "case {}: fluid.model = \"{}\": the coupled fluid-structure model is not implemented yet (issue 6); \
-             run the structure in vacuo with --set fluid.model=vacuum",
-            case.name,
-            if m == FluidModel::Uvlm { "uvlm" } else { "quasi-steady" }
-        ),
+    if case.fluid.model != FluidModel::Vacuum {
+        let (mut r, f) = crate::app::hf_fsi::run(case, out, restart)?;
+        r.fluid = Some(f);
+        return Ok(r);
     }
     let start = Instant::now();
     let mesh = build_mesh(case)?;
@@ -250,6 +249,7 @@ pub fn run(case: &Case, out: &OutputDir, restart: Option<&Path>) -> Result<HfRun
         wall_time_s: start.elapsed().as_secs_f64(),
         time_step_s: dt,
         steps_per_beat,
+        fluid: None,
     };
     write_tip_csv(out, &run.history)?;
     let steps = stats.steps.max(1) as f64;
@@ -323,6 +323,28 @@ pub fn tip_chart(case: &Case, r: &HfRun, kin: &Kinematics) -> Chart {
 /// One-paragraph description of a run.
 pub fn describe(case: &Case, r: &HfRun) -> String {
     let s = r.stats.steps.max(1) as f64;
+    if let Some(f) = &r.fluid {
+        return format!(
+            "{}: FE + {} at {} Hz: peak W_tip {:.3} cm (up {:.3}, down {:.3}), H1 {:.3} cm, H3 {:.3} cm; {} beats of {} steps, \
+             {:.2} coupling iterations per step (max {}); per beat: structure {:.1} s, fluid {:.1} s, coupling {:.2} s; {:.1} s",
+            case.name,
+            f.model,
+            case.kinematics.frequency,
+            100.0 * r.tip.peak_m,
+            100.0 * r.tip.peak_up_m,
+            100.0 * r.tip.peak_down_m,
+            100.0 * r.tip.harmonics_m[0],
+            100.0 * r.tip.harmonics_m.get(2).copied().unwrap_or(0.0),
+            r.beats,
+            r.steps_per_beat,
+            f.iterations_per_step,
+            f.coupling.max_iterations_per_step,
+            f.structure_s_per_beat,
+            f.fluid_s_per_beat,
+            f.coupling_s_per_beat,
+            r.wall_time_s
+        );
+    }
     format!(
         "{}: FE in vacuo at {} Hz: peak W_tip {:.3} cm (up {:.3}, down {:.3}), H1 {:.3} cm, H3 {:.3} cm; f1 {:.2} Hz; \
          {} beats of {} steps, {:.2} Newton iterations and {:.2} factorizations per step, {:.1} s",

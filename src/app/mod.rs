@@ -5,6 +5,7 @@ pub mod aero_cmd;
 pub mod bench;
 pub mod fem_cmd;
 pub mod hf_cmd;
+pub mod hf_fsi;
 pub mod paper;
 pub mod rom_cmd;
 pub mod sweep;

@@ -382,6 +382,15 @@ pub struct Integrator<'a> {
     /// Work counters.
     pub stats: Stats,
     length_scale: f64,
+    /// Dead external load (global DOFs, inertial frame) at the start of the coming step and at its end
+    /// ([`Integrator::set_external_force`]); empty = none.
+    ext_start: Vec<f64>,
+    ext_end: Vec<f64>,
+    /// Time span `(t_start, t_end)` of the step being taken, over which the external load is interpolated
+    /// linearly (sub-steps of a cut-back step see the load at their own times).
+    ext_span: (f64, f64),
+    /// End time of the (sub-)step being attempted.
+    t_target: f64,
 }
 
 #[inline]
@@ -542,6 +551,10 @@ impl<'a> Integrator<'a> {
             refactor_next: true,
             stats: Stats::default(),
             length_scale,
+            ext_start: Vec::new(),
+            ext_end: Vec::new(),
+            ext_span: (t0, t0),
+            t_target: t0,
         };
         me.initialise(start)?;
         Ok(me)
@@ -807,7 +820,62 @@ fn eval(asm: &mut Assembler, stats: &mut Stats, mesh: &Mesh, material: &dyn Mate
             return Err(DynamicsError::Input(format!("time step {dt} must be positive")));
         }
         let t_start = self.state.t;
-        self.advance(dt, 0, step_index, t_start)
+        self.ext_span = (t_start, t_start + dt);
+        self.advance(dt, 0, step_index, t_start)?;
+        if !self.ext_end.is_empty() {
+            self.ext_start.clone_from(&self.ext_end);
+        }
+        Ok(())
+    }
+
+    /// Sets the dead external load `f` (N, global DOFs, inertial frame; loads on driven DOFs are carried by
+    /// the drive and ignored) for the end of the coming step. The residual sees the generalized-α weighted
+    /// load `(1 − α_f) f(t₁) + α_f f(t₀)`, with `f(t₀)` the load set for the previous step (zero before the
+    /// first); the load is held for later steps until replaced. For fluid–structure coupling.
+    pub fn set_external_force(&mut self, f: &[f64]) -> Result<(), DynamicsError> {
+        let n = self.mesh.n_dofs();
+        if f.len() != n {
+            return Err(DynamicsError::Input(format!("external force has {} entries, the mesh has {n} DOFs", f.len())));
+        }
+        if let Some(d) = f.iter().position(|x| !x.is_finite()) {
+            return Err(DynamicsError::Input(format!("external force at DOF {d} is not finite ({})", f[d])));
+        }
+        if self.ext_start.is_empty() {
+            self.ext_start = vec![0.0; n];
+        }
+        self.ext_end = f.to_vec();
+        Ok(())
+    }
+
+    /// The external load at the start of the coming step (empty if none was ever set).
+    pub fn external_force_start(&self) -> &[f64] {
+        &self.ext_start
+    }
+
+    /// Puts the integrator back to `state` with the external load `ext_start` at its time (a step taken on
+    /// trial and rejected, e.g. a coupling iteration that did not converge); the next iteration refactorizes.
+    pub fn rewind(&mut self, state: State, ext_start: Vec<f64>) -> Result<(), DynamicsError> {
+        self.restore(state)?;
+        self.ext_start = ext_start;
+        Ok(())
+    }
+
+    /// Mass matrix times a global vector (all DOFs), e.g. for inertial loads and energies.
+    pub fn mass_product(&self, x: &[f64]) -> Vec<f64> {
+        let mut out = vec![0.0; x.len()];
+        self.mass_times(x, &mut out);
+        out
+    }
+
+    /// The external load interpolated to time `t` within the current step span (empty if none).
+    fn external_at(&self, t: f64, out: &mut Vec<f64>) {
+        out.clear();
+        if self.ext_end.is_empty() {
+            return;
+        }
+        let (ta, tb) = self.ext_span;
+        let s = if tb > ta { ((t - ta) / (tb - ta)).clamp(0.0, 1.0) } else { 1.0 };
+        out.extend(self.ext_start.iter().zip(&self.ext_end).map(|(a, b)| a + s * (b - a)));
     }
 
     fn advance(&mut self, dt: f64, depth: usize, step_index: usize, t_start: f64) -> Result<(), DynamicsError> {
@@ -851,6 +919,15 @@ fn eval(asm: &mut Assembler, stats: &mut Stats, mesh: &Mesh, material: &dyn Mate
             fnew[i] = fi[d] + fd[i];
             r[i] = work[d] + (1.0 - af) * fnew[i] + af * self.state.f_old[i];
         }
+        if !self.ext_end.is_empty() {
+            // dead external load, generalized-α weighted between the sub-step's ends
+            let (mut e0, mut e1) = (Vec::new(), Vec::new());
+            self.external_at(self.state.t, &mut e0);
+            self.external_at(self.t_target, &mut e1);
+            for (i, &d) in self.asm.dofs.free.iter().enumerate() {
+                r[i] -= (1.0 - af) * e1[d] + af * e0[d];
+            }
+        }
         let scale = norm(work).max(norm(&fi)).max(f64::MIN_POSITIVE);
         if debug() {
             let mf: Vec<f64> = self.asm.dofs.gather(work);
@@ -863,6 +940,7 @@ fn eval(asm: &mut Assembler, stats: &mut Stats, mesh: &Mesh, material: &dyn Mate
         let Coefficients { alpha_f: af, alpha_m: am, beta, gamma } = self.coef;
         let t1 = self.state.t + dt;
         let fs1 = (self.motion)(t1);
+        self.t_target = t1;
         if !self.options.reuse_across_steps {
             self.refactor_next = true;
         }

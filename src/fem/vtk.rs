@@ -130,6 +130,18 @@ pub fn write_pvd(path: &Path, entries: &[(f64, String)]) -> Result<(), VtkError>
     write_atomic(path, s.as_bytes()).map_err(|source| VtkError::Io { path: path.into(), source })
 }
 
+/// Writes a `.pvd` collection of `(time, part, file)` entries: several data sets per time step (e.g. the
+/// structure, the lattice and the wake of a coupled run) shown together as one ParaView scene.
+pub fn write_pvd_parts(path: &Path, entries: &[(f64, usize, String)]) -> Result<(), VtkError> {
+    let mut s = String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n  <Collection>\n");
+    for (t, part, f) in entries {
+        let f = f.replace('&', "&amp;").replace('"', "&quot;").replace('<', "&lt;");
+        s.push_str(&format!("    <DataSet timestep=\"{t:e}\" group=\"\" part=\"{part}\" file=\"{f}\"/>\n"));
+    }
+    s.push_str("  </Collection>\n</VTKFile>\n");
+    write_atomic(path, s.as_bytes()).map_err(|source| VtkError::Io { path: path.into(), source })
+}
+
 /// Writes each mode as `mode_NN.vtu` (point vectors `mode`, normalised to unit maximum displacement) in
 /// `dir`, and `modes.pvd` with the mode number as the time step. Returns the files written.
 pub fn write_modes(dir: &Path, mesh: &Mesh, modal: &ModalResult) -> Result<Vec<PathBuf>, VtkError> {

@@ -174,6 +174,8 @@ impl WakeSheet {
 }
 
 /// The UVLM state: lattice, factorised influence matrix, circulations, wake and the last loads.
+/// `Clone` lets a coupling layer evaluate trial steps on a copy (same wake) before committing one.
+#[derive(Clone)]
 pub struct Uvlm {
     pub lattice: Lattice,
     pub config: UvlmConfig,

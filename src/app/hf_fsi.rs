@@ -1,0 +1,353 @@
+//! `flapfsi hf CASE` with `fluid.model = "uvlm"` or `"quasi-steady"`: the coupled high-fidelity run
+//! ([`crate::fsi`]).
+//!
+//! Outputs (CONTRACT.md): those of the in-vacuo run (`summary.json`, `tip.csv`, `tip_vs_phase.png/.svg`)
+//! plus `forces.csv` (`t,alpha,normal_force,root_moment`: body-frame z of the total fluid force and its
+//! moment about the rotation axis, from the nodal loads handed to the structure), `coupling.csv`
+//! (`step,t,iterations,residual` per step) and one ParaView scene `hf.pvd` whose every time holds the
+//! deformed structure (`vtk/state_*.vtu`, displacement, velocity, fluid load, Cauchy stress), the lattice
+//! (`vtk/lattice_*.vtp`, pressure jump) and, for the UVLM, the wake (`vtk/wake_*.vtp`). A run that fails
+//! (structure, fluid or coupling; NaN) writes the histories up to the last accepted step and stops with
+//! an error naming the step and what failed. Restart is refused: the fluid state is not checkpointed.
+
+use crate::app::aero_cmd::{planform_grid, save, uvlm_config, vtp, write_lattice_vtp, write_wake_vtp};
+use crate::app::fem_cmd::{build_mesh, material};
+use crate::app::hf_cmd::{scheme, HfRun};
+use crate::app::rom_cmd::{downstroke_bands_of, last_two_beats_of};
+use crate::case::{Case, FluidModel as CaseFluid, InitialState};
+use crate::fem::dynamics::{rayleigh_coefficients, DynamicsOptions, Integrator, Start};
+use crate::fem::{modal, vtk};
+use crate::fluid::lattice::Lattice;
+use crate::fluid::quasi_steady::{added_mass_lattice, QuasiSteady};
+use crate::fluid::uvlm::{Pose, Uvlm};
+use crate::fsi::coupling::CouplingOptions;
+use crate::fsi::{CouplingStats, Coupler, FluidModel};
+use crate::kinematics::Kinematics;
+use crate::post::output::OutputDir;
+use crate::post::plots::{Chart, Series, Style};
+use crate::post::tip::{analyse, beat_change, TipHistory};
+use anyhow::{bail, Context, Result};
+use nalgebra::Vector3;
+use serde_json::json;
+use std::path::Path;
+use std::time::Instant;
+
+/// Fluid-side results of a coupled run (for `summary.json`, `compare` and `paper`).
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct FsiSummary {
+    /// "uvlm" or "quasi-steady".
+    pub model: &'static str,
+    pub coupling: CouplingStats,
+    /// Mean coupling iterations per step.
+    pub iterations_per_step: f64,
+    /// Peak |normal force| and |root moment| over the last beat.
+    pub peak_normal_force_n: f64,
+    pub peak_root_moment_nm: f64,
+    /// Wall time per beat of the structure, fluid and coupling parts (s).
+    pub structure_s_per_beat: f64,
+    pub fluid_s_per_beat: f64,
+    pub coupling_s_per_beat: f64,
+}
+
+/// The fluid model of a case on its rest planform.
+pub fn fluid_model(case: &Case, dt: f64) -> Result<FluidModel> {
+    let [ns, nc] = case.fluid.panels;
+    Ok(match case.fluid.model {
+        CaseFluid::Uvlm => {
+            let lat = Lattice::from_grid(planform_grid(case), ns, nc, 0.25)?.with_span_inset(0.0, 0.25)?;
+            let mut cfg = uvlm_config(case);
+            cfg.dt = dt;
+            FluidModel::Uvlm { committed: Box::new(Uvlm::new(lat, cfg)?), trial: None }
+        }
+        CaseFluid::QuasiSteady => {
+            let lat = added_mass_lattice(planform_grid(case), ns, nc)?;
+            FluidModel::QuasiSteady { model: Box::new(QuasiSteady::new(lat.clone(), case.fluid.density, case.fluid.drag_coefficient)), shape: lat }
+        }
+        CaseFluid::Vacuum => bail!("case {}: the coupled run needs a fluid (fluid.model is \"vacuum\")", case.name),
+    })
+}
+
+/// The coupling settings of a case.
+pub fn coupling_options(case: &Case) -> CouplingOptions {
+    let f = &case.fsi;
+    CouplingOptions {
+        scheme: f.scheme,
+        tolerance: f.tolerance,
+        max_iterations: f.max_iterations,
+        reuse_steps: f.reuse_steps,
+        initial_relaxation: f.initial_relaxation,
+    }
+}
+
+struct Histories {
+    tip: TipHistory,
+    force: Vec<[f64; 4]>,
+    coupling: Vec<[f64; 4]>,
+}
+
+fn write_histories(out: &OutputDir, h: &Histories) -> Result<()> {
+    let t = &h.tip;
+    out.write_csv("tip.csv", &["t", "alpha", "w_tip"], (0..t.t.len()).map(|i| vec![t.t[i], t.alpha[i], t.w_tip[i]]))?;
+    out.write_csv("forces.csv", &["t", "alpha", "normal_force", "root_moment"], h.force.iter().map(|r| r.to_vec()))?;
+    out.write_csv("coupling.csv", &["step", "t", "iterations", "residual"], h.coupling.iter().map(|r| r.to_vec()))?;
+    Ok(())
+}
+
+/// Writes one scene frame: structure, lattice (and wake).
+fn write_frame(vtk_dir: &OutputDir, c: &Coupler, step: usize, alpha: f64, axis: Vector3<f64>, frames: &mut Vec<(f64, usize, String)>) -> Result<()> {
+    let integ = &c.integ;
+    let (cell, nodal) = integ.stresses()?;
+    let t = integ.state.t;
+    let name = format!("state_{step:06}.vtu");
+    let cs: Vec<f64> = cell.iter().flat_map(|v| v.iter().copied()).collect();
+    let ns: Vec<f64> = nodal.iter().flat_map(|v| v.iter().copied()).collect();
+    let load = if c.last.forces.is_empty() { vec![0.0; integ.mesh().n_dofs()] } else { c.iface.forces_to_nodes(&c.last.forces) };
+    vtk::write_vtu_with_point_data(
+        &vtk_dir.file(&name),
+        integ.mesh(),
+        &[("displacement", &integ.state.u), ("velocity", &integ.state.v), ("fluid_load", &load)],
+        &[("nodal_cauchy_stress", 6, &ns)],
+        &[("cauchy_stress", 6, &cs)],
+    )?;
+    frames.push((t, 0, format!("vtk/{name}")));
+    let lname = format!("lattice_{step:06}.vtp");
+    match c.fluid.uvlm() {
+        Some(u) => {
+            write_lattice_vtp(&vtk_dir.file(&lname), u)?;
+            let wname = format!("wake_{step:06}.vtp");
+            write_wake_vtp(&vtk_dir.file(&wname), u)?;
+            frames.push((t, 1, format!("vtk/{lname}")));
+            frames.push((t, 2, format!("vtk/{wname}")));
+        }
+        None => {
+            let l = c.fluid.lattice();
+            let pose = Pose::flap(alpha, axis);
+            let mut pts = Vec::new();
+            for j in 0..l.ns {
+                for i in 0..l.nc {
+                    for p in l.panel_corners(i, j) {
+                        let q = pose.apply(&p);
+                        pts.extend_from_slice(&[q.x, q.y, q.z]);
+                    }
+                }
+            }
+            let force: Vec<f64> = c.last.forces.iter().flat_map(|f| [f.x, f.y, f.z]).collect();
+            let p = if c.last.pressure.len() == l.n() { c.last.pressure.clone() } else { vec![0.0; l.n()] };
+            let f = if force.len() == 3 * l.n() { force } else { vec![0.0; 3 * l.n()] };
+            save(&vtk_dir.file(&lname), vtp(pts, l.n(), vec![("pressure", 1, p), ("force", 3, f)]))?;
+            frames.push((t, 1, format!("vtk/{lname}")));
+        }
+    }
+    Ok(())
+}
+
+/// Runs the coupled high-fidelity model of a case (module notes).
+pub fn run(case: &Case, out: &OutputDir, restart: Option<&Path>) -> Result<(HfRun, FsiSummary)> {
+    if let Some(dir) = restart {
+        bail!(
+            "case {}: --restart {} is not supported for a coupled run (fluid.model = {:?}): the fluid state (wake, \
+             circulation history) is not checkpointed, and restarting the structure alone would give a wrong answer; \
+             rerun without --restart",
+            case.name,
+            dir.display(),
+            case.fluid.model
+        );
+    }
+    if !(case.fluid.density > 0.0) {
+        bail!("case {}: a coupled run needs fluid.density > 0, got {}", case.name, case.fluid.density);
+    }
+    let start = Instant::now();
+    let mesh = build_mesh(case)?;
+    let mat = material(case)?;
+    let kin = Kinematics::from_spec(&case.kinematics, &case.base_dir).with_context(|| format!("case {}: kinematics", case.name))?;
+    let root = mesh.node_set("root").with_context(|| format!("case {}: the mesh has no root node set", case.name))?.to_vec();
+    let tip_nodes = mesh.node_set("tip_mid").with_context(|| format!("case {}: the mesh has no tip_mid node set", case.name))?.to_vec();
+    let modes = modal::solve(&mesh, &mat, &root, 6).with_context(|| format!("case {}: modal analysis of the wing", case.name))?;
+    let w = &modes.frequencies_hz;
+    let tau = std::f64::consts::TAU;
+    let rayleigh = rayleigh_coefficients(case.wing.damping_ratio, tau * w[0], tau * w.get(1).copied().unwrap_or(3.0 * w[0]));
+    let options = DynamicsOptions { scheme: scheme(case), rayleigh, ..Default::default() };
+    let period = kin.period();
+    let steps_per_beat = (period / case.hf.time_step).round().max(1.0) as usize;
+    let dt = period / steps_per_beat as f64;
+    let start_kind = match case.run.initial_state {
+        InitialState::RigidMotion => Start::RigidMotion,
+        InitialState::Rest => Start::Rest,
+    };
+    let motion = |t: f64| kin.at(t);
+    let integ = Integrator::new(&mesh, &mat, &root, case.wing.root_offset, &motion, 0.0, start_kind, options)
+        .with_context(|| format!("case {}: setting up the dynamic analysis", case.name))?;
+    let fluid = fluid_model(case, dt).with_context(|| format!("case {}: setting up the fluid", case.name))?;
+    let model_name = if case.fluid.model == CaseFluid::Uvlm { "uvlm" } else { "quasi-steady" };
+    let mut c = Coupler::new(integ, fluid, &root, case.wing.root_offset, &motion, coupling_options(case))
+        .with_context(|| format!("case {}: setting up the fluid-structure interface", case.name))?;
+    let axis = Vector3::new(0.0, -case.wing.root_offset, 0.0);
+    let mut h = Histories { tip: TipHistory::default(), force: Vec::new(), coupling: Vec::new() };
+    h.tip.push(0.0, kin.at(0.0).alpha, c.integ.tip_deflection(&tip_nodes));
+    let interval = if case.hf.output_interval > 0.0 { case.hf.output_interval } else { period / 20.0 };
+    let frame_every = ((interval / dt).round() as usize).max(1);
+    let vtk_dir = OutputDir::create(&out.path.join("vtk"))?;
+    let mut frames = Vec::new();
+    write_frame(&vtk_dir, &c, 0, kin.at(0.0).alpha, axis, &mut frames)?;
+    vtk::write_pvd_parts(&out.file("hf.pvd"), &frames)?;
+    let mut target_beats = case.run.beats.max(1);
+    let max_beats = if case.run.auto_extend { case.run.max_beats.max(target_beats) } else { target_beats };
+    let bar = indicatif::ProgressBar::new((target_beats * steps_per_beat) as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} steps, {elapsed} (eta {eta})")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar.set_message(format!("{} hf-{model_name}", case.name));
+    let t_int = Instant::now();
+    let mut beats_done = 0;
+    while beats_done < target_beats {
+        c.integ.force_refactor();
+        for k in 1..=steps_per_beat {
+            let step = beats_done * steps_per_beat + k;
+            let t = step as f64 * dt;
+            let res = c.step(t - c.integ.state.t, step);
+            let wt = c.integ.tip_deflection(&tip_nodes);
+            let failure = match res {
+                Err(e) => Some(anyhow::Error::new(e)),
+                Ok(_) if !wt.is_finite() => Some(anyhow::anyhow!("the tip deflection became {wt} at time step {step} (t = {t:.6} s)")),
+                Ok(_) => None,
+            };
+            if let Some(e) = failure {
+                bar.abandon();
+                write_histories(out, &h)?;
+                return Err(e.context(format!(
+                    "case {}: the coupled run ({model_name}, {:?}) stopped at time step {step} (t = {:.6} s -> {t:.6} s); \
+                     tip.csv, forces.csv, coupling.csv and the VTK frames written so far are kept in {}",
+                    case.name,
+                    case.fsi.scheme,
+                    t - dt,
+                    out.path.display()
+                )));
+            }
+            let s = kin.at(t);
+            h.tip.push(t, s.alpha, wt);
+            let nz = Pose::flap(s.alpha, axis).rot * Vector3::z();
+            h.force.push([t, s.alpha, c.force.dot(&nz), c.moment.x]);
+            h.coupling.push([step as f64, t, c.last_iterations as f64, c.last_residual]);
+            if step % frame_every == 0 {
+                write_frame(&vtk_dir, &c, step, s.alpha, axis, &mut frames)?;
+                vtk::write_pvd_parts(&out.file("hf.pvd"), &frames)?;
+            }
+            bar.inc(1);
+        }
+        beats_done += 1;
+        write_histories(out, &h)?;
+        if beats_done == target_beats && target_beats < max_beats {
+            let change = beat_change(&h.tip, period, beats_done - 1);
+            if change.is_nan() || change > case.run.steady_tolerance {
+                target_beats += 1;
+                bar.inc_length(steps_per_beat as u64);
+            }
+        }
+    }
+    bar.finish_and_clear();
+    let wall_int = t_int.elapsed().as_secs_f64();
+    let tip = analyse(&h.tip, &kin, beats_done, case.run.steady_tolerance).with_context(|| format!("case {}: analysing the tip history", case.name))?;
+    write_histories(out, &h)?;
+    let t_end = beats_done as f64 * period;
+    let last = |i: usize| h.force.iter().filter(|r| r[0] > t_end - period + 1e-12).map(|r| r[i].abs()).fold(0.0, f64::max);
+    let cs = c.stats;
+    let beats_f = beats_done.max(1) as f64;
+    let fsum = FsiSummary {
+        model: model_name,
+        coupling: cs,
+        iterations_per_step: cs.iterations as f64 / cs.steps.max(1) as f64,
+        peak_normal_force_n: last(2),
+        peak_root_moment_nm: last(3),
+        structure_s_per_beat: cs.time_structure_s / beats_f,
+        fluid_s_per_beat: cs.time_fluid_s / beats_f,
+        coupling_s_per_beat: cs.time_coupling_s / beats_f,
+    };
+    let stats = c.integ.stats;
+    let run = HfRun {
+        history: h.tip.clone(),
+        tip,
+        beats: beats_done,
+        natural_frequencies_hz: modes.frequencies_hz.clone(),
+        stats,
+        wall_time_s: start.elapsed().as_secs_f64(),
+        time_step_s: dt,
+        steps_per_beat,
+        fluid: None,
+    };
+    let mut warnings = Vec::new();
+    if !run.tip.steady {
+        warnings.push(format!(
+            "case {}: W_tip changed by {:.2e} of its peak between the last two of {} beats (tolerance {:.1e}); \
+             the response is not yet periodic — raise run.beats or run.max_beats",
+            case.name, run.tip.steady_change, run.beats, case.run.steady_tolerance
+        ));
+    }
+    let work_gap = (cs.work_fluid_side_j - cs.work_structure_side_j).abs() / cs.work_fluid_side_j.abs().max(f64::MIN_POSITIVE);
+    let summary = json!({
+        "case": case.name,
+        "model": "hf",
+        "fluid_model": model_name,
+        "flap_frequency_hz": kin.frequency(),
+        "amplitude_rad": kin.peak_amplitude(),
+        "natural_frequencies_hz": run.natural_frequencies_hz,
+        "tip": run.tip,
+        "beats": run.beats,
+        "wall_time_s": run.wall_time_s,
+        "wall_time_per_beat_s": wall_int / beats_f,
+        "fluid": {
+            "peak_normal_force_n": fsum.peak_normal_force_n,
+            "peak_root_moment_nm": fsum.peak_root_moment_nm,
+            "panels": case.fluid.panels,
+            "density": case.fluid.density,
+            "drag_coefficient": case.fluid.drag_coefficient,
+            "wake_points": c.fluid.uvlm().map(|u| u.wake_size().0),
+            "wake_rings": c.fluid.uvlm().map(|u| u.wake_size().1),
+        },
+        "coupling": {
+            "scheme": case.fsi.scheme,
+            "tolerance": case.fsi.tolerance,
+            "max_iterations": case.fsi.max_iterations,
+            "reuse_steps": case.fsi.reuse_steps,
+            "initial_relaxation": case.fsi.initial_relaxation,
+            "interface_dofs": c.n_interface(),
+            "iterations": cs.iterations,
+            "iterations_per_step": fsum.iterations_per_step,
+            "max_iterations_per_step": cs.max_iterations_per_step,
+            "filtered_columns": cs.filtered_columns,
+            "work_fluid_side_j": cs.work_fluid_side_j,
+            "work_structure_side_j": cs.work_structure_side_j,
+            "work_relative_gap": work_gap,
+            "structure_s_per_beat": fsum.structure_s_per_beat,
+            "fluid_s_per_beat": fsum.fluid_s_per_beat,
+            "coupling_s_per_beat": fsum.coupling_s_per_beat,
+        },
+        "hf": {
+            "integrator": format!("{:?}", options.scheme),
+            "time_step_s": dt,
+            "steps_per_beat": steps_per_beat,
+            "initial_state": case.run.initial_state,
+            "newton_iterations": stats.iterations,
+            "factorizations": stats.factorizations,
+            "cutbacks": stats.cutbacks,
+            "mesh": {
+                "source": if case.hf.mesh.is_empty() { format!("structured {:?}", case.hf.elements) } else { case.hf.mesh.clone() },
+                "nodes": mesh.n_nodes(), "elements": mesh.elements.len(), "free_dofs": c.integ.n_free(),
+            },
+            "vtk_frames": frames.iter().filter(|f| f.1 == 0).count(),
+        },
+        "root_offset_m": case.wing.root_offset,
+        "warnings": warnings,
+    });
+    out.write_json("summary.json", &summary)?;
+    Chart {
+        title: format!("Tip deflection, {} (FE + {model_name})", case.name),
+        x_label: "stroke phase (cycles from the bottom reversal; grey: downstroke)".into(),
+        y_label: "W_tip (cm)".into(),
+        y_scale: 100.0,
+        bands: downstroke_bands_of(&kin),
+        series: vec![Series::new(&format!("FE + {model_name}"), last_two_beats_of(&run.history, &kin, &run.history.w_tip), Style::Line)],
+    }
+    .save(&out.path, "tip_vs_phase")?;
+    Ok((run, fsum))
+}

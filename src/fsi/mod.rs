@@ -1,0 +1,355 @@
+//! Partitioned fluid–structure interaction: the nonlinear finite-element wing ([`crate::fem::dynamics`])
+//! coupled to the vortex-lattice or quasi-steady fluid ([`crate::fluid`]) — the high-fidelity reference.
+//!
+//! - [`mapping`]: conservative structure ↔ lattice interpolation (transpose for the loads);
+//! - [`coupling`]: weak, Aitken and IQN-ILS fixed-point accelerators;
+//! - [`Coupler`] (here): one coupled time step. The structure is advanced under a trial interface load
+//!   (a dead nodal load, generalized-α weighted, [`Integrator::set_external_force`]), the fluid is evaluated
+//!   on a trial copy of its state (same wake, [`FluidModel::evaluate`]) at the structure's new interface
+//!   motion, and the load is updated by the accelerator until the relative residual is below the tolerance;
+//!   then the fluid step is committed (wake shed and convected once).
+//!
+//! The fluid sees the body-frame shape of the mapped mid-surface (`R(α)ᵀ (x − p) + p`, p on the rotation
+//! axis) and the inertial velocities of the grid points; the quasi-steady model also their normal
+//! accelerations. Forces are inertial.
+
+pub mod coupling;
+pub mod mapping;
+
+use crate::case::CouplingScheme;
+use crate::fem::dynamics::{DynamicsError, Integrator};
+use crate::fluid::lattice::Lattice;
+use crate::fluid::quasi_steady::QuasiSteady;
+use crate::fluid::uvlm::{Pose, StepInput, Uvlm, UvlmError};
+use crate::kinematics::FlapState;
+use coupling::{norm, Accelerator, CouplingOptions};
+use mapping::{Interface, LoadPoints, Mapping, MappingError};
+use nalgebra::Vector3;
+use std::time::Instant;
+
+/// Why a coupled step failed (the time step is always named).
+#[derive(Debug, thiserror::Error)]
+pub enum FsiError {
+    #[error(transparent)]
+    Mapping(#[from] MappingError),
+    #[error("coupled time step {step} (t = {t:.6e} s): the structure failed: {source}")]
+    Structure { step: usize, t: f64, source: DynamicsError },
+    #[error("coupled time step {step} (t = {t:.6e} s): the fluid failed: {source}")]
+    Fluid { step: usize, t: f64, source: UvlmError },
+    #[error(
+        "coupled time step {step} (t = {t:.6e} s): the coupling iterations did not converge \
+         ({iterations} iterations, relative interface-load residual {residual:.3e} > tolerance {tolerance:.1e})"
+    )]
+    NoConvergence { step: usize, t: f64, iterations: usize, residual: f64, tolerance: f64 },
+    #[error("coupled time step {step} (t = {t:.6e} s): {what} is not finite (the coupled run diverged)")]
+    NotFinite { step: usize, t: f64, what: &'static str },
+    #[error("fluid-structure set-up: {0}")]
+    Setup(String),
+}
+
+/// The fluid side of the coupling.
+pub enum FluidModel {
+    /// Unsteady vortex lattice: the committed state and the trial of the current iteration.
+    Uvlm { committed: Box<Uvlm>, trial: Option<Box<Uvlm>> },
+    /// Quasi-steady drag + 3-D added mass (stateless); the lattice is reshaped to the deformed mid-surface
+    /// for the normals (the added-mass operator is that of the undeformed plate).
+    QuasiSteady { model: Box<QuasiSteady>, shape: Lattice },
+}
+
+/// What the fluid returns for one trial motion.
+#[derive(Debug, Clone, Default)]
+pub struct FluidLoads {
+    /// Inertial force at each load point (N).
+    pub forces: Vec<Vector3<f64>>,
+    /// Inertial velocity of each load point as the fluid saw it (m/s), for the power balance.
+    pub velocities: Vec<Vector3<f64>>,
+    /// Pressure jump per panel (Pa), for output.
+    pub pressure: Vec<f64>,
+}
+
+/// Motion of the lattice grid handed to the fluid.
+pub struct GridMotion<'a> {
+    pub t: f64,
+    pub flap: FlapState,
+    pub axis: Vector3<f64>,
+    /// Inertial positions, velocities and accelerations of the grid points.
+    pub x: &'a [Vector3<f64>],
+    pub v: &'a [Vector3<f64>],
+    pub a: &'a [Vector3<f64>],
+}
+
+impl FluidModel {
+    /// The lattice the fluid lives on (for the mapping's load points).
+    pub fn lattice(&self) -> &Lattice {
+        match self {
+            FluidModel::Uvlm { committed, .. } => &committed.lattice,
+            FluidModel::QuasiSteady { shape, .. } => shape,
+        }
+    }
+
+    /// The load points of this model's forces on its lattice.
+    pub fn load_points(&self) -> Result<LoadPoints, MappingError> {
+        match self {
+            FluidModel::Uvlm { committed, .. } => LoadPoints::ring_centroids(&committed.lattice),
+            FluidModel::QuasiSteady { shape, .. } => LoadPoints::collocation(shape),
+        }
+    }
+
+    /// Evaluates the fluid loads for a trial grid motion at the end of the coming step, leaving the
+    /// committed state untouched.
+    pub fn evaluate(&mut self, m: &GridMotion, pts: &LoadPoints) -> Result<FluidLoads, UvlmError> {
+        let pose = Pose::flap(m.flap.alpha, m.axis);
+        let body: Vec<Vector3<f64>> = m.x.iter().map(|p| pose.rot.transpose() * (p - pose.trans)).collect();
+        let velocities = pts.at_points(m.v);
+        match self {
+            FluidModel::Uvlm { committed, trial } => {
+                let mut u = committed.clone();
+                u.set_shape(body)?;
+                let loads = u.step(&StepInput { t: m.t, pose, grid_velocity: m.v, moment_point: m.axis })?;
+                let out = FluidLoads { forces: loads.panel_force.clone(), velocities, pressure: loads.pressure.clone() };
+                *trial = Some(u);
+                Ok(out)
+            }
+            FluidModel::QuasiSteady { model, shape } => {
+                shape.set_shape(body)?;
+                let normals: Vec<Vector3<f64>> = shape.normals.iter().map(|n| pose.rot * n).collect();
+                let acc = pts.at_points(m.a);
+                let vn: Vec<f64> = velocities.iter().zip(&normals).map(|(v, n)| v.dot(n)).collect();
+                let an: Vec<f64> = acc.iter().zip(&normals).map(|(a, n)| a.dot(n)).collect();
+                let l = model.loads(&vn, &an);
+                let fnorm: Vec<f64> = l.drag.iter().zip(&l.added_mass).map(|(d, a)| d + a).collect();
+                let forces = fnorm.iter().zip(&normals).map(|(f, n)| *f * n).collect();
+                let pressure = fnorm.iter().zip(&model.lattice.areas).map(|(f, a)| f / a).collect();
+                Ok(FluidLoads { forces, velocities, pressure })
+            }
+        }
+    }
+
+    /// Commits the last evaluated trial as the fluid state at the end of the step.
+    pub fn commit(&mut self) {
+        if let FluidModel::Uvlm { committed, trial } = self {
+            if let Some(t) = trial.take() {
+                *committed = t;
+            }
+        }
+    }
+
+    /// The committed UVLM, if this is one (for output).
+    pub fn uvlm(&self) -> Option<&Uvlm> {
+        match self {
+            FluidModel::Uvlm { committed, .. } => Some(committed),
+            _ => None,
+        }
+    }
+}
+
+/// Counters and energy balance of a coupled run.
+#[derive(Debug, Clone, Copy, Default, serde::Serialize)]
+pub struct CouplingStats {
+    /// Coupled steps taken.
+    pub steps: usize,
+    /// Coupling iterations (structure + fluid evaluations) over all steps.
+    pub iterations: usize,
+    /// Most iterations any step needed.
+    pub max_iterations_per_step: usize,
+    /// Wall time in the structural solves, the fluid evaluations and the coupling (mapping, accelerator) (s).
+    pub time_structure_s: f64,
+    pub time_fluid_s: f64,
+    pub time_coupling_s: f64,
+    /// Work done by the fluid, integrated on the fluid side (Σ F·v at the load points, trapezoidal in time), J.
+    pub work_fluid_side_j: f64,
+    /// Work received by the structure (Σ f·v over the nodes, with the load the structure was solved with), J.
+    pub work_structure_side_j: f64,
+    /// IQN-ILS columns removed by the QR filter.
+    pub filtered_columns: usize,
+}
+
+/// The coupled solver: structure, fluid, interface and accelerator.
+pub struct Coupler<'a> {
+    pub integ: Integrator<'a>,
+    pub fluid: FluidModel,
+    pub iface: Interface,
+    pub acc: Accelerator,
+    /// Global DOFs carrying interface loads (interface nodes not driven by the root).
+    dofs: Vec<usize>,
+    axis: Vector3<f64>,
+    motion: &'a (dyn Fn(f64) -> FlapState + Sync),
+    /// Converged interface loads of the last two steps (newest first), for the predictor.
+    hist: Vec<Vec<f64>>,
+    /// The last accepted fluid loads.
+    pub last: FluidLoads,
+    /// Total force and moment about the axis of the last accepted step (from the nodal loads), inertial.
+    pub force: Vector3<f64>,
+    pub moment: Vector3<f64>,
+    pub stats: CouplingStats,
+    /// Relative residual of the last accepted step and its iterations.
+    pub last_residual: f64,
+    pub last_iterations: usize,
+    powers: Option<(f64, f64)>,
+    scale: f64,
+}
+
+impl<'a> Coupler<'a> {
+    /// Sets up the interface between the integrator's mesh (reference mid-surface) and the fluid's lattice
+    /// (reference grid = its current grid), with the root nodes `driven` excluded from the interface loads.
+    pub fn new(
+        integ: Integrator<'a>,
+        fluid: FluidModel,
+        driven: &[usize],
+        root_offset: f64,
+        motion: &'a (dyn Fn(f64) -> FlapState + Sync),
+        options: CouplingOptions,
+    ) -> Result<Coupler<'a>, FsiError> {
+        let mesh = integ.mesh();
+        let mapping = Mapping::mid_surface(mesh, &fluid.lattice().grid)?;
+        let points = fluid.load_points()?;
+        let iface = Interface { mapping, points };
+        // interface DOFs: nodes that receive load from a unit force at every load point
+        let probe = iface.forces_to_nodes(&vec![Vector3::new(1.0, 1.0, 1.0); iface.points.len()]);
+        let mut is_driven = vec![false; mesh.n_nodes()];
+        driven.iter().for_each(|&n| is_driven[n] = true);
+        let dofs: Vec<usize> = (0..mesh.n_dofs()).filter(|&d| probe[d] != 0.0 && !is_driven[d / 3]).collect();
+        if dofs.is_empty() {
+            return Err(FsiError::Setup("no structural DOF receives fluid load (the interface is empty)".into()));
+        }
+        Ok(Coupler {
+            integ,
+            fluid,
+            iface,
+            acc: Accelerator::new(options),
+            dofs,
+            axis: Vector3::new(0.0, -root_offset, 0.0),
+            motion,
+            hist: Vec::new(),
+            last: FluidLoads::default(),
+            force: Vector3::zeros(),
+            moment: Vector3::zeros(),
+            stats: CouplingStats::default(),
+            last_residual: 0.0,
+            last_iterations: 0,
+            powers: Some((0.0, 0.0)),
+            scale: 0.0,
+        })
+    }
+
+    /// Number of interface DOFs (the size of the coupling problem).
+    pub fn n_interface(&self) -> usize {
+        self.dofs.len()
+    }
+
+    fn expand(&self, x: &[f64]) -> Vec<f64> {
+        let mut f = vec![0.0; self.integ.mesh().n_dofs()];
+        for (v, &d) in x.iter().zip(&self.dofs) {
+            f[d] = *v;
+        }
+        f
+    }
+
+    /// The fluid loads on the current structural state at time `t` (a trial evaluation), compressed to
+    /// the interface DOFs.
+    fn fluid_image(&mut self, step: usize) -> Result<(Vec<f64>, FluidLoads), FsiError> {
+        let t = self.integ.state.t;
+        let mesh = self.integ.mesh();
+        let tc = Instant::now();
+        let x = self.iface.mapping.grid_positions(mesh, &self.integ.state.u);
+        let v = self.iface.mapping.to_grid(&self.integ.state.v);
+        let a = self.iface.mapping.to_grid(&self.integ.state.a);
+        let mut coupling = tc.elapsed().as_secs_f64();
+        let tf = Instant::now();
+        let m = GridMotion { t, flap: (self.motion)(t), axis: self.axis, x: &x, v: &v, a: &a };
+        let loads = self.fluid.evaluate(&m, &self.iface.points).map_err(|source| FsiError::Fluid { step, t, source })?;
+        self.stats.time_fluid_s += tf.elapsed().as_secs_f64();
+        let tc = Instant::now();
+        if !loads.forces.iter().all(|f| f.iter().all(|c| c.is_finite())) {
+            return Err(FsiError::NotFinite { step, t, what: "the fluid load" });
+        }
+        let f = self.iface.forces_to_nodes(&loads.forces);
+        let xt: Vec<f64> = self.dofs.iter().map(|&d| f[d]).collect();
+        coupling += tc.elapsed().as_secs_f64();
+        self.stats.time_coupling_s += coupling;
+        Ok((xt, loads))
+    }
+
+    /// Advances structure and fluid by `dt` (coupled step `step`, 1-based, for messages); returns the
+    /// coupling iterations used.
+    pub fn step(&mut self, dt: f64, step: usize) -> Result<usize, FsiError> {
+        let opts = self.acc.options;
+        let t0 = self.integ.state.t;
+        let saved = self.integ.state.clone();
+        let ext0 = self.integ.external_force_start().to_vec();
+        let ext0 = if ext0.is_empty() { vec![0.0; self.integ.mesh().n_dofs()] } else { ext0 };
+        let n = self.dofs.len();
+        // predictor: the last step's fluid load (weak) or its linear extrapolation (strong)
+        let mut x = match (self.hist.first(), self.hist.get(1)) {
+            (Some(a), Some(b)) if opts.scheme != CouplingScheme::Weak => a.iter().zip(b).map(|(a, b)| 2.0 * a - b).collect(),
+            (Some(a), _) => a.clone(),
+            _ => vec![0.0; n],
+        };
+        self.acc.begin_step();
+        let max_it = if opts.scheme == CouplingScheme::Weak { 1 } else { opts.max_iterations };
+        let mut residual = f64::INFINITY;
+        for k in 1..=max_it {
+            if k > 1 {
+                self.integ.rewind(saved.clone(), ext0.clone()).map_err(|source| FsiError::Structure { step, t: t0, source })?;
+            }
+            let ts = Instant::now();
+            let f = self.expand(&x);
+            self.integ.set_external_force(&f).map_err(|source| FsiError::Structure { step, t: t0, source })?;
+            let res = self.integ.step(dt, step);
+            self.stats.time_structure_s += ts.elapsed().as_secs_f64();
+            res.map_err(|source| FsiError::Structure { step, t: t0, source })?;
+            let (xt, loads) = self.fluid_image(step)?;
+            self.stats.iterations += 1;
+            let nxt = norm(&xt);
+            self.scale = self.scale.max(nxt);
+            // relative residual, with a floor of 1e-3 of the largest load so far (loads pass through zero)
+            residual = norm(&xt.iter().zip(&x).map(|(a, b)| a - b).collect::<Vec<_>>()) / nxt.max(1e-3 * self.scale).max(f64::MIN_POSITIVE);
+            let done = opts.scheme == CouplingScheme::Weak || residual <= opts.tolerance;
+            if done {
+                self.accept(&x, xt, loads, dt, k, residual);
+                return Ok(k);
+            }
+            let tc = Instant::now();
+            x = self.acc.next(&x, &xt);
+            self.stats.time_coupling_s += tc.elapsed().as_secs_f64();
+            if !x.iter().all(|v| v.is_finite()) {
+                return Err(FsiError::NotFinite { step, t: t0, what: "the interface load update" });
+            }
+        }
+        Err(FsiError::NoConvergence { step, t: t0, iterations: max_it, residual, tolerance: opts.tolerance })
+    }
+
+    fn accept(&mut self, x_used: &[f64], xt: Vec<f64>, loads: FluidLoads, dt: f64, k: usize, residual: f64) {
+        self.fluid.commit();
+        self.acc.end_step();
+        self.stats.filtered_columns = self.acc.filtered;
+        self.stats.steps += 1;
+        self.stats.max_iterations_per_step = self.stats.max_iterations_per_step.max(k);
+        self.last_iterations = k;
+        self.last_residual = residual;
+        // power on both sides of the interface at the end of the step
+        let pf: f64 = loads.forces.iter().zip(&loads.velocities).map(|(f, v)| f.dot(v)).sum();
+        let ps: f64 = x_used.iter().zip(&self.dofs).map(|(f, &d)| f * self.integ.state.v[d]).sum();
+        if let Some((pf0, ps0)) = self.powers {
+            self.stats.work_fluid_side_j += 0.5 * dt * (pf0 + pf);
+            self.stats.work_structure_side_j += 0.5 * dt * (ps0 + ps);
+        }
+        self.powers = Some((pf, ps));
+        // total force and moment about the axis from the nodal loads the fluid returned
+        let f = self.expand(&xt);
+        let mesh = self.integ.mesh();
+        let (mut force, mut moment) = (Vector3::zeros(), Vector3::zeros());
+        for (nd, p) in mesh.nodes.iter().enumerate() {
+            let fv = Vector3::new(f[3 * nd], f[3 * nd + 1], f[3 * nd + 2]);
+            let u = &self.integ.state.u[3 * nd..3 * nd + 3];
+            let r = Vector3::new(p[0] + u[0], p[1] + u[1], p[2] + u[2]) - self.axis;
+            force += fv;
+            moment += r.cross(&fv);
+        }
+        self.force = force;
+        self.moment = moment;
+        self.last = loads;
+        self.hist.insert(0, xt);
+        self.hist.truncate(2);
+    }
+}
