@@ -1,0 +1,230 @@
+//! Verification of the partitioned fluid–structure coupling (`flapfsi::fsi`, issue 6). Each test names
+//! its reference and states its tolerance. Longer studies are in `validation/fsi.md`.
+
+use flapfsi::case::{Case, CouplingScheme, Override};
+use flapfsi::fem::dynamics::{DynamicsOptions, Integrator, Scheme, Start};
+use flapfsi::fem::material::StVenantKirchhoff;
+use flapfsi::fem::mesh::Mesh;
+use flapfsi::fem::modal;
+use flapfsi::fluid::lattice::Lattice;
+use flapfsi::fsi::coupling::{Accelerator, CouplingOptions};
+use flapfsi::fsi::mapping::{Interface, LoadPoints, Mapping};
+use flapfsi::kinematics::FlapState;
+use flapfsi::post::output::OutputDir;
+use nalgebra::Vector3;
+
+/// A deterministic pseudo-random sequence in [-1, 1) (64-bit LCG, Knuth's constants).
+fn lcg(seed: &mut u64) -> f64 {
+    *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+    ((*seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+}
+
+fn wing_mesh(div: [usize; 3]) -> Mesh {
+    Mesh::wing(0.05, 0.02, 1.7e-4, div).unwrap()
+}
+
+/// Conservation of the transpose mapping (Farhat, Lesoinne & LeTallec 1998): for any nodal velocity
+/// field, the power of the load-point forces on the fluid side equals the power of the mapped nodal
+/// forces on the structure. Both are the same bilinear form evaluated in two orders, so they agree to
+/// round-off: tolerance 1e-12 relative (a few hundred terms of O(1) size). Structure [8, 4, 2] against a
+/// 6 x 3 lattice (different resolutions, non-nested), for the UVLM's ring centroids and the quasi-steady
+/// collocation points.
+#[test]
+fn mapping_conserves_power() {
+    let mesh = wing_mesh([8, 4, 2]);
+    let mut seed = 7u64;
+    for lat in [
+        Lattice::rectangular(0.05, 0.02, 6, 3, 0.25).unwrap().with_span_inset(0.0, 0.25).unwrap(),
+        flapfsi::fluid::quasi_steady::added_mass_lattice(Lattice::rectangular(0.05, 0.02, 6, 3, 0.0).unwrap().grid, 6, 3).unwrap(),
+    ] {
+        let mapping = Mapping::mid_surface(&mesh, &lat.grid).unwrap();
+        for points in [LoadPoints::ring_centroids(&lat).unwrap(), LoadPoints::collocation(&lat).unwrap()] {
+            let iface = Interface { mapping: mapping.clone(), points };
+            let v: Vec<f64> = (0..mesh.n_dofs()).map(|_| lcg(&mut seed)).collect();
+            let f: Vec<Vector3<f64>> = (0..iface.points.len()).map(|_| Vector3::new(lcg(&mut seed), lcg(&mut seed), lcg(&mut seed))).collect();
+            let vp = iface.nodal_to_points(&v);
+            let p_fluid: f64 = f.iter().zip(&vp).map(|(a, b)| a.dot(b)).sum();
+            let fn_ = iface.forces_to_nodes(&f);
+            let p_struct: f64 = fn_.iter().zip(&v).map(|(a, b)| a * b).sum();
+            let scale: f64 = f.iter().map(|x| x.norm()).sum::<f64>();
+            println!("power: fluid side {p_fluid:.15e}, structure side {p_struct:.15e}");
+            assert!((p_fluid - p_struct).abs() <= 1e-12 * scale, "power differs: {p_fluid} vs {p_struct}");
+        }
+    }
+}
+
+/// A uniform pressure p on the plate (panel centroid lattice: `placement = 0`, no insets, so the load points
+/// are the panel centroids) must give the structure the exact resultant: force p c L along z and moment
+/// about the root axis p c L²/2 (statics of a uniformly loaded rectangle), to round-off (1e-12 relative);
+/// and on a deformed wing (a bending field applied to the mesh) the nodal loads' moment about an arbitrary
+/// point must equal that of the fluid forces at the mapped load points (the mapping reproduces linear
+/// fields, so the load points are consistent): 1e-12 relative.
+#[test]
+fn mapping_uniform_pressure_exact_force_and_moment() {
+    let (len, c, p) = (0.05, 0.02, 3.0);
+    let mesh = wing_mesh([10, 4, 1]);
+    let lat = Lattice::rectangular(len, c, 7, 3, 0.0).unwrap();
+    let iface = Interface { mapping: Mapping::mid_surface(&mesh, &lat.grid).unwrap(), points: LoadPoints::collocation(&lat).unwrap() };
+    let forces: Vec<Vector3<f64>> = lat.areas.iter().map(|a| Vector3::new(0.0, 0.0, p * a)).collect();
+    let f = iface.forces_to_nodes(&forces);
+    let total: Vector3<f64> = f.chunks_exact(3).map(|v| Vector3::new(v[0], v[1], v[2])).sum();
+    let mx: f64 = mesh.nodes.iter().zip(f.chunks_exact(3)).map(|(x, v)| x[1] * v[2] - x[2] * v[1]).sum();
+    println!("total {total:?}, M_x {mx:.15e} (exact {:.15e})", p * c * len * len / 2.0);
+    assert!((total.z - p * c * len).abs() <= 1e-12 * p * c * len && total.x.abs() + total.y.abs() < 1e-18);
+    assert!((mx - p * c * len * len / 2.0).abs() <= 1e-12 * p * c * len * len / 2.0);
+    // deformed: bending w = 0.1 y², twist, and an in-plane stretch
+    let u: Vec<f64> = mesh.nodes.iter().flat_map(|x| [1e-3 * x[1], 0.02 * x[0], 10.0 * x[1] * x[1] + 0.3 * x[0] * x[1]]).collect();
+    let xg = iface.mapping.grid_positions(&mesh, &u);
+    let pts = iface.points.at_points(&xg);
+    let o = Vector3::new(0.003, -0.01, 0.002);
+    let m_fluid: Vector3<f64> = pts.iter().zip(&forces).map(|(x, f)| (x - o).cross(f)).sum();
+    let m_struct: Vector3<f64> = mesh
+        .nodes
+        .iter()
+        .zip(u.chunks_exact(3))
+        .zip(f.chunks_exact(3))
+        .map(|((x, d), v)| (Vector3::new(x[0] + d[0], x[1] + d[1], x[2] + d[2]) - o).cross(&Vector3::new(v[0], v[1], v[2])))
+        .sum();
+    println!("deformed moment: fluid {m_fluid:?}, structure {m_struct:?}");
+    assert!((m_fluid - m_struct).norm() <= 1e-12 * m_fluid.norm());
+}
+
+/// A lattice that does not lie on the wing is a clear error naming the point.
+#[test]
+fn mapping_outside_the_wing_is_an_error() {
+    let mesh = wing_mesh([4, 2, 1]);
+    let lat = Lattice::rectangular(0.06, 0.02, 4, 2, 0.25).unwrap();
+    let e = Mapping::mid_surface(&mesh, &lat.grid).unwrap_err().to_string();
+    assert!(e.contains("outside") && e.contains("lattice grid point"), "{e}");
+}
+
+/// The dead external load of the integrator (`set_external_force`), against the analytic modal response:
+/// a load f = ε M φ₁ (φ₁ the first clamped mode) suddenly applied to the undamped linear wing excites only
+/// mode 1, q(t) = ε/ω₁² (1 − cos ω₁ t) (Clough & Penzien, step load on a SDOF), so the tip swings between 0
+/// and 2 ε φ_tip/ω₁². Trapezoidal rule, 40 steps per period: the period error (ω Δt)²/12 = 0.2% and the
+/// one-step load ramp (amplitude factor ≈ 1 − (ωΔt)²/24) bound the error of the peak at t = T/2 to < 0.5%;
+/// tolerance 1%. The load is ~1e-4 of the thickness in tip motion (linear regime).
+#[test]
+fn external_force_step_load_matches_modal_response() {
+    let mesh = wing_mesh([6, 2, 1]);
+    let mat = StVenantKirchhoff::new(9.085e9, 0.3, 1200.0).unwrap();
+    let root = mesh.node_set("root").unwrap().to_vec();
+    let tip = mesh.node_set("tip_mid").unwrap().to_vec();
+    let modes = modal::solve(&mesh, &mat, &root, 1).unwrap();
+    let w1 = std::f64::consts::TAU * modes.frequencies_hz[0];
+    let phi = &modes.modes[0];
+    let motion = |_t: f64| FlapState::default();
+    let opts = DynamicsOptions { scheme: Scheme::Trapezoidal, tolerance: 1e-12, ..Default::default() };
+    let mut it = Integrator::new(&mesh, &mat, &root, 0.0, &motion, 0.0, Start::Rest, opts).unwrap();
+    let mphi = it.mass_product(phi);
+    let gm: f64 = mphi.iter().zip(phi).map(|(a, b)| a * b).sum();
+    let phi_tip = tip.iter().map(|&n| phi[3 * n + 2]).sum::<f64>() / tip.len() as f64;
+    let eps = 1e-8 * w1 * w1 / phi_tip.abs(); // peak 2e-8 m
+    let f: Vec<f64> = mphi.iter().map(|x| eps * x).collect();
+    it.set_external_force(&f).unwrap();
+    let dt = std::f64::consts::TAU / w1 / 40.0;
+    let mut peak = 0.0f64;
+    for k in 1..=20 {
+        it.step(dt, k).unwrap();
+        peak = peak.max(it.tip_deflection(&tip).abs());
+    }
+    // modal equation with generalised mass m = φᵀMφ: m q'' + m ω² q = φᵀ f = ε m  →  q = ε/ω² (1 − cos ω t)
+    assert!(gm > 0.0);
+    let exact = 2.0 * eps * phi_tip.abs() / (w1 * w1);
+    println!("peak tip {peak:.6e}, analytic {exact:.6e}");
+    assert!((peak - exact).abs() <= 0.01 * exact, "peak {peak:e} vs {exact:e}");
+    assert!(it.set_external_force(&f[1..]).is_err());
+}
+
+fn paper_case(sets: &[&str]) -> Case {
+    let ov: Vec<_> = sets.iter().map(|s| Override::parse(s).unwrap()).collect();
+    Case::load(std::path::Path::new("cases/paper_10hz.toml"), &ov).unwrap()
+}
+
+fn tmp_out(name: &str) -> OutputDir {
+    OutputDir::create(&std::env::temp_dir().join(format!("flapfsi_fsi_test_{}_{name}", std::process::id()))).unwrap()
+}
+
+/// Coarse coupled run with the quasi-steady fluid (3-D added mass): returns the tip history or the error.
+fn coarse(density: f64, scheme: &str) -> Result<flapfsi::app::hf_cmd::HfRun, String> {
+    let d = format!("wing.density={density}");
+    let s = format!("fsi.scheme=\"{scheme}\"");
+    let c = paper_case(&[
+        "fluid.model=\"quasi-steady\"",
+        "hf.elements=[4, 2, 1]",
+        "fluid.panels=[4, 2]",
+        "run.beats=1",
+        "run.auto_extend=false",
+        "hf.time_step=2e-3",
+        "hf.output_interval=1.0",
+        &d,
+        &s,
+    ]);
+    flapfsi::app::hf_cmd::run(&c, &tmp_out(&format!("{density}_{scheme}")), None).map_err(|e| format!("{e:#}"))
+}
+
+/// The added-mass instability of the weak (explicit) scheme and its cure by strong coupling (Causin,
+/// Gerbeau & Nobile 2005: a staggered scheme is unstable once the fluid's added mass exceeds a multiple
+/// of the structure's mass, independently of the time step). With the quasi-steady fluid (3-D potential
+/// added mass) on a coarse [4, 2, 1] wing, one beat at 10 Hz (50 steps of 2 ms) at the paper's 0.96 rad:
+/// * 5% of the paper's surface density (60 kg/m³): the weak scheme diverges (the run stops with an error
+///   naming the time step), Aitken and IQN-ILS converge every step;
+/// * 20% of the paper's density (its Sec. 5a variant): all three run; the strong schemes agree with each other to
+///   the coupling tolerance (1e-4 relative in load; tip difference tolerance 1e-3 relative).
+/// Measured numbers: `validation/fsi.md`.
+#[test]
+fn weak_coupling_fails_for_a_light_wing_where_strong_coupling_converges() {
+    let e = coarse(60.0, "weak").unwrap_err();
+    println!("weak, 5% density: {e}");
+    assert!(e.contains("time step") && e.contains("coupled run"), "{e}");
+    for scheme in ["aitken", "iqn-ils"] {
+        let r = coarse(60.0, scheme).unwrap_or_else(|e| panic!("{scheme} at 5% density failed: {e}"));
+        let f = r.fluid.as_ref().unwrap();
+        println!("{scheme}, 5% density: {:.2} iterations/step, peak {:.4e}", f.iterations_per_step, r.tip.peak_m);
+        assert_eq!(r.history.t.len(), 51);
+    }
+    for density in [240.0] {
+        let peaks: Vec<f64> = ["weak", "aitken", "iqn-ils"]
+            .iter()
+            .map(|s| {
+                let r = coarse(density, s).unwrap_or_else(|e| panic!("{s} at density {density} failed: {e}"));
+                r.history.w_tip.iter().fold(0.0f64, |m, w| m.max(w.abs()))
+            })
+            .collect();
+        println!("density {density}: max |W_tip| weak {:.5e}, aitken {:.5e}, iqn-ils {:.5e}", peaks[0], peaks[1], peaks[2]);
+        assert!((peaks[1] - peaks[2]).abs() <= 1e-3 * peaks[1]);
+    }
+}
+
+/// IQN-ILS with reuse of past steps needs fewer iterations than without (Degroote et al. 2009, Table 3:
+/// reuse of a few steps roughly halves the iterations): the accelerator on a sequence of slowly changing
+/// linear fixed points x = A x + b_n (A fixed, "added-mass-like", spectral radius 2.5). Expected: reuse of
+/// 5 steps cuts the total iterations of 10 steps by at least a third.
+#[test]
+fn iqn_ils_reuse_of_past_steps_saves_iterations() {
+    let n = 6;
+    let a = |i: usize, j: usize| if i == j { -2.5 + 0.3 * i as f64 / n as f64 } else { 0.1 / (1.0 + (i as f64 - j as f64).abs()) };
+    let total = |reuse: usize| {
+        let mut acc = Accelerator::new(CouplingOptions { scheme: CouplingScheme::IqnIls, tolerance: 1e-9, max_iterations: 200, reuse_steps: reuse, initial_relaxation: 0.3 });
+        let mut count = 0;
+        let mut x = vec![0.0; n];
+        for step in 0..10 {
+            let b: Vec<f64> = (0..n).map(|i| (0.3 * step as f64 + i as f64).sin()).collect();
+            acc.begin_step();
+            for _ in 0..200 {
+                let xt: Vec<f64> = (0..n).map(|i| (0..n).map(|j| a(i, j) * x[j]).sum::<f64>() + b[i]).collect();
+                count += 1;
+                let r: f64 = xt.iter().zip(&x).map(|(p, q)| (p - q) * (p - q)).sum::<f64>().sqrt();
+                if r <= 1e-9 * xt.iter().map(|v| v * v).sum::<f64>().sqrt() {
+                    break;
+                }
+                x = acc.next(&x, &xt);
+            }
+            acc.end_step();
+        }
+        count
+    };
+    let (without, with) = (total(0), total(5));
+    println!("IQN-ILS evaluations over 10 steps: no reuse {without}, reuse 5 steps {with}");
+    assert!((with as f64) <= 2.0 / 3.0 * without as f64, "{with} vs {without}");
+}
