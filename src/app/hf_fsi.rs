@@ -112,6 +112,7 @@ fn write_frame(vtk_dir: &OutputDir, c: &Coupler, step: usize, alpha: f64, axis: 
     frames.push((t, 0, format!("vtk/{name}")));
     let lname = format!("lattice_{step:06}.vtp");
     match c.fluid.uvlm() {
+        Some(u) if u.rings_inertial.is_empty() => {} // before the first fluid step
         Some(u) => {
             write_lattice_vtp(&vtk_dir.file(&lname), u)?;
             let wname = format!("wake_{step:06}.vtp");
