@@ -57,7 +57,7 @@ pub fn fluid_model(case: &Case, dt: f64) -> Result<FluidModel> {
             let lat = Lattice::from_grid(planform_grid(case), ns, nc, 0.25)?.with_span_inset(0.0, 0.25)?;
             let mut cfg = uvlm_config(case);
             cfg.dt = dt;
-            FluidModel::Uvlm { committed: Box::new(Uvlm::new(lat, cfg)?), trial: None }
+            FluidModel::Uvlm { committed: Box::new(Uvlm::new(lat, cfg)?) }
         }
         CaseFluid::QuasiSteady => {
             let lat = added_mass_lattice(planform_grid(case), ns, nc)?;

@@ -202,6 +202,10 @@ pub struct Uvlm {
     pub loads: Loads,
     /// Vortex impulse at the last solve (before the wake was convected), for the force cross-check.
     pub impulse_at_solve: Vector3<f64>,
+    /// Trial mode (fluid–structure coupling iterations): [`Uvlm::step`] stops after the loads, without
+    /// convecting the wake (the costly part); the state is then only good for reading the loads and must be
+    /// discarded (step a clone, then step the committed state once with the converged motion).
+    pub trial: bool,
 }
 
 /// What the caller hands the UVLM at each step.
@@ -289,6 +293,7 @@ impl Uvlm {
             normals_inertial: Vec::new(),
             loads: Loads::default(),
             impulse_at_solve: Vector3::zeros(),
+            trial: false,
         })
     }
 
@@ -472,6 +477,9 @@ impl Uvlm {
 
         let t_loads = tp.elapsed().as_secs_f64();
         self.impulse_at_solve = self.impulse();
+        if self.trial {
+            return Ok(&self.loads);
+        }
         // convect every wake point with the local velocity
         let pts: Vec<Vector3<f64>> = self.sheets.iter().flat_map(|s| s.rows.iter().flatten().copied()).collect();
         let moved: Vec<Vector3<f64>> = pts.par_iter().map(|p| p + dt * vel_wake(p)).collect();

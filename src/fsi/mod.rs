@@ -5,9 +5,10 @@
 //! - [`coupling`]: weak, Aitken and IQN-ILS fixed-point accelerators;
 //! - [`Coupler`] (here): one coupled time step. The structure is advanced under a trial interface load
 //!   (a dead nodal load, generalized-α weighted, [`Integrator::set_external_force`]), the fluid is evaluated
-//!   on a trial copy of its state (same wake, [`FluidModel::evaluate`]) at the structure's new interface
-//!   motion, and the load is updated by the accelerator until the relative residual is below the tolerance;
-//!   then the fluid step is committed (wake shed and convected once).
+//!   on a trial copy of its state (same wake, no convection, [`FluidModel::evaluate`]) at the structure's
+//!   new interface motion, and the load is updated by the accelerator until the relative residual is below
+//!   the tolerance; then the committed fluid takes its full step (wake shed and convected once) with the
+//!   converged motion.
 //!
 //! The fluid sees the body-frame shape of the mapped mid-surface (`R(α)ᵀ (x − p) + p`, p on the rotation
 //! axis) and the inertial velocities of the grid points; the quasi-steady model also their normal
@@ -49,8 +50,8 @@ pub enum FsiError {
 
 /// The fluid side of the coupling.
 pub enum FluidModel {
-    /// Unsteady vortex lattice: the committed state and the trial of the current iteration.
-    Uvlm { committed: Box<Uvlm>, trial: Option<Box<Uvlm>> },
+    /// Unsteady vortex lattice (the committed state; trials step copies of it).
+    Uvlm { committed: Box<Uvlm> },
     /// Quasi-steady drag + 3-D added mass (stateless); the lattice is reshaped to the deformed mid-surface
     /// for the normals (the added-mass operator is that of the undeformed plate).
     QuasiSteady { model: Box<QuasiSteady>, shape: Lattice },
@@ -95,20 +96,27 @@ impl FluidModel {
         }
     }
 
-    /// Evaluates the fluid loads for a trial grid motion at the end of the coming step, leaving the
-    /// committed state untouched.
-    pub fn evaluate(&mut self, m: &GridMotion, pts: &LoadPoints) -> Result<FluidLoads, UvlmError> {
+    /// Evaluates the fluid loads for a grid motion at the end of the coming step. With `trial`, the
+    /// committed state is left untouched (the UVLM steps a copy without convecting the wake); without, the
+    /// committed UVLM takes its full step (shedding and convection): the step is then final.
+    pub fn evaluate(&mut self, m: &GridMotion, pts: &LoadPoints, trial: bool) -> Result<FluidLoads, UvlmError> {
         let pose = Pose::flap(m.flap.alpha, m.axis);
         let body: Vec<Vector3<f64>> = m.x.iter().map(|p| pose.rot.transpose() * (p - pose.trans)).collect();
         let velocities = pts.at_points(m.v);
         match self {
-            FluidModel::Uvlm { committed, trial } => {
-                let mut u = committed.clone();
-                u.set_shape(body)?;
-                let loads = u.step(&StepInput { t: m.t, pose, grid_velocity: m.v, moment_point: m.axis })?;
-                let out = FluidLoads { forces: loads.panel_force.clone(), velocities, pressure: loads.pressure.clone() };
-                *trial = Some(u);
-                Ok(out)
+            FluidModel::Uvlm { committed } => {
+                let input = StepInput { t: m.t, pose, grid_velocity: m.v, moment_point: m.axis };
+                if trial {
+                    let mut u = committed.clone();
+                    u.trial = true;
+                    u.set_shape(body)?;
+                    let loads = u.step(&input)?;
+                    Ok(FluidLoads { forces: loads.panel_force.clone(), velocities, pressure: loads.pressure.clone() })
+                } else {
+                    committed.set_shape(body)?;
+                    let loads = committed.step(&input)?;
+                    Ok(FluidLoads { forces: loads.panel_force.clone(), velocities, pressure: loads.pressure.clone() })
+                }
             }
             FluidModel::QuasiSteady { model, shape } => {
                 shape.set_shape(body)?;
@@ -125,13 +133,9 @@ impl FluidModel {
         }
     }
 
-    /// Commits the last evaluated trial as the fluid state at the end of the step.
-    pub fn commit(&mut self) {
-        if let FluidModel::Uvlm { committed, trial } = self {
-            if let Some(t) = trial.take() {
-                *committed = t;
-            }
-        }
+    /// Whether the model keeps a state that a final (non-trial) evaluation must advance.
+    pub fn is_stateful(&self) -> bool {
+        matches!(self, FluidModel::Uvlm { .. })
     }
 
     /// The committed UVLM, if this is one (for output).
@@ -247,7 +251,7 @@ impl<'a> Coupler<'a> {
 
     /// The fluid loads on the current structural state at time `t` (a trial evaluation), compressed to
     /// the interface DOFs.
-    fn fluid_image(&mut self, step: usize) -> Result<(Vec<f64>, FluidLoads), FsiError> {
+    fn fluid_image(&mut self, step: usize, trial: bool) -> Result<(Vec<f64>, FluidLoads), FsiError> {
         let t = self.integ.state.t;
         let mesh = self.integ.mesh();
         let tc = Instant::now();
@@ -257,7 +261,7 @@ impl<'a> Coupler<'a> {
         let mut coupling = tc.elapsed().as_secs_f64();
         let tf = Instant::now();
         let m = GridMotion { t, flap: (self.motion)(t), axis: self.axis, x: &x, v: &v, a: &a };
-        let loads = self.fluid.evaluate(&m, &self.iface.points).map_err(|source| FsiError::Fluid { step, t, source })?;
+        let loads = self.fluid.evaluate(&m, &self.iface.points, trial).map_err(|source| FsiError::Fluid { step, t, source })?;
         self.stats.time_fluid_s += tf.elapsed().as_secs_f64();
         let tc = Instant::now();
         if !loads.forces.iter().all(|f| f.iter().all(|c| c.is_finite())) {
@@ -298,7 +302,9 @@ impl<'a> Coupler<'a> {
             let res = self.integ.step(dt, step);
             self.stats.time_structure_s += ts.elapsed().as_secs_f64();
             res.map_err(|source| FsiError::Structure { step, t: t0, source })?;
-            let (xt, loads) = self.fluid_image(step)?;
+            // the weak scheme's single pass is final; strong iterations are trials until converged
+            let weak = opts.scheme == CouplingScheme::Weak;
+            let (xt, loads) = self.fluid_image(step, !weak)?;
             self.stats.iterations += 1;
             let nxt = norm(&xt);
             self.scale = self.scale.max(nxt);
@@ -306,6 +312,10 @@ impl<'a> Coupler<'a> {
             residual = norm(&xt.iter().zip(&x).map(|(a, b)| a - b).collect::<Vec<_>>()) / nxt.max(1e-3 * self.scale).max(f64::MIN_POSITIVE);
             let done = opts.scheme == CouplingScheme::Weak || residual <= opts.tolerance;
             if done {
+                if !weak && self.fluid.is_stateful() {
+                    // advance the committed fluid once with the converged motion (same loads as the trial)
+                    self.fluid_image(step, false)?;
+                }
                 self.accept(&x, xt, loads, dt, k, residual);
                 return Ok(k);
             }
@@ -320,7 +330,6 @@ impl<'a> Coupler<'a> {
     }
 
     fn accept(&mut self, x_used: &[f64], xt: Vec<f64>, loads: FluidLoads, dt: f64, k: usize, residual: f64) {
-        self.fluid.commit();
         self.acc.end_step();
         self.stats.filtered_columns = self.acc.filtered;
         self.stats.steps += 1;
