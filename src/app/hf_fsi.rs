@@ -316,6 +316,7 @@ pub fn run(case: &Case, out: &OutputDir, restart: Option<&Path>) -> Result<(HfRu
             "iterations_per_step": fsum.iterations_per_step,
             "max_iterations_per_step": cs.max_iterations_per_step,
             "filtered_columns": cs.filtered_columns,
+            "iqn_restarts": cs.restarts,
             "work_fluid_side_j": cs.work_fluid_side_j,
             "work_structure_side_j": cs.work_structure_side_j,
             "work_relative_gap": work_gap,

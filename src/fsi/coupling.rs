@@ -14,7 +14,8 @@
 //!   (newest first), `c = argmin |V c + r|`, `x ← x̃ + W c`; without columns a relaxation step with `ω₀`.
 //!   Columns that are numerically dependent are dropped before the least-squares solve (the QR2 filter of
 //!   Haelterman et al. 2016: a column whose component orthogonal to the newer ones is below
-//!   [`QR_FILTER`] of its norm is removed, with its W column).
+//!   [`QR_FILTER`] of its norm is removed, with its W column). When the residual grows within a step, the
+//!   reused columns of past steps are dropped (they describe an older map; the free wake changes it).
 
 use crate::case::CouplingScheme;
 use faer::linalg::solvers::SolveLstsq;
@@ -63,12 +64,14 @@ pub struct Accelerator {
     past: VecDeque<Vec<(Vec<f64>, Vec<f64>)>>,
     /// Columns dropped by the QR filter (total).
     pub filtered: usize,
+    /// Times the reused columns were dropped because the residual grew within a step.
+    pub restarts: usize,
 }
 
 impl Accelerator {
     /// A fresh accelerator.
     pub fn new(options: CouplingOptions) -> Accelerator {
-        Accelerator { options, omega: options.initial_relaxation, prev_r: None, prev_xt: None, current: Vec::new(), past: VecDeque::new(), filtered: 0 }
+        Accelerator { options, omega: options.initial_relaxation, prev_r: None, prev_xt: None, current: Vec::new(), past: VecDeque::new(), filtered: 0, restarts: 0 }
     }
 
     /// Starts a time step.
@@ -104,6 +107,14 @@ impl Accelerator {
                 x.iter().zip(&r).map(|(a, b)| a + self.omega * b).collect()
             }
             CouplingScheme::IqnIls => {
+                // safeguard: a residual that grows within the step means the reused secant information no
+                // longer describes this step's map (the wake changed it): drop the past steps' columns
+                if let Some(rp) = &self.prev_r {
+                    if norm(&r) > norm(rp) && !self.past.is_empty() {
+                        self.past.clear();
+                        self.restarts += 1;
+                    }
+                }
                 if let (Some(rp), Some(xp)) = (&self.prev_r, &self.prev_xt) {
                     let dr: Vec<f64> = r.iter().zip(rp).map(|(a, b)| a - b).collect();
                     let dx: Vec<f64> = xt.iter().zip(xp).map(|(a, b)| a - b).collect();

@@ -166,6 +166,8 @@ pub struct CouplingStats {
     pub work_structure_side_j: f64,
     /// IQN-ILS columns removed by the QR filter.
     pub filtered_columns: usize,
+    /// IQN-ILS restarts (reused columns dropped after a growing residual).
+    pub restarts: usize,
 }
 
 /// The coupled solver: structure, fluid, interface and accelerator.
@@ -332,6 +334,7 @@ impl<'a> Coupler<'a> {
     fn accept(&mut self, x_used: &[f64], xt: Vec<f64>, loads: FluidLoads, dt: f64, k: usize, residual: f64) {
         self.acc.end_step();
         self.stats.filtered_columns = self.acc.filtered;
+        self.stats.restarts = self.acc.restarts;
         self.stats.steps += 1;
         self.stats.max_iterations_per_step = self.stats.max_iterations_per_step.max(k);
         self.last_iterations = k;
