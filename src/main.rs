@@ -62,7 +62,18 @@ enum Command {
         #[command(flatten)]
         common: Common,
     },
-    /// High-fidelity run: nonlinear finite elements (in vacuo for now: fluid.model = "vacuum").
+    /// ROM, high-fidelity (each fluid model) and experiment side by side: table, CSV, tip-vs-phase plots.
+    Compare {
+        /// Case files (TOML).
+        #[arg(required = true)]
+        cases: Vec<PathBuf>,
+        /// Models to run, comma-separated: rom, hf-uvlm, hf-quasi-steady, hf-vacuum.
+        #[arg(long, value_delimiter = ',', default_value = "rom,hf-uvlm,hf-quasi-steady")]
+        models: Vec<String>,
+        #[command(flatten)]
+        common: Common,
+    },
+    /// High-fidelity run: nonlinear finite elements coupled to the fluid (fluid.model: uvlm, quasi-steady, vacuum).
     Hf {
         /// Case file (TOML).
         case: PathBuf,
@@ -159,6 +170,25 @@ fn run(cli: Cli) -> Result<()> {
             if !r.tip.steady {
                 eprintln!("flapfsi: warning: case {}: the response is not yet periodic after {} beats", c.name, r.beats);
             }
+        }
+        Command::Compare { cases, models, common } => {
+            let cs = cases.iter().map(|c| app::load_case(c, &common.set)).collect::<Result<Vec<_>>>()?;
+            let out = OutputDir::create(&common.out.unwrap_or_else(|| std::path::PathBuf::from("results").join("compare")))?;
+            let rows = app::compare::run(&cs, &models, &out)?;
+            for r in &rows {
+                println!(
+                    "{} {:>16}: peak {:.3} cm, H1 {:.3} cm, H3 {:.3} cm{}, {:.2} s/beat {}",
+                    r.case,
+                    r.model,
+                    100.0 * r.peak_m,
+                    100.0 * r.h1_m,
+                    100.0 * r.h3_m,
+                    r.peak_error.map(|e| format!(", error {:+.1}%", 100.0 * e)).unwrap_or_default(),
+                    r.wall_time_per_beat_s,
+                    if r.status == "ok" { "" } else { &r.status }
+                );
+            }
+            println!("wrote {}", out.path.display());
         }
         Command::Sweep { case, vary, plot, common } => {
             let overrides = app::parse_overrides(&common.set)?;

@@ -137,8 +137,12 @@ fn external_force_step_load_matches_modal_response() {
 }
 
 fn paper_case(sets: &[&str]) -> Case {
+    case_file("cases/paper_10hz.toml", sets)
+}
+
+fn case_file(path: &str, sets: &[&str]) -> Case {
     let ov: Vec<_> = sets.iter().map(|s| Override::parse(s).unwrap()).collect();
-    Case::load(std::path::Path::new("cases/paper_10hz.toml"), &ov).unwrap()
+    Case::load(std::path::Path::new(path), &ov).unwrap()
 }
 
 fn tmp_out(name: &str) -> OutputDir {
@@ -227,4 +231,26 @@ fn iqn_ils_reuse_of_past_steps_saves_iterations() {
     let (without, with) = (total(0), total(5));
     println!("IQN-ILS evaluations over 10 steps: no reuse {without}, reuse 5 steps {with}");
     assert!((with as f64) <= 2.0 / 3.0 * without as f64, "{with} vs {without}");
+}
+
+/// `flapfsi compare`: one row per model and case plus the experiment, the error against the experiment as
+/// (model − experiment)/experiment (to round-off: 1e-12), the table and the Fig. 5-style plot written, and
+/// an unknown model an error naming it. Coarse [4, 2, 1] / 4 × 2, one beat: the numbers are not physics.
+#[test]
+fn compare_runs_models_side_by_side() {
+    let c = case_file("cases/paper_8hz.toml", &["hf.elements=[4, 2, 1]", "fluid.panels=[4, 2]", "run.beats=1", "run.auto_extend=false", "hf.time_step=2e-3", "hf.output_interval=1.0"]);
+    let out = tmp_out("compare");
+    let models: Vec<String> = ["rom", "hf-quasi-steady"].iter().map(|s| s.to_string()).collect();
+    let rows = flapfsi::app::compare::run(std::slice::from_ref(&c), &models, &out).unwrap();
+    let exp = c.experiment.as_ref().and_then(|e| e.peak_m).expect("the paper case names its measured peak");
+    assert_eq!(rows.iter().map(|r| r.model.as_str()).collect::<Vec<_>>(), ["rom", "hf-quasi-steady", "experiment"]);
+    for r in &rows[..2] {
+        assert!(r.peak_m > 0.0 && r.h1_m > 0.0 && r.wall_time_per_beat_s >= 0.0, "{r:?}");
+        assert!((r.peak_error.unwrap() - (r.peak_m - exp) / exp).abs() < 1e-12);
+    }
+    for f in ["comparison.csv", "comparison.md", &format!("{}_tip_vs_phase.png", c.name)] {
+        assert!(out.file(f).exists(), "{f} missing");
+    }
+    let e = flapfsi::app::compare::run(&[c], &["cfd".to_string()], &out).unwrap_err().to_string();
+    assert!(e.contains("unknown model 'cfd'"), "{e}");
 }

@@ -3,6 +3,7 @@
 
 pub mod aero_cmd;
 pub mod bench;
+pub mod compare;
 pub mod fem_cmd;
 pub mod hf_cmd;
 pub mod hf_fsi;

@@ -1,0 +1,159 @@
+//! `flapfsi compare CASE...`: the ROM, the high-fidelity model with each fluid and the experiment side by
+//! side (issue 6, item 4).
+//!
+//! Per case it runs the requested models (`rom`, `hf-uvlm`, `hf-quasi-steady`, `hf-vacuum`) into
+//! `OUT/<case>/<model>/`, and writes `comparison.csv` (`frequency_hz,model,peak_m,h1_m,h3_m,
+//! experiment_peak_m,peak_error,wall_time_per_beat_s,case,status`), `comparison.md` (the same as a table)
+//! and per case `<case>_tip_vs_phase.png/.svg` (W_tip vs stroke phase over the last two beats, all models:
+//! the paper's Fig. 5). A model that fails on a case is reported in its row (`status`) and the others
+//! still run. `peak_error` is (model − experiment)/experiment where the case names `experiment.peak_m`.
+
+use crate::app::rom_cmd::{downstroke_bands_of, last_two_beats_of};
+use crate::case::{Case, FluidModel};
+use crate::kinematics::Kinematics;
+use crate::post::output::OutputDir;
+use crate::post::plots::{Chart, Series, Style};
+use anyhow::{bail, Context, Result};
+
+/// The models `compare` knows.
+pub const MODELS: [&str; 4] = ["rom", "hf-uvlm", "hf-quasi-steady", "hf-vacuum"];
+
+/// One row of the comparison.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Row {
+    pub case: String,
+    pub frequency_hz: f64,
+    pub model: String,
+    pub peak_m: f64,
+    pub h1_m: f64,
+    pub h3_m: f64,
+    pub experiment_peak_m: Option<f64>,
+    pub peak_error: Option<f64>,
+    pub wall_time_per_beat_s: f64,
+    /// "ok", or the error that stopped the model.
+    pub status: String,
+}
+
+/// Runs `models` on every case and writes the comparison into `out` (module notes).
+pub fn run(cases: &[Case], models: &[String], out: &OutputDir) -> Result<Vec<Row>> {
+    if let Some(m) = models.iter().find(|m| !MODELS.contains(&m.as_str())) {
+        bail!("unknown model '{m}' for compare; choose from {}", MODELS.join(", "));
+    }
+    let mut rows = Vec::new();
+    for case in cases {
+        let kin = Kinematics::from_spec(&case.kinematics, &case.base_dir).with_context(|| format!("case {}: kinematics", case.name))?;
+        let exp = case.experiment.as_ref().and_then(|e| e.peak_m);
+        let mut series = Vec::new();
+        let styles = [Style::Line, Style::Dashed, Style::LineMarkers, Style::Markers];
+        for (k, m) in models.iter().enumerate() {
+            let dir = OutputDir::create(&out.path.join(&case.name).join(m))?;
+            let res = if m == "rom" {
+                crate::app::rom_cmd::run(case, &dir).map(|r| (r.tip.clone(), r.trajectory.tip.clone(), r.wall_time_s / r.trajectory.beats.max(1) as f64))
+            } else {
+                let mut c = case.clone();
+                c.fluid.model = match m.as_str() {
+                    "hf-uvlm" => FluidModel::Uvlm,
+                    "hf-quasi-steady" => FluidModel::QuasiSteady,
+                    _ => FluidModel::Vacuum,
+                };
+                crate::app::hf_cmd::run(&c, &dir, None).map(|r| (r.tip.clone(), r.history.clone(), r.wall_time_s / r.beats.max(1) as f64))
+            };
+            match res {
+                Ok((tip, history, wall)) => {
+                    series.push(Series::new(m, last_two_beats_of(&history, &kin, &history.w_tip), styles[k % styles.len()]));
+                    rows.push(Row {
+                        case: case.name.clone(),
+                        frequency_hz: kin.frequency(),
+                        model: m.clone(),
+                        peak_m: tip.peak_m,
+                        h1_m: tip.harmonics_m[0],
+                        h3_m: tip.harmonics_m.get(2).copied().unwrap_or(f64::NAN),
+                        experiment_peak_m: exp,
+                        peak_error: exp.map(|e| (tip.peak_m - e) / e),
+                        wall_time_per_beat_s: wall,
+                        status: if tip.steady { "ok".into() } else { format!("not periodic (change {:.1e})", tip.steady_change) },
+                    });
+                }
+                Err(e) => rows.push(Row {
+                    case: case.name.clone(),
+                    frequency_hz: kin.frequency(),
+                    model: m.clone(),
+                    peak_m: f64::NAN,
+                    h1_m: f64::NAN,
+                    h3_m: f64::NAN,
+                    experiment_peak_m: exp,
+                    peak_error: None,
+                    wall_time_per_beat_s: f64::NAN,
+                    status: format!("failed: {e:#}").replace(['\n', ','], " "),
+                }),
+            }
+        }
+        if let Some(e) = exp {
+            rows.push(Row {
+                case: case.name.clone(),
+                frequency_hz: kin.frequency(),
+                model: "experiment".into(),
+                peak_m: e,
+                h1_m: f64::NAN,
+                h3_m: f64::NAN,
+                experiment_peak_m: Some(e),
+                peak_error: Some(0.0),
+                wall_time_per_beat_s: f64::NAN,
+                status: case.experiment.as_ref().map(|x| x.source.clone()).unwrap_or_default().replace(['\n', ','], " "),
+            });
+        }
+        if !series.is_empty() {
+            Chart {
+                title: format!("Tip deflection vs stroke phase, {}", case.name),
+                x_label: "stroke phase (cycles from the bottom reversal; grey: downstroke)".into(),
+                y_label: "W_tip (cm)".into(),
+                y_scale: 100.0,
+                bands: downstroke_bands_of(&kin),
+                series,
+            }
+            .save(&out.path, &format!("{}_tip_vs_phase", case.name))?;
+        }
+    }
+    write(&rows, out)?;
+    Ok(rows)
+}
+
+fn write(rows: &[Row], out: &OutputDir) -> Result<()> {
+    let f = |v: f64| if v.is_finite() { format!("{v:.6e}") } else { String::new() };
+    let o = |v: Option<f64>| v.map(f).unwrap_or_default();
+    let mut csv = String::from("frequency_hz,model,peak_m,h1_m,h3_m,experiment_peak_m,peak_error,wall_time_per_beat_s,case,status\n");
+    let mut md = String::from(
+        "| f (Hz) | model | peak (cm) | H1 (cm) | H3 (cm) | experiment (cm) | peak error | wall time per beat (s) | status |\n|---|---|---|---|---|---|---|---|---|\n",
+    );
+    let cm = |v: f64| if v.is_finite() { format!("{:.3}", 100.0 * v) } else { "—".into() };
+    for r in rows {
+        csv.push_str(&format!(
+            "{},{},{},{},{},{},{},{},{},{}\n",
+            r.frequency_hz,
+            r.model,
+            f(r.peak_m),
+            f(r.h1_m),
+            f(r.h3_m),
+            o(r.experiment_peak_m),
+            o(r.peak_error),
+            f(r.wall_time_per_beat_s),
+            r.case,
+            r.status
+        ));
+        md.push_str(&format!(
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+            r.frequency_hz,
+            r.model,
+            cm(r.peak_m),
+            cm(r.h1_m),
+            cm(r.h3_m),
+            r.experiment_peak_m.map(cm).unwrap_or_else(|| "—".into()),
+            r.peak_error.map(|e| format!("{:+.1}%", 100.0 * e)).unwrap_or_else(|| "—".into()),
+            if r.wall_time_per_beat_s.is_finite() { format!("{:.2}", r.wall_time_per_beat_s) } else { "—".into() },
+            r.status
+        ));
+    }
+    out.write("comparison.csv", csv.as_bytes())?;
+    out.write("comparison.md", md.as_bytes())?;
+    Ok(())
+}
