@@ -284,7 +284,9 @@ fn default_fsi_iterations() -> usize {
     50
 }
 fn default_fsi_reuse() -> usize {
-    8
+    // 2 needed the fewest iterations on the coarse paper wing at 20% density, with both fluids
+    // (validation/fsi.md: 0 / 2 / 8 steps -> 4.00 / 3.74 / 4.08 quasi-steady, 4.47 / 4.17 / 4.72 UVLM)
+    2
 }
 fn default_fsi_relaxation() -> f64 {
     0.5

@@ -391,6 +391,8 @@ pub struct Integrator<'a> {
     ext_span: (f64, f64),
     /// End time of the (sub-)step being attempted.
     t_target: f64,
+    /// Starting displacement of the next attempt's Newton iterations ([`Integrator::set_warm_start`]).
+    warm_start: Option<Vec<f64>>,
 }
 
 #[inline]
@@ -555,6 +557,7 @@ impl<'a> Integrator<'a> {
             ext_end: Vec::new(),
             ext_span: (t0, t0),
             t_target: t0,
+            warm_start: None,
         };
         me.initialise(start)?;
         Ok(me)
@@ -847,6 +850,13 @@ fn eval(asm: &mut Assembler, stats: &mut Stats, mesh: &Mesh, material: &dyn Mate
         Ok(())
     }
 
+    /// Starts the next step's Newton iterations from the displacement `u` (global) instead of the
+    /// extrapolated predictor: for a step repeated under a slightly different load (a coupling iteration),
+    /// whose previous solution is a much better guess. Used once; the driven DOFs are prescribed as usual.
+    pub fn set_warm_start(&mut self, u: Vec<f64>) {
+        self.warm_start = Some(u);
+    }
+
     /// The external load at the start of the coming step (empty if none was ever set).
     pub fn external_force_start(&self) -> &[f64] {
         &self.ext_start
@@ -975,6 +985,14 @@ fn eval(asm: &mut Assembler, stats: &mut Stats, mesh: &Mesh, material: &dyn Mate
             u1[d + 2] = p[2] + s1 * ry + c1 * rz - x0[2];
         }
         self.prescribe(&fs1, &mut u1, &mut v1, &mut a1);
+        if let Some(w) = self.warm_start.take().filter(|w| w.len() == n) {
+            // a repeated step (coupling iteration): start Newton from the caller's displacement
+            for d in 0..n {
+                if eq[d] != PRESCRIBED {
+                    u1[d] = w[d];
+                }
+            }
+        }
         let (u0, v0, a0) = (&self.state.u, &self.state.v, &self.state.a);
         let kin = |u1: &[f64], v1: &mut [f64], a1: &mut [f64]| {
             for d in 0..n {
