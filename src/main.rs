@@ -1,7 +1,7 @@
 //! The `flapfsi` command line (CONTRACT.md).
 
 use anyhow::Result;
-use clap::{Args, Parser, Subcommand};
+use clap::{Args, Parser, Subcommand, ValueEnum};
 use flapfsi::app::{self, default_out};
 use flapfsi::post::output::OutputDir;
 use std::path::PathBuf;
@@ -27,6 +27,17 @@ struct Common {
     /// Override a case key, e.g. --set wing.density=240 or --set 'hf.elements=[40, 16, 4]'.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
+}
+
+/// The benchmark groups of `flapfsi bench`.
+#[derive(Clone, Copy, ValueEnum)]
+enum BenchWhat {
+    /// ROM set-up, per-beat cost and a 1,000-case sweep.
+    Rom,
+    /// FE in-vacuo flapping: s per wingbeat, Newton iterations, factorizations, element evaluations.
+    Dynamics,
+    /// Cost growth of the high-fidelity model with mesh size, lattice size and wake length.
+    Scaling,
 }
 
 #[derive(Subcommand)]
@@ -93,6 +104,52 @@ enum Command {
         /// Outputs to plot against the first key (default peak_m), comma separated.
         #[arg(long, value_delimiter = ',')]
         plot: Vec<String>,
+        /// The model every point runs (hf sweeps run as tasks: use --emit).
+        #[arg(long, value_enum, default_value = "rom")]
+        model: app::cluster::SweepModel,
+        /// Instead of running, write a job array into DIR: --emit slurm DIR (then sbatch DIR/sweep.sbatch,
+        /// or `flapfsi task DIR --all` locally, and `flapfsi collect DIR`).
+        #[arg(long, num_args = 2, value_names = ["KIND", "DIR"])]
+        emit: Vec<String>,
+        /// Slurm: CPUs per array task (also its thread count).
+        #[arg(long, default_value_t = 1)]
+        cpus_per_task: usize,
+        /// Slurm: time limit per array task.
+        #[arg(long, default_value = "01:00:00")]
+        time_limit: String,
+        /// Slurm: an extra #SBATCH line, verbatim (repeatable), e.g. --sbatch=--partition=short.
+        #[arg(long = "sbatch", value_name = "OPTION", allow_hyphen_values = true)]
+        sbatch: Vec<String>,
+        #[command(flatten)]
+        common: Common,
+    },
+    /// Run one task of an emitted sweep (the one SLURM_ARRAY_TASK_ID names, or --id), or all of them.
+    Task {
+        /// The sweep folder written by `flapfsi sweep --emit slurm DIR`.
+        dir: PathBuf,
+        /// Task index (default: $SLURM_ARRAY_TASK_ID).
+        #[arg(long, conflicts_with = "all")]
+        id: Option<usize>,
+        /// Run every task that has no result yet, one after another.
+        #[arg(long)]
+        all: bool,
+    },
+    /// Gather the results of an emitted sweep's tasks into its sweep table.
+    Collect {
+        /// The sweep folder.
+        dir: PathBuf,
+    },
+    /// Write the case's wing as a CalculiX deck (C3D8I, NLGEOM, HHT dynamics, the same root motion), for
+    /// peer comparison: wing.inp in --out.
+    ExportCcx {
+        /// Case file (TOML).
+        case: PathBuf,
+        /// modal (*FREQUENCY) or flapping (in-vacuo nonlinear dynamics, run.beats beats).
+        #[arg(long, value_enum, default_value = "flapping")]
+        analysis: app::ccx_cmd::CcxAnalysis,
+        /// Number of modes for --analysis modal.
+        #[arg(long, default_value_t = 6)]
+        modes: usize,
         #[command(flatten)]
         common: Common,
     },
@@ -106,6 +163,20 @@ enum Command {
         /// Output folder for bench.json (default: results/bench/).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// What to benchmark: the ROM (default), the FE in-vacuo flapping (one wingbeat on the
+        /// [40, 16, 1] and the paper's [40, 16, 4] mesh; several minutes), or `scaling`: the cost growth of
+        /// the high-fidelity model with mesh size, lattice size and wake length (scaling.json; minutes).
+        #[arg(long, value_enum, default_value = "rom")]
+        what: BenchWhat,
+        /// With `--what dynamics`: the one-layer [40, 16, 1] mesh only.
+        #[arg(long)]
+        quick: bool,
+        /// With `--what scaling`: time steps per structural mesh.
+        #[arg(long, default_value_t = 20)]
+        structure_steps: usize,
+        /// With `--what scaling`: steps of the wake-length series (the wake grows every step).
+        #[arg(long, default_value_t = 300)]
+        wake_steps: usize,
     },
 }
 
@@ -190,9 +261,36 @@ fn run(cli: Cli) -> Result<()> {
             }
             println!("wrote {}", out.path.display());
         }
-        Command::Sweep { case, vary, plot, common } => {
+        Command::Sweep { case, vary, plot, model, emit, cpus_per_task, time_limit, sbatch, common } => {
             let overrides = app::parse_overrides(&common.set)?;
             let axes = vary.iter().map(|v| app::sweep::Axis::parse(v)).collect::<Result<Vec<_>>>()?;
+            if !emit.is_empty() {
+                anyhow::ensure!(emit[0] == "slurm", "--emit {}: the only scheduler is slurm (--emit slurm DIR)", emit[0]);
+                anyhow::ensure!(common.out.is_none(), "--out and --emit: the emitted folder is where the results go; give only --emit slurm DIR");
+                let opts = app::cluster::SlurmOptions {
+                    time_limit,
+                    cpus_per_task,
+                    extra: sbatch,
+                    binary: std::env::current_exe().unwrap_or_else(|_| PathBuf::from("flapfsi")),
+                };
+                let dir = PathBuf::from(&emit[1]);
+                let m = app::cluster::emit_slurm(&case, &overrides, &axes, model, &dir, &opts)?;
+                println!(
+                    "wrote {} tasks ({:?}) into {}; submit with: sbatch {}  (or run locally: flapfsi task {} --all), then: flapfsi collect {}",
+                    m.tasks.len(),
+                    model,
+                    dir.display(),
+                    dir.join("sweep.sbatch").display(),
+                    dir.display(),
+                    dir.display()
+                );
+                return Ok(());
+            }
+            anyhow::ensure!(
+                model == app::cluster::SweepModel::Rom,
+                "--model hf: a high-fidelity sweep runs as tasks, one case per task; write them with --emit slurm DIR, \
+                 then run them with sbatch DIR/sweep.sbatch or `flapfsi task DIR --all`, and gather with `flapfsi collect DIR`"
+            );
             let name = app::load_case(&case, &common.set)?.name;
             let out = OutputDir::create(&common.out.unwrap_or_else(|| default_out(&name, "sweep")))?;
             let t0 = std::time::Instant::now();
@@ -206,6 +304,54 @@ fn run(cli: Cli) -> Result<()> {
                 out.file("sweep.csv").display()
             );
         }
+        Command::Task { dir, id, all } => {
+            if all {
+                let m = app::cluster::read_manifest(&dir)?;
+                let mut failed = Vec::new();
+                for t in &m.tasks {
+                    match app::cluster::run_task(&dir, t.id) {
+                        Ok(o) => println!("{}: {}", t.name, if o == app::cluster::TaskOutcome::Ran { "done" } else { "already done" }),
+                        Err(e) => {
+                            eprintln!("flapfsi: {}: {e:#}", t.name);
+                            failed.push(t.name.clone());
+                        }
+                    }
+                }
+                anyhow::ensure!(failed.is_empty(), "{} of {} tasks failed: {}", failed.len(), m.tasks.len(), failed.join(", "));
+            } else {
+                let id = app::cluster::task_id(id)?;
+                match app::cluster::run_task(&dir, id)? {
+                    app::cluster::TaskOutcome::Ran => println!("task {id} done"),
+                    app::cluster::TaskOutcome::AlreadyDone => println!("task {id} already has its summary.json; not run again"),
+                }
+            }
+        }
+        Command::Collect { dir } => {
+            let c = app::cluster::collect(&dir)?;
+            let problems = c.problems();
+            println!(
+                "{} of {} tasks collected into {}",
+                c.manifest.tasks.len() - problems.len(),
+                c.manifest.tasks.len(),
+                c.table.display()
+            );
+            anyhow::ensure!(
+                problems.is_empty(),
+                "{} of {} tasks have no result:\n  {}",
+                problems.len(),
+                c.manifest.tasks.len(),
+                problems.join("\n  ")
+            );
+        }
+        Command::ExportCcx { case, analysis, modes, common } => {
+            anyhow::ensure!((1..=100).contains(&modes), "--modes {modes}: ask for between 1 and 100 modes");
+            let c = app::load_case(&case, &common.set)?;
+            let out = OutputDir::create(&common.out.unwrap_or_else(|| default_out(&c.name, "ccx")))?;
+            let steps = app::ccx_cmd::export(&c, analysis, modes, &out)?;
+            println!("wrote {} ({:?}{}); run: ccx -i {}", out.file("wing.inp").display(), analysis,
+                if steps > 0 { format!(", {steps} time steps") } else { String::new() },
+                out.file("wing").display());
+        }
         Command::Paper { common } => {
             let overrides = app::parse_overrides(&common.set)?;
             let out = OutputDir::create(&common.out.unwrap_or_else(|| PathBuf::from("results/paper")))?;
@@ -213,8 +359,21 @@ fn run(cli: Cli) -> Result<()> {
             println!("{md}");
             println!("wrote {}", out.path.display());
         }
-        Command::Bench { out } => {
-            let figures = app::bench::all()?;
+        Command::Bench { out, what: BenchWhat::Scaling, structure_steps, wake_steps, .. } => {
+            anyhow::ensure!(structure_steps >= 1 && wake_steps >= 25, "--structure-steps must be at least 1 and --wake-steps at least 25");
+            let mut points = app::bench_scaling::structure(&[[10, 4, 1], [20, 8, 1], [40, 16, 1], [40, 16, 2], [40, 16, 4]], structure_steps)?;
+            points.extend(app::bench_scaling::fluid(&[[4, 2], [8, 4], [16, 8], [24, 12], [32, 16]], wake_steps)?);
+            for p in &points {
+                println!("{:<12} {:>10.0} {:<13} {:>12.6} s/step  {}", p.series, p.size, p.size_name, p.seconds_per_step, p.note);
+            }
+            let out = OutputDir::create(&out.unwrap_or_else(|| PathBuf::from("results/bench")))?;
+            out.write_json("scaling.json", &points)?;
+        }
+        Command::Bench { out, what, quick, .. } => {
+            let figures = match what {
+                BenchWhat::Dynamics => app::bench::dynamics(if quick { &[[40, 16, 1]] } else { &[[40, 16, 1], [40, 16, 4]] })?,
+                _ => app::bench::all()?,
+            };
             for f in &figures {
                 println!("{:<60} {:>12.3} {:<3} {}", f.name, f.value, f.unit, f.note);
             }

@@ -114,7 +114,7 @@ fn external_force_step_load_matches_modal_response() {
     let w1 = std::f64::consts::TAU * modes.frequencies_hz[0];
     let phi = &modes.modes[0];
     let motion = |_t: f64| FlapState::default();
-    let opts = DynamicsOptions { scheme: Scheme::Trapezoidal, tolerance: 1e-12, ..Default::default() };
+    let opts = DynamicsOptions { scheme: Scheme::Trapezoidal, ..Default::default() };
     let mut it = Integrator::new(&mesh, &mat, &root, 0.0, &motion, 0.0, Start::Rest, opts).unwrap();
     let mphi = it.mass_product(phi);
     let gm: f64 = mphi.iter().zip(phi).map(|(a, b)| a * b).sum();

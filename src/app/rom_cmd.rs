@@ -26,6 +26,7 @@ pub fn summary(case: &Case, r: &RomRun) -> Value {
         "wall_time_per_beat_s": r.wall_time_s / r.trajectory.beats as f64,
         "rom": {
             "modes": r.model.n,
+            "mode_source": case.rom.mode_source,
             "drag": case.rom.drag,
             "added_mass": case.rom.added_mass,
             "centrifugal_stiffening": case.rom.centrifugal_stiffening,
@@ -36,6 +37,9 @@ pub fn summary(case: &Case, r: &RomRun) -> Value {
             "in_air_frequencies_hz": r.model.in_air_frequencies_hz(),
         },
     });
+    if let crate::rom::model::ModeShapes::Fe(fe) = &r.model.shapes {
+        s["rom"]["fe_mode_classes"] = json!(fe.classes);
+    }
     s["warnings"] = json!(warnings(case, r));
     if !r.force_peaks_tip_n.is_empty() {
         s["forces"] = json!(r.force_peaks_tip_n);

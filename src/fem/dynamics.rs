@@ -44,7 +44,7 @@
 //! # Solution strategy (cost)
 //! * The sparsity pattern and the symbolic factorization are made once.
 //! * Predictor: the body-frame displacement `w = R_x(α)ᵀ (x − p) − (X − p)` is extrapolated (quadratically
-//!   from the last three steps, linearly or constant at the start) and the wing is placed rigidly at the new
+//!   from the last three steps by default, linearly or constant at the start) and the wing is placed rigidly at the new
 //!   angle; for a rigid start the first predictor is the exact rigid motion.
 //! * Modified Newton with factorization reuse across iterations and steps. A stored factorization of
 //!   `S` at angle α_F is reused at angle α through the rotation `R_Δ = R_x(α − α_F)`:
@@ -52,6 +52,18 @@
 //!   total-Lagrangian tangent is objective. The matrix is refactorized (full Newton) when an iteration
 //!   with the old factor contracts the residual by less than [`DynamicsOptions::reuse_rate`], when the
 //!   step size changed, or on request ([`Integrator::force_refactor`]).
+//! * The enhanced-strain parameters follow the global iteration by the one-step update of Simo & Armero
+//!   (see [`super::hex8::internal_force_tangent_linearised`]) instead of a converged local iteration at
+//!   every evaluation; their residual `f_α` is part of the convergence test (`|(R, f_α)|`). The element
+//!   linearisations are dropped on cut-backs, restarts and [`Integrator::force_refactor`], so a restarted
+//!   run repeats the uninterrupted one.
+//! * An evaluation whose result will most likely be used with the current factorization (it is already
+//!   being reused, or the residual is below [`DynamicsOptions::reuse_below`]) skips the element tangents;
+//!   if a new factorization turns out to be needed, the elements are evaluated again with them.
+//! * Convergence: the relative residual below [`DynamicsOptions::tolerance`], or a full correction below
+//!   [`DynamicsOptions::displacement_tolerance`] of the step's displacement scale. The second test is the
+//!   one that ends most steps: in the thin wing the residual is dominated by membrane and thickness
+//!   forces of displacements far below what W_tip resolves.
 //! * A safeguarding line search (halving) rejects corrections that invert an element or give a
 //!   non-finite or strongly growing residual; a step that does not converge is cut in half, recursively,
 //!   up to [`DynamicsOptions::max_cutbacks`] times, before [`DynamicsError::NoConvergence`] names the time.
@@ -198,9 +210,16 @@ pub struct DynamicsOptions {
     pub rayleigh: (f64, f64),
     /// Relative residual tolerance: `|R| ≤ tolerance · max(|M a|, |f_int|)` (full vectors).
     pub tolerance: f64,
-    /// Second test: converged when the last correction is below this fraction of the mesh size and the
-    /// relative residual below 1e-5 (the round-off floor of very thin solids).
+    /// Second test: converged when a full (not line-searched) correction is below this fraction of the
+    /// step's displacement scale — the larger of the predicted body-frame deformation and the predicted
+    /// displacement increment, max norms — and the relative residual below
+    /// [`Self::displacement_residual`]. In a thin solid the residual norm is dominated by the stiff
+    /// membrane and thickness forces long after the displacements (and W_tip) have converged; the
+    /// default 1e-6 changes W_tip by 5e-6 of its peak in the paper case (validation/dynamics.md).
     pub displacement_tolerance: f64,
+    /// The relative residual below which the displacement test applies (default 1: any residual not
+    /// larger than the force scale).
+    pub displacement_residual: f64,
     /// Newton iterations per attempt.
     pub max_iterations: usize,
     /// Allowed halvings of a step.
@@ -218,7 +237,7 @@ pub struct DynamicsOptions {
     /// A reused factorization is dropped when an iteration reduces the residual by less than this factor.
     pub reuse_rate: f64,
     /// Order of the body-frame extrapolation of the predictor: 0 (last deformation), 1 (linear) or 2
-    /// (quadratic).
+    /// (quadratic, default: 3.75 instead of 4.41 Newton iterations per step in the paper case).
     pub predictor_order: usize,
 }
 
@@ -229,7 +248,8 @@ impl Default for DynamicsOptions {
             formulation: Formulation::Enhanced,
             rayleigh: (0.0, 0.0),
             tolerance: 1e-8,
-            displacement_tolerance: 1e-12,
+            displacement_tolerance: 1e-6,
+            displacement_residual: 1.0,
             max_iterations: 25,
             max_cutbacks: 6,
             line_search: true,
@@ -237,7 +257,7 @@ impl Default for DynamicsOptions {
             reuse_rate: 0.2,
             reuse_across_steps: false,
             reuse_below: 1e-3,
-            predictor_order: 1,
+            predictor_order: 2,
         }
     }
 }
@@ -263,6 +283,8 @@ pub struct Stats {
     pub factorizations: usize,
     /// Element evaluations of the whole mesh.
     pub evaluations: usize,
+    /// Of these, evaluations without the element tangents (for iterations that reuse a factorization).
+    pub force_evaluations: usize,
     /// Step halvings.
     pub cutbacks: usize,
     /// Wall time in element evaluations (s).
@@ -381,7 +403,6 @@ pub struct Integrator<'a> {
     refactor_next: bool,
     /// Work counters.
     pub stats: Stats,
-    length_scale: f64,
     /// Dead external load (global DOFs, inertial frame) at the start of the coming step and at its end
     /// ([`Integrator::set_external_force`]); empty = none.
     ext_start: Vec<f64>,
@@ -503,6 +524,7 @@ impl<'a> Integrator<'a> {
         let coef = options.scheme.coefficients()?;
         let mask = mesh.clamp_mask(driven);
         let mut asm = Assembler::new(mesh, &mask, options.formulation)?;
+        asm.set_enhanced_update(true);
         let n_dofs = mesh.n_dofs();
         let density = material.density();
         let mass_blocks = (0..mesh.elements.len())
@@ -518,8 +540,6 @@ impl<'a> Integrator<'a> {
         } else {
             Vec::new()
         };
-        let (lo, hi) = mesh.bounds();
-        let length_scale = (0..3).map(|i| hi[i] - lo[i]).fold(0.0, f64::max);
         let solver = SparseSolver::new(asm.pattern());
         let nf = asm.dofs.n_free();
         let block_pattern = node_block_pattern(&asm);
@@ -552,7 +572,6 @@ impl<'a> Integrator<'a> {
             factor: None,
             refactor_next: true,
             stats: Stats::default(),
-            length_scale,
             ext_start: Vec::new(),
             ext_end: Vec::new(),
             ext_span: (t0, t0),
@@ -737,11 +756,16 @@ impl<'a> Integrator<'a> {
         Ok(())
     }
 
-fn eval(asm: &mut Assembler, stats: &mut Stats, mesh: &Mesh, material: &dyn Material, u: &[f64]) -> Result<(), AssemblyError> {
+    /// Evaluates the elements at `u`, with their tangents or (`tangent` false: for an iteration that will
+    /// reuse a factorization) forces only.
+    fn eval(asm: &mut Assembler, stats: &mut Stats, mesh: &Mesh, material: &dyn Material, u: &[f64], tangent: bool) -> Result<(), AssemblyError> {
         let t = std::time::Instant::now();
-        let r = asm.evaluate(mesh, material, u);
+        let r = if tangent { asm.evaluate(mesh, material, u) } else { asm.evaluate_force(mesh, material, u) };
         stats.time_evaluate_s += t.elapsed().as_secs_f64();
         stats.evaluations += 1;
+        if !tangent {
+            stats.force_evaluations += 1;
+        }
         r
     }
 
@@ -749,6 +773,9 @@ fn eval(asm: &mut Assembler, stats: &mut Stats, mesh: &Mesh, material: &dyn Mate
     /// restarted run repeats the uninterrupted one exactly).
     pub fn force_refactor(&mut self) {
         self.refactor_next = true;
+        // the element linearisations are not part of the checkpoint: forget them here too, so that a
+        // restarted run repeats the uninterrupted one exactly
+        self.asm.invalidate_linearisation();
     }
 
     /// Replaces the state (a restart from a checkpoint); the next iteration refactorizes.
@@ -915,6 +942,12 @@ fn eval(asm: &mut Assembler, stats: &mut Stats, mesh: &Mesh, material: &dyn Mate
         }
     }
 
+    /// Relative norm of the coupled residual: the free-DOF equations `r` and the elements' enhanced-strain
+    /// equations `f_α` (non-zero between Newton iterations with the one-step update of α), over `scale`.
+    fn residual_norm(&self, r: &[f64], scale: f64) -> f64 {
+        norm(r).hypot(self.asm.enhanced_residual()) / scale
+    }
+
     /// Free-DOF residual at the trial `u1` (already evaluated), with v1, a1 from the Newmark formulas.
     /// Returns (residual, scale, internal + damping force on the free DOFs).
     fn residual(&self, u1: &[f64], v1: &[f64], a1: &[f64], fs1: &FlapState, work: &mut [f64]) -> (Vec<f64>, f64, Vec<f64>) {
@@ -1003,12 +1036,16 @@ fn eval(asm: &mut Assembler, stats: &mut Stats, mesh: &Mesh, material: &dyn Mate
             }
         };
         kin(&u1, &mut v1, &mut a1);
+        // displacement scale of the step for the correction test: predicted deformation or increment
+        let u_scale = (0..n)
+            .filter(|&d| eq[d] != PRESCRIBED)
+            .fold(0.0f64, |m, d| m.max(w_pred[d].abs()).max((u1[d] - u0[d]).abs()));
         let mut work = vec![0.0; n];
-        if let Err(e) = Self::eval(&mut self.asm, &mut self.stats, self.mesh, self.material, &u1) {
+        if let Err(e) = Self::eval(&mut self.asm, &mut self.stats, self.mesh, self.material, &u1, true) {
             return Err((format!("the predictor is inadmissible: {e}"), f64::NAN, 0));
         }
         let (mut r, mut scale, mut fnew) = self.residual(&u1, &v1, &a1, &fs1, &mut work);
-        let mut rn = norm(&r) / scale;
+        let mut rn = self.residual_norm(&r, scale);
         let ca = (1.0 - am) / (beta * dt * dt);
         let cv = (1.0 - af) * gamma / (beta * dt);
         let mut it = 0;
@@ -1033,6 +1070,14 @@ fn eval(asm: &mut Assembler, stats: &mut Stats, mesh: &Mesh, material: &dyn Mate
                 || self.factor.is_none_or(|(_, fdt)| fdt != dt)
                 || rn > self.options.reuse_below
                 || (last_reused && rn > self.options.reuse_rate * prev_rn);
+            if need_new && !self.asm.has_tangent() {
+                // the last evaluation skipped the tangents expecting reuse: evaluate again at the same u
+                // (the enhanced parameters take one more local Newton step, so the residual is recomputed)
+                Self::eval(&mut self.asm, &mut self.stats, self.mesh, self.material, &u1, true)
+                    .map_err(|e| (format!("re-evaluation failed: {e}"), rn, it))?;
+                (r, scale, fnew) = self.residual(&u1, &v1, &a1, &fs1, &mut work);
+                rn = self.residual_norm(&r, scale);
+            }
             if need_new {
                 let kv = self.asm.tangent_values();
                 let mut symmetric = true;
@@ -1102,6 +1147,13 @@ fn eval(asm: &mut Assembler, stats: &mut Stats, mesh: &Mesh, material: &dyn Mate
             // that does not is dropped and the iteration repeated with a fresh one; with a fresh factor
             // the correction is halved until the residual drops (or, failing that, is merely finite and
             // below 1e3 times the current one)
+            // the next iteration will most likely reuse this factorization (modified Newton) if it already
+            // does or the residual is already small: its evaluation can skip the element tangents
+            // — and so can the evaluation after a correction that will pass the displacement test (the step
+            // then ends there)
+            let full_step = full.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            let likely_reuse = (self.options.reuse_factorization && (!need_new || rn <= self.options.reuse_below))
+                || full_step <= self.options.displacement_tolerance * u_scale;
             let ubase = u1.clone();
             let mut s = 1.0;
             let mut accepted = false;
@@ -1115,10 +1167,10 @@ fn eval(asm: &mut Assembler, stats: &mut Stats, mesh: &Mesh, material: &dyn Mate
                 }
                 kin(&u1, &mut v1, &mut a1);
                 
-                let ok = Self::eval(&mut self.asm, &mut self.stats, self.mesh, self.material, &u1).is_ok();
+                let ok = Self::eval(&mut self.asm, &mut self.stats, self.mesh, self.material, &u1, !likely_reuse).is_ok();
                 if ok {
                     let (rt, sc, ft) = self.residual(&u1, &v1, &a1, &fs1, &mut work);
-                    let rtn = norm(&rt) / sc;
+                    let rtn = self.residual_norm(&rt, sc);
                     if rtn.is_finite() && (!self.options.line_search || rtn < rn || (!last_reused && rtn <= LS_GROWTH * rn)) {
                         prev_rn = rn;
                         r = rt;
@@ -1141,7 +1193,7 @@ fn eval(asm: &mut Assembler, stats: &mut Stats, mesh: &Mesh, material: &dyn Mate
                 // back to the start of this iteration, with a new factorization
                 u1.copy_from_slice(&ubase);
                 kin(&u1, &mut v1, &mut a1);
-                Self::eval(&mut self.asm, &mut self.stats, self.mesh, self.material, &u1).map_err(|e| (format!("re-evaluation failed: {e}"), rn, it))?;
+                Self::eval(&mut self.asm, &mut self.stats, self.mesh, self.material, &u1, true).map_err(|e| (format!("re-evaluation failed: {e}"), rn, it))?;
                 self.refactor_next = true;
                 continue;
             }
@@ -1154,7 +1206,7 @@ fn eval(asm: &mut Assembler, stats: &mut Stats, mesh: &Mesh, material: &dyn Mate
                         }
                     }
                     kin(&u1, &mut v1, &mut a1);
-                    Self::eval(&mut self.asm, &mut self.stats, self.mesh, self.material, &u1).map_err(|e| (format!("re-evaluation failed: {e}"), rn, it))?;
+                    Self::eval(&mut self.asm, &mut self.stats, self.mesh, self.material, &u1, true).map_err(|e| (format!("re-evaluation failed: {e}"), rn, it))?;
                     prev_rn = rn;
                     r = rt;
                     fnew = ft;
@@ -1167,7 +1219,10 @@ fn eval(asm: &mut Assembler, stats: &mut Stats, mesh: &Mesh, material: &dyn Mate
                 return Err(("the line search found no admissible correction".into(), rn, it));
             }
             let step = s * full.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-            if step <= self.options.displacement_tolerance * self.length_scale && rn <= 1e-5 {
+            if debug() {
+                eprintln!("  correction max|du| = {step:.3e} m (line-search factor {s})");
+            }
+            if s == 1.0 && step <= self.options.displacement_tolerance * u_scale && rn <= self.options.displacement_residual {
                 break;
             }
         }

@@ -33,10 +33,10 @@ use std::time::Instant;
 pub enum FsiError {
     #[error(transparent)]
     Mapping(#[from] MappingError),
-    #[error("coupled time step {step} (t = {t:.6e} s): the structure failed: {source}")]
-    Structure { step: usize, t: f64, source: DynamicsError },
-    #[error("coupled time step {step} (t = {t:.6e} s): the fluid failed: {source}")]
-    Fluid { step: usize, t: f64, source: UvlmError },
+    #[error("coupled time step {step} (t = {t:.6e} s): the structure failed: {error}")]
+    Structure { step: usize, t: f64, error: DynamicsError },
+    #[error("coupled time step {step} (t = {t:.6e} s): the fluid failed: {error}")]
+    Fluid { step: usize, t: f64, error: UvlmError },
     #[error(
         "coupled time step {step} (t = {t:.6e} s): the coupling iterations did not converge \
          ({iterations} iterations, relative interface-load residual {residual:.3e} > tolerance {tolerance:.1e})"
@@ -263,7 +263,7 @@ impl<'a> Coupler<'a> {
         let mut coupling = tc.elapsed().as_secs_f64();
         let tf = Instant::now();
         let m = GridMotion { t, flap: (self.motion)(t), axis: self.axis, x: &x, v: &v, a: &a };
-        let loads = self.fluid.evaluate(&m, &self.iface.points, trial).map_err(|source| FsiError::Fluid { step, t, source })?;
+        let loads = self.fluid.evaluate(&m, &self.iface.points, trial).map_err(|source| FsiError::Fluid { step, t, error: source })?;
         self.stats.time_fluid_s += tf.elapsed().as_secs_f64();
         let tc = Instant::now();
         if !loads.forces.iter().all(|f| f.iter().all(|c| c.is_finite())) {
@@ -297,15 +297,15 @@ impl<'a> Coupler<'a> {
         for k in 1..=max_it {
             if k > 1 {
                 let u_prev = self.integ.state.u.clone();
-                self.integ.rewind(saved.clone(), ext0.clone()).map_err(|source| FsiError::Structure { step, t: t0, source })?;
+                self.integ.rewind(saved.clone(), ext0.clone()).map_err(|source| FsiError::Structure { step, t: t0, error: source })?;
                 self.integ.set_warm_start(u_prev);
             }
             let ts = Instant::now();
             let f = self.expand(&x);
-            self.integ.set_external_force(&f).map_err(|source| FsiError::Structure { step, t: t0, source })?;
+            self.integ.set_external_force(&f).map_err(|source| FsiError::Structure { step, t: t0, error: source })?;
             let res = self.integ.step(dt, step);
             self.stats.time_structure_s += ts.elapsed().as_secs_f64();
-            res.map_err(|source| FsiError::Structure { step, t: t0, source })?;
+            res.map_err(|source| FsiError::Structure { step, t: t0, error: source })?;
             // the weak scheme's single pass is final; strong iterations are trials until converged
             let weak = opts.scheme == CouplingScheme::Weak;
             let (xt, loads) = self.fluid_image(step, !weak)?;

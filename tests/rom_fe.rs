@@ -1,0 +1,527 @@
+//! The ROM with finite-element modes (`rom.mode_source = "fe"`, issue 4 item 4).
+
+use flapfsi::app::paper::PAPER_CASES;
+use flapfsi::case::{Case, Override};
+use flapfsi::rom;
+use flapfsi::rom::integrate::Record;
+use flapfsi::rom::model::{DbetModel, ModeShapes};
+use std::path::Path;
+
+fn case(sets: &[&str]) -> Case {
+    let ov: Vec<Override> = sets.iter().map(|s| Override::parse(s).unwrap()).collect();
+    Case::from_str_with(PAPER_CASES[2].1, "paper", Path::new("."), &ov).unwrap()
+}
+
+fn fe_case(sets: &[&str]) -> Case {
+    let mut v = vec!["rom.mode_source=\"fe\""];
+    v.extend_from_slice(sets);
+    case(&v)
+}
+
+fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs()
+}
+
+/// The FE modes of the paper wing's rectangular [20, 8, 1] mesh against the closed-form
+/// Euler–Bernoulli cantilever (Blevins 1979, Table 8-1; the beam ROM's integrals, themselves checked in
+/// `rom::integrals`). Tolerances from the converged differences of the plate from the beam
+/// (validation/rom_fe.md, meshes up to [80, 32, 1]): the plate's first bending mode is the beam's to
+/// 0.15% in lambda, Gamma, Psi, tau and mu (tolerance 0.5%); its mid-chord tip value is 0.4% and its
+/// Southwell coefficient 0.6% above the beam's (anticlastic curvature; tolerance 1%). Sigma = I and
+/// kappa = 0 to 1e-6 (a bending mode has no x motion, and its y motion is odd through the
+/// thickness), mu = (m_a / m) delta for a uniform chord, and M-orthonormality to 1e-9.
+#[test]
+fn fe_modes_of_the_rectangular_wing_reproduce_the_beam_integrals() {
+    let sets = ["rom.modes=3", "rom.time_step=5e-4", "hf.elements=[20, 8, 1]"];
+    let beam = DbetModel::from_case(&case(&sets)).unwrap();
+    let fe = DbetModel::from_case(&fe_case(&sets)).unwrap();
+    let (b, f) = (&beam.integrals, &fe.integrals);
+    for (name, x, y, tol) in [
+        ("lambda", f.lambda[0], b.lambda[0], 5e-3),
+        ("gamma", f.gamma[0], b.gamma[0], 5e-3),
+        ("psi", f.psi[0], b.psi[0], 5e-3),
+        ("tau", f.tau[0], b.tau[0], 5e-3),
+        ("mu", f.mu[0], b.mu[0], 5e-3),
+        ("tip", f.tip[0], b.tip[0], 1e-2),
+        ("southwell", f.southwell[0], b.southwell[0], 1e-2),
+        ("rotary inertia", f.rotary_inertia, b.rotary_inertia, 1e-4),
+    ] {
+        assert!(rel(x, y) < tol, "{name}: FE {x} vs beam {y}");
+    }
+    let ModeShapes::Fe(m) = &fe.shapes else {
+        panic!("fe model without FE modes")
+    };
+    let n = fe.n;
+    for k in 0..n {
+        for j in 0..n {
+            let d = if j == k { 1.0 } else { 0.0 };
+            assert!((f.mass_gram[k * n + j] - d).abs() < 1e-9, "gram ({k},{j})");
+        }
+        assert!(m.kappa[k].abs() < 1e-6 * f.lambda[0].abs(), "kappa {k}");
+    }
+    assert!((m.softening[0] - 1.0).abs() < 1e-6);
+    let ma_m = std::f64::consts::PI * 1.25 * 0.02 * 0.02 / 4.0 / (1200.0 * 0.02 * 1.7e-4);
+    assert!(rel(f.mu[0], ma_m) < 1e-3, "mu_11 {} vs m_a/m {ma_m}", f.mu[0]);
+    // the second FE mode of this plate is torsion: no rigid-body forcing, pitch-only added mass
+    assert_eq!(m.classes[1], flapfsi::fem::modal::ModeClass::Torsion);
+    assert!(f.lambda[1].abs() < 1e-6 * f.lambda[0].abs() && f.mu[n + 1] < 0.5 * f.mu[0]);
+}
+
+/// ROM-fe against ROM-beam on the paper's 10 Hz case in air (drag and added mass on, one mode). The
+/// FE plate [40, 16, 1] is stiffer than the beam with the same E (f1 30.9 vs 30.2 Hz at 9.085 GPa,
+/// validation/rom_fe.md), so the beam is given the E that matches the FE f1; then the two models
+/// differ only by the plate-vs-beam mode-shape integrals above (<= 0.6%) and the drag's sign changes
+/// resolved per surface point instead of by root finding: tolerance 1% on peak and H1.
+#[test]
+fn fe_rom_matches_the_beam_rom_on_the_paper_case_in_air() {
+    let fe = rom::run(&fe_case(&[]), Record::Tip).unwrap();
+    let f_fe = fe.model.natural_frequencies_hz()[0];
+    let e_beam = 9.5e9;
+    let f_beam = DbetModel::from_case(&case(&[])).unwrap().natural_frequencies_hz()[0];
+    let matched = e_beam * (f_fe / f_beam).powi(2);
+    let beam = rom::run(&case(&[&format!("rom.youngs_modulus={matched}")]), Record::Tip).unwrap();
+    assert!(rel(beam.model.natural_frequencies_hz()[0], f_fe) < 1e-9);
+    let plain = rom::run(&case(&[]), Record::Tip).unwrap();
+    println!(
+        "in air: ROM-fe f1 {f_fe:.3} Hz peak {:.5e} H1 {:.5e}; ROM-beam (E {matched:.4e}) peak {:.5e} H1 {:.5e}; ROM-beam (E 9.5e9, f1 {f_beam:.3}) peak {:.5e} H1 {:.5e}",
+        fe.tip.peak_m, fe.tip.harmonics_m[0], beam.tip.peak_m, beam.tip.harmonics_m[0], plain.tip.peak_m, plain.tip.harmonics_m[0]
+    );
+    assert!(
+        rel(fe.tip.peak_m, beam.tip.peak_m) < 1e-2,
+        "peak FE {} beam {}",
+        fe.tip.peak_m,
+        beam.tip.peak_m
+    );
+    assert!(
+        rel(fe.tip.harmonics_m[0], beam.tip.harmonics_m[0]) < 1e-2,
+        "H1 FE {} beam {}",
+        fe.tip.harmonics_m[0],
+        beam.tip.harmonics_m[0]
+    );
+    assert!(fe.tip.steady && beam.tip.steady);
+}
+
+/// Issue 4's check: in vacuo at 0.01 rad the FE time-domain model (`fem::dynamics`, HHT(-0.05), 1 ms)
+/// and the ROM with the FE modes of the SAME mesh agree within 2% in H1 and peak. Coarse [6, 2, 1]
+/// mesh (2 s of FE) with two ROM modes (the third, at 502 Hz, is not resolved at 1 ms), zeta = 0.05,
+/// six beats from the rigid-motion start; the FE damped by 2 zeta w1 M (`fe_vacuum_mass_damped`: with
+/// the case's Rayleigh damping the FE carries a spurious cubic damping force, validation/rom_fe.md).
+/// Both are then linear: measured H1 0.09% and peak 0.07% apart (HHT's period error and dissipation
+/// at omega dt = 0.2 and the quasi-static part of the unretained modes); tolerance 0.5%, well inside
+/// the issue's 2%.
+#[test]
+fn fe_rom_matches_fe_dynamics_in_vacuo_at_small_amplitude() {
+    let c = vacuum_case("[6, 2, 1]", 0.01, &["rom.modes=2"]);
+    let r = rom::run(&c, Record::Tip).unwrap();
+    let (fe, _) = fe_vacuum_mass_damped(&c, r.model.natural_frequencies_hz()[0]);
+    println!(
+        "FE H1 {:.5e} peak {:.5e}; ROM-fe H1 {:.5e} peak {:.5e}",
+        fe.harmonics_m[0], fe.peak_m, r.tip.harmonics_m[0], r.tip.peak_m
+    );
+    assert!(
+        rel(fe.harmonics_m[0], r.tip.harmonics_m[0]) < 5e-3,
+        "H1 FE {} ROM {}",
+        fe.harmonics_m[0],
+        r.tip.harmonics_m[0]
+    );
+    assert!(rel(fe.peak_m, r.tip.peak_m) < 5e-3, "peak FE {} ROM {}", fe.peak_m, r.tip.peak_m);
+}
+
+/// The same through `flapfsi hf` (the case's Rayleigh damping, zeta at f1 and f2): H1 still agrees
+/// (0.07%), but the peak only to 1.6% — the third harmonic of the stiffness-proportional damping's
+/// spurious cubic force (validation/rom_fe.md). Tolerances 0.5% (H1) and the issue's 2% (peak).
+#[test]
+#[ignore]
+fn fe_rom_matches_flapfsi_hf_in_vacuo_at_small_amplitude() {
+    let c = vacuum_case("[6, 2, 1]", 0.01, &["rom.modes=2"]);
+    let fe = flapfsi::app::hf_cmd::run(&c, &tmp_out("small"), None).unwrap();
+    let r = rom::run(&c, Record::Tip).unwrap();
+    assert!(rel(r.model.natural_frequencies_hz()[0], fe.natural_frequencies_hz[0]) < 1e-9);
+    assert!(
+        rel(fe.tip.harmonics_m[0], r.tip.harmonics_m[0]) < 5e-3,
+        "H1 FE {} ROM {}",
+        fe.tip.harmonics_m[0],
+        r.tip.harmonics_m[0]
+    );
+    assert!(
+        rel(fe.tip.peak_m, r.tip.peak_m) < 2e-2,
+        "peak FE {} ROM {}",
+        fe.tip.peak_m,
+        r.tip.peak_m
+    );
+}
+
+/// The tapered wing `meshes/tapered_wing_40x16x2.inp` (chord 2.667 cm at the root to 1.333 cm at the
+/// tip over 5 cm) runs with FE modes: its upper-face quadrature has the trapezoid's area
+/// (c_r + c_t) L / 2 = 1e-3 m^2 and its strips the linear chord and the span L (exact for the
+/// bilinear faces: 1e-12), and the ROM reaches a periodic response in air. Sensible: the taper moves
+/// mass inboard, so f1 rises above the rectangular wing's of the same area and E (30.9 Hz on
+/// [40, 16, 1]) and the rigid-body forcing lambda_1 falls below it; the tip deflection falls with both.
+#[test]
+fn tapered_wing_runs_with_fe_modes() {
+    let mesh = concat!(env!("CARGO_MANIFEST_DIR"), "/meshes/tapered_wing_40x16x2.inp");
+    let tap = rom::run(
+        &fe_case(&[&format!("hf.mesh=\"{mesh}\""), "rom.youngs_modulus=9.085e9"]),
+        Record::Tip,
+    )
+    .unwrap();
+    let rect = rom::run(&fe_case(&["rom.youngs_modulus=9.085e9"]), Record::Tip).unwrap();
+    let ModeShapes::Fe(m) = &tap.model.shapes else { panic!() };
+    let area: f64 = m.surface.area.iter().sum();
+    assert!(rel(area, 1e-3) < 1e-12, "area {area}");
+    let span: f64 = m.surface.strips.iter().map(|s| s.dy).sum();
+    assert!(rel(span, 0.05) < 1e-12, "span {span}");
+    for s in &m.surface.strips {
+        let want = 0.08 / 3.0 - (0.04 / 3.0) * s.r / 0.05;
+        assert!((s.chord - want).abs() < 1e-12, "chord at r = {}: {} vs {want}", s.r, s.chord);
+    }
+    let (ft, fr) = (tap.model.natural_frequencies_hz()[0], rect.model.natural_frequencies_hz()[0]);
+    println!(
+        "tapered: f1 {ft:.3} Hz, lambda {:.4e}, peak {:.5e} H1 {:.5e}; rectangular: f1 {fr:.3} Hz, lambda {:.4e}, peak {:.5e} H1 {:.5e}; classes {:?}",
+        tap.model.integrals.lambda[0], tap.tip.peak_m, tap.tip.harmonics_m[0], rect.model.integrals.lambda[0], rect.tip.peak_m, rect.tip.harmonics_m[0], m.classes
+    );
+    assert!(ft > fr, "f1 tapered {ft} rect {fr}");
+    assert!(tap.model.integrals.lambda[0] < rect.model.integrals.lambda[0]);
+    assert!(
+        tap.tip.steady && tap.tip.peak_m > 0.0 && tap.tip.peak_m < rect.tip.peak_m,
+        "peak tapered {} rect {}",
+        tap.tip.peak_m,
+        rect.tip.peak_m
+    );
+}
+
+/// With FE modes (three, torsion among them) and every option on — root offset, exact drag,
+/// stiffening, added mass, damping — the fixed-size integrator path, the general modal acceleration
+/// and the sum of the recorded force terms are the same right-hand side (round-off, 1e-12), at a
+/// state with and without a sign change of the normal velocity along the span.
+#[test]
+fn fe_force_terms_and_fast_path_balance() {
+    for drag in ["exact", "local", "global"] {
+        let c = fe_case(&[
+            "hf.elements=[10, 4, 1]",
+            "rom.modes=3",
+            "rom.time_step=5e-4",
+            &format!("rom.drag={drag}"),
+            "rom.centrifugal_stiffening=true",
+            "wing.damping_ratio=0.02",
+            "wing.root_offset=0.005",
+        ]);
+        let m = DbetModel::from_case(&c).unwrap();
+        let fixed = flapfsi::rom::fixed::FixedModel::<3>::new(&m);
+        for (t, qd) in [(0.0123, [0.3, -0.1, 0.05]), (0.0251, [2.0 / m.integrals.tip[0], 0.0, 0.0])] {
+            let q = [1e-3, -2e-4, 5e-5];
+            let s = m.kinematics.at(t);
+            let mut qdd = [0.0; 3];
+            m.acceleration(&s, &q, &qd, &mut qdd);
+            let fast = fixed.acceleration(&s, &q, &qd);
+            for k in 0..3 {
+                let total = m.force_terms(&s, &q, &qd, &qdd, k).values[10];
+                let sc = qdd[k].abs().max(1.0);
+                assert!((total - qdd[k]).abs() < 1e-12 * sc, "{drag} mode {k}: terms {total} vs {}", qdd[k]);
+                assert!(
+                    (fast[k] - qdd[k]).abs() < 1e-12 * sc,
+                    "{drag} mode {k}: fast {} vs {}",
+                    fast[k],
+                    qdd[k]
+                );
+            }
+        }
+    }
+}
+
+/// An FE mode above the output step's Nyquist rate is refused with an error naming `rom.time_step`
+/// (the case validation cannot know the FE frequencies, so the model build checks them).
+#[test]
+fn unresolved_fe_mode_is_a_clear_error() {
+    let e = DbetModel::from_case(&fe_case(&["hf.elements=[6, 2, 1]", "rom.modes=3"]))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("rom.time_step") && e.contains("513.4 Hz"), "{e}");
+}
+
+#[test]
+#[ignore]
+fn probe_integrals() {
+    let beam = DbetModel::from_case(&case(&["rom.modes=3", "rom.time_step=5e-4", "rom.youngs_modulus=9.085e9"])).unwrap();
+    let p = |m: &DbetModel| {
+        let i = &m.integrals;
+        println!(
+            "f {:?}\n lambda {:?}\n gamma {:?}\n psi {:?}\n tau {:?}\n mu {:?}\n S {:?}\n tip {:?}\n I {:e}",
+            m.natural_frequencies_hz(),
+            i.lambda,
+            i.gamma,
+            i.psi,
+            i.tau,
+            i.mu,
+            i.southwell,
+            i.tip,
+            i.rotary_inertia
+        );
+    };
+    p(&beam);
+    for el in ["[10,4,1]", "[20,8,1]", "[40,16,1]", "[80,32,1]", "[40,16,4]"] {
+        let t = std::time::Instant::now();
+        let m = DbetModel::from_case(&case(&[
+            "rom.modes=3",
+            "rom.time_step=5e-4",
+            "rom.youngs_modulus=9.085e9",
+            "rom.mode_source=\"fe\"",
+            &format!("hf.elements={el}"),
+        ]))
+        .unwrap();
+        println!("{el}: {:.2} s", t.elapsed().as_secs_f64());
+        p(&m);
+        if let flapfsi::rom::model::ModeShapes::Fe(f) = &m.shapes {
+            println!(
+                " classes {:?} sigma {:?} kappa {:?} gyro {:e}",
+                f.classes, f.softening, f.kappa, f.gyroscopic_max
+            );
+        }
+    }
+}
+
+fn tmp_out(name: &str) -> flapfsi::post::output::OutputDir {
+    let p = std::env::temp_dir().join(format!("flapfsi-romfe-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&p);
+    flapfsi::post::output::OutputDir::create(&p).unwrap()
+}
+
+/// Vacuum comparison case: both models on the same mesh and E, rigid-motion start, zeta = 0.05.
+fn vacuum_case(elements: &str, amplitude: f64, extra: &[&str]) -> Case {
+    let mut sets = vec![
+        "fluid.model=vacuum".to_string(),
+        "fluid.density=0".to_string(),
+        "rom.mode_source=\"fe\"".to_string(),
+        "rom.youngs_modulus=9.085e9".to_string(),
+        "wing.damping_ratio=0.05".to_string(),
+        "run.beats=6".to_string(),
+        "run.auto_extend=false".to_string(),
+        "hf.checkpoint_interval=0".to_string(),
+        "hf.output_interval=0.1".to_string(),
+        format!("hf.elements={elements}"),
+        format!("kinematics.amplitude={amplitude}"),
+    ];
+    sets.extend(extra.iter().map(|s| s.to_string()));
+    let refs: Vec<&str> = sets.iter().map(|s| s.as_str()).collect();
+    case(&refs)
+}
+
+/// The FE model of a vacuum case run directly with `fem::dynamics` (HHT(-0.05), `hf.time_step`,
+/// `run.beats` from the rigid-motion start) with mass-proportional damping C = 2 zeta w1 M, w1 the
+/// FE f1: the first mode gets exactly the ROM's zeta, and no stiffness-proportional term acts on
+/// the second-order in-plane velocities of bending (validation/rom_fe.md). Returns the tip analysis
+/// and the Newton iterations per step.
+fn fe_vacuum_mass_damped(c: &Case, f1_hz: f64) -> (flapfsi::post::tip::TipAnalysis, f64) {
+    use flapfsi::fem::dynamics::{DynamicsOptions, Integrator, Start};
+    let mesh = flapfsi::app::fem_cmd::build_mesh(c).unwrap();
+    let mat = flapfsi::app::fem_cmd::material(c).unwrap();
+    let root = mesh.node_set("root").unwrap().to_vec();
+    let tip = mesh.node_set("tip_mid").unwrap().to_vec();
+    let kin = flapfsi::kinematics::Kinematics::from_spec(&c.kinematics, &c.base_dir).unwrap();
+    let motion = |t: f64| kin.at(t);
+    let zeta = c.wing.damping_ratio;
+    let opts = DynamicsOptions {
+        rayleigh: (2.0 * zeta * std::f64::consts::TAU * f1_hz, 0.0),
+        ..Default::default()
+    };
+    let mut it = Integrator::new(&mesh, &mat, &root, c.wing.root_offset, &motion, 0.0, Start::RigidMotion, opts).unwrap();
+    let steps = (kin.period() / c.hf.time_step).round() as usize;
+    let dt = kin.period() / steps as f64;
+    let mut h = flapfsi::post::tip::TipHistory::default();
+    h.push(0.0, kin.at(0.0).alpha, 0.0);
+    for i in 0..steps * c.run.beats {
+        it.step(dt, i + 1).unwrap();
+        h.push((i + 1) as f64 * dt, it.flap().alpha, it.tip_deflection(&tip));
+    }
+    let fe = flapfsi::post::tip::analyse(&h, &kin, c.run.beats, c.run.steady_tolerance).unwrap();
+    (fe, it.stats.iterations as f64 / it.stats.steps as f64)
+}
+
+#[test]
+#[ignore]
+fn probe_vacuum() {
+    let el = std::env::var("EL").unwrap_or("[10,4,1]".into());
+    let amps: Vec<f64> = std::env::var("AMPS")
+        .unwrap_or("0.01".into())
+        .split(',')
+        .map(|s| s.parse().unwrap())
+        .collect();
+    let modes = std::env::var("MODES").unwrap_or("3".into());
+    let extra = std::env::var("EXTRA").unwrap_or_default();
+    let mut sets: Vec<String> = extra.split(';').filter(|s| !s.is_empty()).map(String::from).collect();
+    sets.push(format!("rom.modes={modes}"));
+    let sets: Vec<&str> = sets.iter().map(|s| s.as_str()).collect();
+    for a in amps {
+        let c = vacuum_case(&el, a, &sets);
+        let t = std::time::Instant::now();
+        let fe = flapfsi::app::hf_cmd::run(&c, &tmp_out(&format!("p{a}")), None).unwrap();
+        let tfe = t.elapsed().as_secs_f64();
+        let r = rom::run(&c, Record::Tip).unwrap();
+        let mut ss = sets.clone();
+        ss.push("rom.centrifugal_stiffening=true");
+        let cs = vacuum_case(&el, a, &ss);
+        let rs = rom::run(&cs, Record::Tip).unwrap();
+        println!("{el} A={a}: FE H1 {:.5e} peak {:.5e} H3 {:.3e} ({tfe:.1} s) | ROM-fe H1 {:.5e} peak {:.5e} H3 {:.3e} | +S H1 {:.5e} peak {:.5e} | FE/ROM H1 {:.4} peak {:.4}; FE/ROM+S H1 {:.4} peak {:.4}; f1 FE {:.3} ROM {:.3}",
+            fe.tip.harmonics_m[0], fe.tip.peak_m, fe.tip.harmonics_m[2], r.tip.harmonics_m[0], r.tip.peak_m, r.tip.harmonics_m[2], rs.tip.harmonics_m[0], rs.tip.peak_m,
+            fe.tip.harmonics_m[0] / r.tip.harmonics_m[0], fe.tip.peak_m / r.tip.peak_m, fe.tip.harmonics_m[0] / rs.tip.harmonics_m[0], fe.tip.peak_m / rs.tip.peak_m,
+            fe.natural_frequencies_hz[0], r.model.natural_frequencies_hz()[0]);
+    }
+}
+
+#[test]
+#[ignore]
+fn probe_history() {
+    let el = std::env::var("EL").unwrap_or("[10,4,1]".into());
+    let c = vacuum_case(&el, 0.01, &["rom.modes=3"]);
+    let fe = flapfsi::app::hf_cmd::run(&c, &tmp_out("h"), None).unwrap();
+    let r = rom::run(&c, Record::Tip).unwrap();
+    let (a, b) = (&fe.history, &r.trajectory.tip);
+    println!("FE change {:.3e} ROM change {:.3e}", fe.tip.steady_change, r.tip.steady_change);
+    for i in (0..a.t.len().min(b.t.len())).step_by(5) {
+        println!(
+            "{:.4} {:.5e} {:.5e} {:.3e}",
+            a.t[i],
+            a.w_tip[i],
+            b.w_tip[i],
+            a.w_tip[i] - b.w_tip[i]
+        );
+    }
+}
+
+/// Report (validation/rom_fe.md): ROM-fe on the paper case in air with mesh refinement, against the
+/// beam ROM with the same E and with E matched to the FE f1 (printed).
+#[test]
+#[ignore]
+fn report_in_air_mesh_refinement() {
+    let f_beam = DbetModel::from_case(&case(&[])).unwrap().natural_frequencies_hz()[0];
+    for modes in [1, 3] {
+        let m = format!("rom.modes={modes}");
+        let b0 = rom::run(&case(&[&m, "rom.time_step=5e-4"]), Record::Tip).unwrap();
+        println!(
+            "modes {modes}: beam E 9.5e9 f1 {f_beam:.3} peak {:.5e} H1 {:.5e}",
+            b0.tip.peak_m, b0.tip.harmonics_m[0]
+        );
+        for el in ["[10, 4, 1]", "[20, 8, 1]", "[40, 16, 1]", "[80, 32, 1]", "[40, 16, 4]"] {
+            let e = format!("hf.elements={el}");
+            let fe = rom::run(&fe_case(&[&m, "rom.time_step=5e-4", &e]), Record::Tip).unwrap();
+            let f_fe = fe.model.natural_frequencies_hz()[0];
+            let matched = 9.5e9 * (f_fe / f_beam).powi(2);
+            let b = rom::run(
+                &case(&[&m, "rom.time_step=5e-4", &format!("rom.youngs_modulus={matched}")]),
+                Record::Tip,
+            )
+            .unwrap();
+            println!(
+                "  {el}: fe f1 {f_fe:.3} peak {:.5e} H1 {:.5e} | beam(f1 matched, E {matched:.4e}) peak {:.5e} H1 {:.5e} | fe/beam peak {:.4} H1 {:.4}",
+                fe.tip.peak_m, fe.tip.harmonics_m[0], b.tip.peak_m, b.tip.harmonics_m[0],
+                fe.tip.peak_m / b.tip.peak_m, fe.tip.harmonics_m[0] / b.tip.harmonics_m[0]
+            );
+        }
+    }
+}
+
+/// Probe (validation/rom_fe.md): is the FE's third harmonic at small amplitude a Newton-tolerance
+/// artefact? The [10, 4, 1] wing at 0.01 rad, 6 beats, zeta = 0.05, default solver against full
+/// Newton at tolerance 1e-12; H1 and H3 of the last beat by a direct DFT (printed).
+#[test]
+#[ignore]
+fn probe_fe_solver_tolerance() {
+    use flapfsi::fem::dynamics::{rayleigh_coefficients, DynamicsOptions, Integrator, Start};
+    let div: [usize; 3] = [10, 4, 1];
+    let amp: f64 = std::env::var("AMP").ok().and_then(|s| s.parse().ok()).unwrap_or(0.01);
+    let mesh = flapfsi::fem::mesh::Mesh::wing(0.05, 0.02, 1.7e-4, div).unwrap();
+    let mat = flapfsi::fem::material::StVenantKirchhoff::new(9.085e9, 0.3, 1200.0).unwrap();
+    let root = mesh.node_set("root").unwrap().to_vec();
+    let tip = mesh.node_set("tip_mid").unwrap().to_vec();
+    let modes = flapfsi::fem::modal::solve(&mesh, &mat, &root, 2).unwrap();
+    let tau = std::f64::consts::TAU;
+    let ray = rayleigh_coefficients(0.05, tau * modes.frequencies_hz[0], tau * modes.frequencies_hz[1]);
+    let kin = flapfsi::kinematics::Kinematics::sine(10.0, amp);
+    let motion = move |t: f64| kin.at(t);
+    for (name, opts) in [
+        (
+            "default",
+            DynamicsOptions {
+                rayleigh: ray,
+                ..Default::default()
+            },
+        ),
+        (
+            "full Newton 1e-12",
+            DynamicsOptions {
+                rayleigh: ray,
+                tolerance: 1e-12,
+                reuse_factorization: false,
+                ..Default::default()
+            },
+        ),
+        (
+            "mass-proportional damping 2 zeta w1 M",
+            DynamicsOptions {
+                rayleigh: (2.0 * 0.05 * tau * modes.frequencies_hz[0], 0.0),
+                ..Default::default()
+            },
+        ),
+    ] {
+        if std::env::var("ONLY_MASS").is_ok() && !name.starts_with("mass") {
+            continue;
+        }
+        let mut it = Integrator::new(&mesh, &mat, &root, 0.0, &motion, 0.0, Start::RigidMotion, opts).unwrap();
+        let mut w = vec![];
+        for i in 0..600 {
+            it.step(1e-3, i + 1).unwrap();
+            w.push(it.tip_deflection(&tip));
+        }
+        let last = &w[500..600];
+        let h = |k: f64| {
+            let (mut c, mut s) = (0.0, 0.0);
+            for (i, v) in last.iter().enumerate() {
+                let ph = tau * k * (i + 1) as f64 / 100.0;
+                c += v * ph.cos();
+                s += v * ph.sin();
+            }
+            2.0 * (c * c + s * s).sqrt() / 100.0
+        };
+        println!(
+            "{name}: H1 {:.6e} H3 {:.4e} iterations/step {:.2}",
+            h(1.0),
+            h(3.0),
+            it.stats.iterations as f64 / it.stats.steps as f64
+        );
+    }
+}
+
+/// Report (validation/rom_fe.md): FE (`fem::dynamics`, HHT(-0.05), 1 ms, MASS-proportional damping
+/// 2 zeta w1 M — see the report for why not Rayleigh) against ROM-fe on the same mesh, in vacuo, over
+/// growing amplitude; the ROM with and without Southwell stiffening. EL, AMPS, E (root offset) from the
+/// environment; printed.
+#[test]
+#[ignore]
+fn report_amplitude_sweep() {
+    let el = std::env::var("EL").unwrap_or("[10, 4, 1]".into());
+    let amps: Vec<f64> = std::env::var("AMPS")
+        .unwrap_or("0.01".into())
+        .split(',')
+        .map(|s| s.parse().unwrap())
+        .collect();
+    let offset = std::env::var("E").unwrap_or("0".into());
+    for a in amps {
+        let off = format!("wing.root_offset={offset}");
+        let c = vacuum_case(&el, a, &["rom.modes=3", &off]);
+        let r = rom::run(&c, Record::Tip).unwrap();
+        let t0 = std::time::Instant::now();
+        let (fe, its) = fe_vacuum_mass_damped(&c, r.model.natural_frequencies_hz()[0]);
+        let wall = t0.elapsed().as_secs_f64();
+        let s = rom::run(
+            &vacuum_case(&el, a, &["rom.modes=3", &off, "rom.centrifugal_stiffening=true"]),
+            Record::Tip,
+        )
+        .unwrap();
+        println!(
+            "| {el} | {a} | {:.4e} | {:.4e} | {:.3e} | {:.4e} | {:.4e} | {:.4e} | {:.4e} | {:.4} | {:.4} | {:.4} | {:.4} | {:.2e} | {wall:.0} s | {:.2} |",
+            fe.harmonics_m[0], fe.peak_m, fe.harmonics_m[2], r.tip.harmonics_m[0], r.tip.peak_m, s.tip.harmonics_m[0], s.tip.peak_m,
+            fe.harmonics_m[0] / r.tip.harmonics_m[0], fe.peak_m / r.tip.peak_m, fe.harmonics_m[0] / s.tip.harmonics_m[0], fe.peak_m / s.tip.peak_m,
+            fe.steady_change, its
+        );
+    }
+}
