@@ -4,10 +4,12 @@
 pub mod aero_cmd;
 pub mod bench;
 pub mod bench_scaling;
+pub mod compare;
 pub mod ccx_cmd;
 pub mod cluster;
 pub mod fem_cmd;
 pub mod hf_cmd;
+pub mod hf_fsi;
 pub mod paper;
 pub mod rom_cmd;
 pub mod sweep;
