@@ -1047,10 +1047,6 @@ impl<'a> Integrator<'a> {
             full.iter_mut().for_each(|x| *x = 0.0);
             self.asm.dofs.scatter_add(&du, &mut full);
             rot_block(&mut full, cd, sd, false);
-            // line search: a full correction is accepted when it lowers the residual; a reused factor
-            // that does not is dropped and the iteration repeated with a fresh one; with a fresh factor
-            // the correction is halved until the residual drops (or, failing that, is merely finite and
-            // below 1e3 times the current one)
             // the next iteration will most likely reuse this factorization (modified Newton) if it already
             // does or the residual is already small: its evaluation can skip the element tangents
             // — and so can the evaluation after a correction that will pass the displacement test (the step
@@ -1058,6 +1054,10 @@ impl<'a> Integrator<'a> {
             let full_step = full.iter().fold(0.0f64, |m, x| m.max(x.abs()));
             let likely_reuse = (self.options.reuse_factorization && (!need_new || rn <= self.options.reuse_below))
                 || full_step <= self.options.displacement_tolerance * u_scale;
+            // line search: a full correction is accepted when it lowers the residual; a reused factor
+            // that does not is dropped and the iteration repeated with a fresh one; with a fresh factor
+            // the correction is halved until the residual drops (or, failing that, is merely finite and
+            // below 1e3 times the current one)
             let ubase = u1.clone();
             let mut s = 1.0;
             let mut accepted = false;
