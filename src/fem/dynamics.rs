@@ -421,6 +421,11 @@ fn rot_block(v: &mut [f64], c: f64, s: f64, transpose: bool) {
 /// components), and cutting it multiplies the iterations (the statics found the same).
 const LS_GROWTH: f64 = 1e6;
 
+/// A fresh Newton correction below this fraction of the previous one marks the quadratic phase (used
+/// only to predict that the next iteration will reuse the factorization, so that its evaluation can skip
+/// the element tangents; a wrong guess costs one re-evaluation).
+const QUADRATIC_PHASE: f64 = 0.02;
+
 fn debug() -> bool {
     static D: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
     *D.get_or_init(|| std::env::var_os("FLAPFSI_DEBUG_NEWTON").is_some())
@@ -955,6 +960,7 @@ impl<'a> Integrator<'a> {
         let mut it = 0;
         let mut last_reused = false;
         let mut prev_rn = f64::INFINITY;
+        let mut prev_step = 0.0f64;
         loop {
             if debug() {
                 eprintln!("t={t1:.4e} it={it} rn={rn:.3e} reused={last_reused}");
@@ -1051,9 +1057,13 @@ impl<'a> Integrator<'a> {
             // does or the residual is already small: its evaluation can skip the element tangents
             // — and so can the evaluation after a correction that will pass the displacement test (the step
             // then ends there)
+            // — and so can the one after a fresh correction far smaller than the previous correction
+            // (Newton in its quadratic phase: the next residual is small enough for reuse)
             let full_step = full.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-            let likely_reuse = (self.options.reuse_factorization && (!need_new || rn <= self.options.reuse_below))
+            let likely_reuse = (self.options.reuse_factorization
+                && (!need_new || rn <= self.options.reuse_below || full_step <= QUADRATIC_PHASE * prev_step))
                 || full_step <= self.options.displacement_tolerance * u_scale;
+            prev_step = full_step;
             // line search: a full correction is accepted when it lowers the residual; a reused factor
             // that does not is dropped and the iteration repeated with a fresh one; with a fresh factor
             // the correction is halved until the residual drops (or, failing that, is merely finite and
