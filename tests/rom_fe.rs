@@ -151,6 +151,21 @@ fn fe_rom_matches_flapfsi_hf_in_vacuo_at_small_amplitude() {
     );
 }
 
+/// The same check on the case's own [40, 16, 1] mesh, or the mesh in `EL` (e.g. the paper's
+/// [40, 16, 4]): measured on [40, 16, 1] H1 and peak 0.10% apart (FE 297 s; validation/rom_fe.md).
+/// Tolerance: the 2%.
+#[test]
+#[ignore]
+fn fe_rom_matches_fe_dynamics_in_vacuo_on_the_paper_mesh() {
+    let el = std::env::var("EL").unwrap_or("[40, 16, 1]".into());
+    let c = vacuum_case(&el, 0.01, &["rom.modes=3"]);
+    let r = rom::run(&c, Record::Tip).unwrap();
+    let (fe, _) = fe_vacuum_mass_damped(&c, r.model.natural_frequencies_hz()[0]);
+    println!("{el}: FE H1 {:.5e} peak {:.5e}; ROM-fe H1 {:.5e} peak {:.5e}", fe.harmonics_m[0], fe.peak_m, r.tip.harmonics_m[0], r.tip.peak_m);
+    assert!(rel(fe.harmonics_m[0], r.tip.harmonics_m[0]) < 2e-2, "H1 FE {} ROM {}", fe.harmonics_m[0], r.tip.harmonics_m[0]);
+    assert!(rel(fe.peak_m, r.tip.peak_m) < 2e-2, "peak FE {} ROM {}", fe.peak_m, r.tip.peak_m);
+}
+
 /// The tapered wing `meshes/tapered_wing_40x16x2.inp` (chord 2.667 cm at the root to 1.333 cm at the
 /// tip over 5 cm) runs with FE modes: its upper-face quadrature has the trapezoid's area
 /// (c_r + c_t) L / 2 = 1e-3 m^2 and its strips the linear chord and the span L (exact for the
