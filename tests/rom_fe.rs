@@ -152,7 +152,7 @@ fn fe_rom_matches_flapfsi_hf_in_vacuo_at_small_amplitude() {
 }
 
 /// The same check on the case's own [40, 16, 1] mesh, or the mesh in `EL` (e.g. the paper's
-/// [40, 16, 4]): measured on [40, 16, 1] H1 and peak 0.10% apart (FE 297 s; validation/rom_fe.md).
+/// [40, 16, 4]): measured H1 and peak 0.10% apart on both (FE 297 s and 1027 s; validation/rom_fe.md).
 /// Tolerance: the 2%.
 #[test]
 #[ignore]
