@@ -155,6 +155,10 @@ enum Command {
     },
     /// The paper's comparison: 8-12 Hz, models vs experiment, tables and plots.
     Paper {
+        /// Also run the high-fidelity model with both fluids (hf-uvlm, hf-quasi-steady) on every case: the
+        /// full comparison, but far slower (minutes per wingbeat per case today, validation/fsi.md).
+        #[arg(long)]
+        hf: bool,
         #[command(flatten)]
         common: Common,
     },
@@ -352,10 +356,10 @@ fn run(cli: Cli) -> Result<()> {
                 if steps > 0 { format!(", {steps} time steps") } else { String::new() },
                 out.file("wing").display());
         }
-        Command::Paper { common } => {
+        Command::Paper { hf, common } => {
             let overrides = app::parse_overrides(&common.set)?;
             let out = OutputDir::create(&common.out.unwrap_or_else(|| PathBuf::from("results/paper")))?;
-            let md = app::paper::run(&overrides, &out)?;
+            let md = app::paper::run(&overrides, hf, &out)?;
             println!("{md}");
             println!("wrote {}", out.path.display());
         }

@@ -533,3 +533,36 @@ fn export_ccx_writes_the_exact_root_motion() {
     let err = assert_clean_failure(&flapfsi(&damped), "damped export");
     assert!(err.contains("wing.damping_ratio"), "{err}");
 }
+
+/// `flapfsi paper --hf` (issue 6, item 4): the comparison table of CONTRACT.md holds a row per frequency for
+/// the ROM and both high-fidelity fluids, and the experiment rows at 8 and 12 Hz, each with the experiment's
+/// peak and the relative error where one exists. Run on a deliberately coarse model (a [4, 2, 1] mesh, a 4 × 2
+/// lattice, one beat of 2 ms steps) so that it takes seconds: this checks the plumbing, not the physics
+/// (validation/fsi.md has that).
+#[test]
+fn paper_with_hf_writes_every_model_row() {
+    let d = scratch("paper-hf");
+    ok_run(&[
+        "paper", "--hf", "--out", s(&d),
+        "--set", "hf.elements=[4, 2, 1]", "--set", "fluid.panels=[4, 2]", "--set", "run.beats=1",
+        "--set", "run.auto_extend=false", "--set", "hf.time_step=2e-3",
+    ]);
+    let csv = std::fs::read_to_string(d.join("comparison.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = csv.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    for f in ["8", "9", "10", "11", "12"] {
+        for m in ["rom", "hf-uvlm", "hf-quasi-steady"] {
+            let r = rows.iter().find(|r| r[0] == f && r[1] == m).unwrap_or_else(|| panic!("no {m} row at {f} Hz:\n{csv}"));
+            let peak: f64 = r[2].parse().unwrap();
+            assert!(peak > 0.0 && peak < 0.05, "{m} at {f} Hz: peak {peak}");
+            let has_exp = f == "8" || f == "12";
+            assert_eq!(!r[5].is_empty(), has_exp, "{m} at {f} Hz: experiment column");
+            if has_exp {
+                let e: f64 = r[5].parse().unwrap();
+                let err: f64 = r[6].parse().unwrap();
+                assert!((err - (peak - e) / e).abs() < 1e-5, "{m} at {f} Hz: peak_error");
+            }
+        }
+    }
+    assert_eq!(rows.iter().filter(|r| r[1] == "experiment").count(), 2, "{csv}");
+    assert!(d.join("hf").join("paper-8hz").join("hf-uvlm").join("summary.json").is_file());
+}

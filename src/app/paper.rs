@@ -123,8 +123,12 @@ fn calibrate_offset(case: &Case, target: f64) -> Result<Option<f64>> {
     Ok(Some(0.5 * (lo + hi)))
 }
 
-/// Runs the comparison and writes its files into `out`.
-pub fn run(overrides: &[Override], out: &OutputDir) -> Result<String> {
+/// The high-fidelity models `paper --hf` adds.
+pub const HF_MODELS: [&str; 2] = ["hf-uvlm", "hf-quasi-steady"];
+
+/// Runs the comparison and writes its files into `out`; with `hf`, also the high-fidelity model with both
+/// fluids on every case (through [`super::compare`], into `out/hf/`).
+pub fn run(overrides: &[Override], hf: bool, out: &OutputDir) -> Result<String> {
     let cases = paper_cases(overrides)?;
     let exp = experiment_values()?;
     let exp_peak = |f: f64| {
@@ -140,6 +144,16 @@ pub fn run(overrides: &[Override], out: &OutputDir) -> Result<String> {
         let dir = OutputDir::create(&out.path.join("rom").join(&c.name))?;
         rom_cmd::write(c, r, &dir)?;
     }
+    let hf_rows: Vec<super::compare::Row> = if hf {
+        let models: Vec<String> = HF_MODELS.iter().map(|m| m.to_string()).collect();
+        // compare adds its own experiment rows: paper writes those itself
+        super::compare::run(&cases, &models, &OutputDir::create(&out.path.join("hf"))?)?
+            .into_iter()
+            .filter(|r| HF_MODELS.contains(&r.model.as_str()))
+            .collect()
+    } else {
+        Vec::new()
+    };
 
     // comparison.csv (CONTRACT.md)
     let mut csv = String::from("frequency_hz,model,peak_m,h1_m,h3_m,experiment_peak_m,peak_error\n");
@@ -154,6 +168,14 @@ pub fn run(overrides: &[Override], out: &OutputDir) -> Result<String> {
             r.tip.peak_m, r.tip.harmonics_m[0], r.tip.harmonics_m[2], opt(e), opt(err)
         );
     }
+    for r in &hf_rows {
+        let f = r.frequency_hz;
+        let e = exp_peak(f);
+        if r.status == "ok" || r.peak_m.is_finite() {
+            let err = e.map(|e| (r.peak_m - e) / e);
+            let _ = writeln!(csv, "{f},{},{:.6e},{:.6e},{:.6e},{},{}", r.model, r.peak_m, r.h1_m, r.h3_m, opt(e), opt(err));
+        }
+    }
     for c in &cases {
         let f = c.kinematics.frequency;
         if let Some(e) = exp_peak(f) {
@@ -165,7 +187,7 @@ pub fn run(overrides: &[Override], out: &OutputDir) -> Result<String> {
     // What the paper leaves open, for the ROM.
     let by_f = |f: f64| cases.iter().position(|c| (c.kinematics.frequency - f).abs() < 1e-9);
     let mut md = String::new();
-    let _ = writeln!(md, "# flapfsi paper: ROM vs experiment (8–12 Hz)\n");
+    let _ = writeln!(md, "# flapfsi paper: {} vs experiment (8–12 Hz)\n", if hf { "ROM, high-fidelity (UVLM, quasi-steady)" } else { "ROM" });
     let _ = writeln!(md, "Cases: `cases/paper_*hz.toml` as embedded{}. Experiment: the values the paper's text states (`validation/experiment.csv`).\n",
         if overrides.is_empty() { String::new() } else { format!(", with {}", overrides.iter().map(|o| format!("`--set {}`", o.spec)).collect::<Vec<_>>().join(" ")) });
     let _ = writeln!(md, "| f (Hz) | model | peak (cm) | H1 (cm) | H3 (cm) | lag (period) | experiment peak (cm) | peak error |");
@@ -183,6 +205,35 @@ pub fn run(overrides: &[Override], out: &OutputDir) -> Result<String> {
             e.map(|e| format!("{:.2}", 100.0 * e)).unwrap_or("–".into()),
             e.map(|e| format!("{:+.1}%", 100.0 * (r.tip.peak_m - e) / e)).unwrap_or("–".into())
         );
+    }
+    for r in &hf_rows {
+        let e = exp_peak(r.frequency_hz);
+        let _ = writeln!(
+            md,
+            "| {} | {} | {:.3} | {:.3} | {:.3} | – | {} | {} |",
+            r.frequency_hz,
+            r.model,
+            100.0 * r.peak_m,
+            100.0 * r.h1_m,
+            100.0 * r.h3_m,
+            e.map(|e| format!("{:.2}", 100.0 * e)).unwrap_or("–".into()),
+            match (r.status.as_str(), e) {
+                ("ok", Some(e)) => format!("{:+.1}%", 100.0 * (r.peak_m - e) / e),
+                ("ok", None) => "–".into(),
+                (s, Some(e)) if r.peak_m.is_finite() => format!("{:+.1}% ({s})", 100.0 * (r.peak_m - e) / e),
+                (s, _) => s.to_string(),
+            }
+        );
+    }
+    if hf {
+        let _ = writeln!(md, "\nWall time per wingbeat: ROM {:.2e} s; {}. Per-case outputs, Fig. 5-style plots with every model: `hf/`.",
+            runs.iter().map(|r| r.wall_time_s / r.trajectory.beats.max(1) as f64).sum::<f64>() / runs.len() as f64,
+            HF_MODELS.iter().map(|m| {
+                let w: Vec<f64> = hf_rows.iter().filter(|r| r.model == *m && r.wall_time_per_beat_s.is_finite()).map(|r| r.wall_time_per_beat_s).collect();
+                format!("{m} {:.1} s", w.iter().sum::<f64>() / w.len().max(1) as f64)
+            }).collect::<Vec<_>>().join(", "));
+    } else {
+        let _ = writeln!(md, "\n(ROM only: `flapfsi paper --hf` adds the high-fidelity model with both fluids.)");
     }
     let r10 = by_f(10.0).map(|i| &runs[i]);
     if let Some(r) = r10 {
@@ -280,6 +331,19 @@ pub fn run(overrides: &[Override], out: &OutputDir) -> Result<String> {
     let fr: Vec<f64> = cases.iter().map(|c| c.kinematics.frequency).collect();
     let pts = |g: &dyn Fn(&RomRun) -> f64| fr.iter().zip(&runs).map(|(f, r)| (*f, g(r))).collect::<Vec<_>>();
     let exp_pts: Vec<(f64, f64)> = fr.iter().filter_map(|f| exp_peak(*f).map(|e| (*f, e))).collect();
+    let hf_series: Vec<Series> = HF_MODELS
+        .iter()
+        .flat_map(|m| {
+            let sel = |g: &dyn Fn(&super::compare::Row) -> f64| -> Vec<(f64, f64)> {
+                hf_rows.iter().filter(|r| r.model == *m && r.peak_m.is_finite()).map(|r| (r.frequency_hz, g(r))).collect()
+            };
+            [
+                Series::new(&format!("{m} peak"), sel(&|r| r.peak_m), Style::LineMarkers),
+                Series::new(&format!("{m} 1st harmonic"), sel(&|r| r.h1_m), Style::Dashed),
+            ]
+        })
+        .filter(|s| !s.points.is_empty())
+        .collect();
     Chart {
         title: "Peak and harmonics of W_tip vs flap frequency (paper Fig. 6)".into(),
         x_label: "flap frequency (Hz)".into(),
@@ -291,7 +355,10 @@ pub fn run(overrides: &[Override], out: &OutputDir) -> Result<String> {
             Series::new("ROM 1st harmonic", pts(&|r| r.tip.harmonics_m[0]), Style::Dashed),
             Series::new("ROM 3rd harmonic", pts(&|r| r.tip.harmonics_m[2]), Style::Dashed),
             Series::new("experiment peak", exp_pts, Style::Markers),
-        ],
+        ]
+        .into_iter()
+        .chain(hf_series)
+        .collect(),
     }
     .save(&out.path, "fig6_peak_harmonics")?;
 
