@@ -6,8 +6,8 @@
 //!   (× steps per beat), with Newton iterations per step.
 //! * Fluid, bound lattice: the UVLM on the rigidly flapping wing, lattices 4 × 2 … 32 × 16 (span × chord),
 //!   the mean time of steps 31–40 (a short wake, so that the bound solve dominates).
-//! * Fluid, wake: the 16 × 8 lattice of the case, the time of each step against the number of wake rings
-//!   it carries (every 25th step reported, up to `wake_steps`).
+//! * Fluid, wake: the 16 × 8 lattice of the case, the time of each step against the number of wake elements
+//!   (rings and far-wake particles) it carries (every 25th step reported, up to `wake_steps`).
 //!
 //! The figures are wall times on this machine, nothing is asserted.
 
@@ -95,7 +95,8 @@ fn flapping_uvlm(c: &Case, ns: usize, nc: usize) -> Result<Uvlm> {
     Ok(Uvlm::new(lat, uvlm_config(c))?)
 }
 
-/// Runs `steps` UVLM steps of the rigid flapping; returns (wall time, wake rings) of every step.
+/// Runs `steps` UVLM steps of the rigid flapping; returns (wall time, wake rings + far-wake particles) of
+/// every step.
 fn run_uvlm(c: &Case, uvlm: &mut Uvlm, steps: usize) -> Result<Vec<(f64, usize)>> {
     let kin = Kinematics::from_spec(&c.kinematics, &c.base_dir)?;
     let axis = Vector3::new(0.0, -c.wing.root_offset, 0.0);
@@ -109,7 +110,7 @@ fn run_uvlm(c: &Case, uvlm: &mut Uvlm, steps: usize) -> Result<Vec<(f64, usize)>
         let gv: Vec<Vector3<f64>> = uvlm.lattice.grid.iter().map(|p| omega.cross(&(pose.apply(p) - axis))).collect();
         let t0 = Instant::now();
         uvlm.step(&StepInput { t, pose, grid_velocity: &gv, moment_point: axis }).with_context(|| format!("UVLM step {k}"))?;
-        rec.push((t0.elapsed().as_secs_f64(), uvlm.wake_size().1));
+        rec.push((t0.elapsed().as_secs_f64(), uvlm.wake_size().1 + uvlm.particles.len()));
     }
     Ok(rec)
 }
@@ -128,7 +129,7 @@ pub fn fluid(lattices: &[[usize; 2]], wake_steps: usize) -> Result<Vec<ScalingPo
             size_name: "bound panels".into(),
             size: (ns * nc) as f64,
             seconds_per_step: last.iter().sum::<f64>() / last.len() as f64,
-            note: format!("{ns} x {nc} lattice, mean of steps 31-40 ({} wake rings at step 40)", rec[39].1),
+            note: format!("{ns} x {nc} lattice, mean of steps 31-40 ({} wake elements at step 40)", rec[39].1),
         });
     }
     let [ns, nc] = c.fluid.panels;
@@ -139,7 +140,7 @@ pub fn fluid(lattices: &[[usize; 2]], wake_steps: usize) -> Result<Vec<ScalingPo
         let w: Vec<f64> = rec[k - 5..k].iter().map(|r| r.0).collect();
         out.push(ScalingPoint {
             series: "fluid_wake".into(),
-            size_name: "wake rings".into(),
+            size_name: "wake elements (rings + far-wake particles)".into(),
             size: rec[k - 1].1 as f64,
             seconds_per_step: w.iter().sum::<f64>() / w.len() as f64,
             note: format!("{ns} x {nc} lattice, steps {}-{k} of the paper's flapping", k - 4),
