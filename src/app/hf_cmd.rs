@@ -12,6 +12,8 @@ use crate::app::fem_cmd::{build_mesh, material};
 use crate::app::rom_cmd::{downstroke_bands_of, last_two_beats_of};
 use crate::case::{Case, FluidModel, HfIntegrator, InitialState};
 use crate::fem::dynamics::{rayleigh_coefficients, DynamicsOptions, Integrator, Scheme, Start, State, Stats};
+use crate::fem::material::StVenantKirchhoff;
+use crate::fem::mesh::Mesh;
 use crate::fem::{modal, vtk};
 use crate::kinematics::Kinematics;
 use crate::post::output::OutputDir;
@@ -52,6 +54,47 @@ pub fn scheme(case: &Case) -> Scheme {
         HfIntegrator::GeneralizedAlpha => Scheme::GeneralizedAlpha { rho_infinity: case.hf.rho_infinity },
         HfIntegrator::Newmark => Scheme::Trapezoidal,
     }
+}
+
+/// What the in-vacuo and the coupled runs both set up from a case: the mesh, material and kinematics, the
+/// driven (`root`) and `tip_mid` node sets, the clamped wing's natural frequencies and the Rayleigh damping
+/// they give (`wing.damping_ratio` at f₁ and f₂), the integrator options, and the time step (`hf.time_step`
+/// rounded to a whole number of steps per beat).
+pub struct StructureSetup {
+    pub mesh: Mesh,
+    pub mat: StVenantKirchhoff,
+    pub kin: Kinematics,
+    pub root: Vec<usize>,
+    pub tip_nodes: Vec<usize>,
+    pub natural_frequencies_hz: Vec<f64>,
+    pub rayleigh: (f64, f64),
+    pub options: DynamicsOptions,
+    pub period: f64,
+    pub steps_per_beat: usize,
+    pub dt: f64,
+    pub start: Start,
+}
+
+/// Builds the [`StructureSetup`] of a case.
+pub fn structure_setup(case: &Case) -> Result<StructureSetup> {
+    let mesh = build_mesh(case)?;
+    let mat = material(case)?;
+    let kin = Kinematics::from_spec(&case.kinematics, &case.base_dir).with_context(|| format!("case {}: kinematics", case.name))?;
+    let root = mesh.node_set("root").with_context(|| format!("case {}: the mesh has no root node set", case.name))?.to_vec();
+    let tip_nodes = mesh.node_set("tip_mid").with_context(|| format!("case {}: the mesh has no tip_mid node set", case.name))?.to_vec();
+    let modes = modal::solve(&mesh, &mat, &root, 6).with_context(|| format!("case {}: modal analysis of the wing", case.name))?;
+    let w = &modes.frequencies_hz;
+    let tau = std::f64::consts::TAU;
+    let rayleigh = rayleigh_coefficients(case.wing.damping_ratio, tau * w[0], tau * w.get(1).copied().unwrap_or(3.0 * w[0]));
+    let options = DynamicsOptions { scheme: scheme(case), rayleigh, ..Default::default() };
+    let period = kin.period();
+    let steps_per_beat = (period / case.hf.time_step).round().max(1.0) as usize;
+    let dt = period / steps_per_beat as f64;
+    let start = match case.run.initial_state {
+        InitialState::RigidMotion => Start::RigidMotion,
+        InitialState::Rest => Start::Rest,
+    };
+    Ok(StructureSetup { mesh, mat, kin, root, tip_nodes, natural_frequencies_hz: modes.frequencies_hz, rayleigh, options, period, steps_per_beat, dt, start })
 }
 
 const CHECKPOINT: &str = "checkpoint.bin";
@@ -121,23 +164,8 @@ pub fn run(case: &Case, out: &OutputDir, restart: Option<&Path>) -> Result<HfRun
         return Ok(r);
     }
     let start = Instant::now();
-    let mesh = build_mesh(case)?;
-    let mat = material(case)?;
-    let kin = Kinematics::from_spec(&case.kinematics, &case.base_dir).with_context(|| format!("case {}: kinematics", case.name))?;
-    let root = mesh.node_set("root").with_context(|| format!("case {}: the mesh has no root node set", case.name))?.to_vec();
-    let tip_nodes = mesh.node_set("tip_mid").with_context(|| format!("case {}: the mesh has no tip_mid node set", case.name))?.to_vec();
-    let modes = modal::solve(&mesh, &mat, &root, 6).with_context(|| format!("case {}: modal analysis of the wing", case.name))?;
-    let w = &modes.frequencies_hz;
-    let tau = std::f64::consts::TAU;
-    let rayleigh = rayleigh_coefficients(case.wing.damping_ratio, tau * w[0], tau * w.get(1).copied().unwrap_or(3.0 * w[0]));
-    let options = DynamicsOptions { scheme: scheme(case), rayleigh, ..Default::default() };
-    let period = kin.period();
-    let steps_per_beat = (period / case.hf.time_step).round().max(1.0) as usize;
-    let dt = period / steps_per_beat as f64;
-    let start_kind = match case.run.initial_state {
-        InitialState::RigidMotion => Start::RigidMotion,
-        InitialState::Rest => Start::Rest,
-    };
+    let StructureSetup { mesh, mat, kin, root, tip_nodes, natural_frequencies_hz, rayleigh, options, period, steps_per_beat, dt, start: start_kind } =
+        structure_setup(case)?;
     let motion = |t: f64| kin.at(t);
     let mut integ = Integrator::new(&mesh, &mat, &root, case.wing.root_offset, &motion, 0.0, start_kind, options)
         .with_context(|| format!("case {}: setting up the dynamic analysis", case.name))?;
@@ -244,7 +272,7 @@ pub fn run(case: &Case, out: &OutputDir, restart: Option<&Path>) -> Result<HfRun
         history,
         tip,
         beats: beats_done,
-        natural_frequencies_hz: modes.frequencies_hz.clone(),
+        natural_frequencies_hz: natural_frequencies_hz.clone(),
         stats,
         wall_time_s: start.elapsed().as_secs_f64(),
         time_step_s: dt,

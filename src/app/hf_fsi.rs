@@ -11,18 +11,16 @@
 //! an error naming the step and what failed. Restart is refused: the fluid state is not checkpointed.
 
 use crate::app::aero_cmd::{planform_grid, save, uvlm_config, vtp, write_lattice_vtp, write_wake_vtp};
-use crate::app::fem_cmd::{build_mesh, material};
-use crate::app::hf_cmd::{scheme, HfRun};
+use crate::app::hf_cmd::{structure_setup, HfRun, StructureSetup};
 use crate::app::rom_cmd::{downstroke_bands_of, last_two_beats_of};
-use crate::case::{Case, FluidModel as CaseFluid, InitialState};
-use crate::fem::dynamics::{rayleigh_coefficients, DynamicsOptions, Integrator, Start};
-use crate::fem::{modal, vtk};
+use crate::case::{Case, FluidModel as CaseFluid};
+use crate::fem::dynamics::Integrator;
+use crate::fem::vtk;
 use crate::fluid::lattice::Lattice;
 use crate::fluid::quasi_steady::{added_mass_lattice, QuasiSteady};
 use crate::fluid::uvlm::{Pose, Uvlm};
 use crate::fsi::coupling::CouplingOptions;
 use crate::fsi::{CouplingStats, Coupler, FluidModel};
-use crate::kinematics::Kinematics;
 use crate::post::output::OutputDir;
 use crate::post::plots::{Chart, Series, Style};
 use crate::post::tip::{analyse, beat_change, TipHistory};
@@ -158,23 +156,8 @@ pub fn run(case: &Case, out: &OutputDir, restart: Option<&Path>) -> Result<(HfRu
         bail!("case {}: a coupled run needs fluid.density > 0, got {}", case.name, case.fluid.density);
     }
     let start = Instant::now();
-    let mesh = build_mesh(case)?;
-    let mat = material(case)?;
-    let kin = Kinematics::from_spec(&case.kinematics, &case.base_dir).with_context(|| format!("case {}: kinematics", case.name))?;
-    let root = mesh.node_set("root").with_context(|| format!("case {}: the mesh has no root node set", case.name))?.to_vec();
-    let tip_nodes = mesh.node_set("tip_mid").with_context(|| format!("case {}: the mesh has no tip_mid node set", case.name))?.to_vec();
-    let modes = modal::solve(&mesh, &mat, &root, 6).with_context(|| format!("case {}: modal analysis of the wing", case.name))?;
-    let w = &modes.frequencies_hz;
-    let tau = std::f64::consts::TAU;
-    let rayleigh = rayleigh_coefficients(case.wing.damping_ratio, tau * w[0], tau * w.get(1).copied().unwrap_or(3.0 * w[0]));
-    let options = DynamicsOptions { scheme: scheme(case), rayleigh, ..Default::default() };
-    let period = kin.period();
-    let steps_per_beat = (period / case.hf.time_step).round().max(1.0) as usize;
-    let dt = period / steps_per_beat as f64;
-    let start_kind = match case.run.initial_state {
-        InitialState::RigidMotion => Start::RigidMotion,
-        InitialState::Rest => Start::Rest,
-    };
+    let StructureSetup { mesh, mat, kin, root, tip_nodes, natural_frequencies_hz, options, period, steps_per_beat, dt, start: start_kind, .. } =
+        structure_setup(case)?;
     let motion = |t: f64| kin.at(t);
     let integ = Integrator::new(&mesh, &mat, &root, case.wing.root_offset, &motion, 0.0, start_kind, options)
         .with_context(|| format!("case {}: setting up the dynamic analysis", case.name))?;
@@ -269,7 +252,7 @@ pub fn run(case: &Case, out: &OutputDir, restart: Option<&Path>) -> Result<(HfRu
         history: h.tip.clone(),
         tip,
         beats: beats_done,
-        natural_frequencies_hz: modes.frequencies_hz.clone(),
+        natural_frequencies_hz: natural_frequencies_hz.clone(),
         stats,
         wall_time_s: start.elapsed().as_secs_f64(),
         time_step_s: dt,
