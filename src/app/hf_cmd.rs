@@ -351,43 +351,37 @@ pub fn tip_chart(case: &Case, r: &HfRun, kin: &Kinematics) -> Chart {
 /// One-paragraph description of a run.
 pub fn describe(case: &Case, r: &HfRun) -> String {
     let s = r.stats.steps.max(1) as f64;
-    if let Some(f) = &r.fluid {
-        return format!(
-            "{}: FE + {} at {} Hz: peak W_tip {:.3} cm (up {:.3}, down {:.3}), H1 {:.3} cm, H3 {:.3} cm; {} beats of {} steps, \
-             {:.2} coupling iterations per step (max {}); per beat: structure {:.1} s, fluid {:.1} s, coupling {:.2} s; {:.1} s",
+    let t = &r.tip;
+    let tip = format!(
+        "peak W_tip {:.3} cm (up {:.3}, down {:.3}), H1 {:.3} cm, H3 {:.3} cm",
+        100.0 * t.peak_m,
+        100.0 * t.peak_up_m,
+        100.0 * t.peak_down_m,
+        100.0 * t.harmonics_m[0],
+        100.0 * t.harmonics_m.get(2).copied().unwrap_or(0.0)
+    );
+    let (f_hz, beats, steps) = (case.kinematics.frequency, r.beats, r.steps_per_beat);
+    match &r.fluid {
+        Some(f) => format!(
+            "{}: FE + {} at {f_hz} Hz: {tip}; {beats} beats of {steps} steps, {:.2} coupling iterations per step (max {}); \
+             per beat: structure {:.1} s, fluid {:.1} s, coupling {:.2} s; {:.1} s",
             case.name,
             f.model,
-            case.kinematics.frequency,
-            100.0 * r.tip.peak_m,
-            100.0 * r.tip.peak_up_m,
-            100.0 * r.tip.peak_down_m,
-            100.0 * r.tip.harmonics_m[0],
-            100.0 * r.tip.harmonics_m.get(2).copied().unwrap_or(0.0),
-            r.beats,
-            r.steps_per_beat,
             f.iterations_per_step,
             f.coupling.max_iterations_per_step,
             f.structure_s_per_beat,
             f.fluid_s_per_beat,
             f.coupling_s_per_beat,
             r.wall_time_s
-        );
+        ),
+        None => format!(
+            "{}: FE in vacuo at {f_hz} Hz: {tip}; f1 {:.2} Hz; {beats} beats of {steps} steps, {:.2} Newton iterations and \
+             {:.2} factorizations per step, {:.1} s",
+            case.name,
+            r.natural_frequencies_hz[0],
+            r.stats.iterations as f64 / s,
+            r.stats.factorizations as f64 / s,
+            r.wall_time_s
+        ),
     }
-    format!(
-        "{}: FE in vacuo at {} Hz: peak W_tip {:.3} cm (up {:.3}, down {:.3}), H1 {:.3} cm, H3 {:.3} cm; f1 {:.2} Hz; \
-         {} beats of {} steps, {:.2} Newton iterations and {:.2} factorizations per step, {:.1} s",
-        case.name,
-        case.kinematics.frequency,
-        100.0 * r.tip.peak_m,
-        100.0 * r.tip.peak_up_m,
-        100.0 * r.tip.peak_down_m,
-        100.0 * r.tip.harmonics_m[0],
-        100.0 * r.tip.harmonics_m.get(2).copied().unwrap_or(0.0),
-        r.natural_frequencies_hz[0],
-        r.beats,
-        r.steps_per_beat,
-        r.stats.iterations as f64 / s,
-        r.stats.factorizations as f64 / s,
-        r.wall_time_s
-    )
 }
