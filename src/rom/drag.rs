@@ -30,6 +30,17 @@ use super::integrals::Strip;
 use super::quadrature::gauss_legendre;
 use crate::case::DragVariant;
 
+/// sgn(v) with sgn(0) = 0 (unlike `f64::signum`): a point at rest carries no drag.
+pub(crate) fn sgn(v: f64) -> f64 {
+    if v > 0.0 {
+        1.0
+    } else if v < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
 const INTERVALS: usize = 256;
 const COARSE: usize = 8;
 
@@ -336,7 +347,6 @@ impl DragTables {
     /// (`first_mode_ratio_is_monotone` checks the premise). Several modes: the node scan.
     #[inline]
     pub(crate) fn uniform_sign(&self, alpha_dot: f64, qd: &[f64]) -> Option<f64> {
-        let sgn = |v: f64| if v > 0.0 { 1.0 } else if v < 0.0 { -1.0 } else { 0.0 };
         if self.n == 1 {
             let root = if alpha_dot != 0.0 { sgn(alpha_dot) } else { sgn(qd[0]) };
             let tip = sgn(alpha_dot * (self.length + self.root_offset) + self.phi_tip[0] * qd[0]);
@@ -376,7 +386,6 @@ impl DragTables {
         }
         let quadratic = self.exact && variant == DragVariant::Exact;
         // Zeros of v along the span and the sign on each piece between them; no zero: one sign.
-        let sgn = |v: f64| if v > 0.0 { 1.0 } else if v < 0.0 { -1.0 } else { 0.0 };
         let mut zeros = [0.0; 64];
         let mut signs = [0.0; 65];
         let mut count = 0;

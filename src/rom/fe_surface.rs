@@ -31,6 +31,7 @@ use super::model::AddedMassLoads;
 use crate::case::DragVariant;
 use crate::fem::hex8::FACES;
 use crate::fem::mesh::Mesh;
+use super::drag::sgn;
 
 /// The surface quadrature of the upper face with the mode values at its points.
 #[derive(Debug, Clone)]
@@ -241,15 +242,6 @@ impl FeSurface {
     /// of phi_1 / r exactly; for several modes |sum| <= sum |q_dot_k| max |phi_k / r| bounds it.
     #[inline]
     pub(crate) fn uniform_sign(&self, alpha_dot: f64, qd: &[f64]) -> Option<f64> {
-        let sgn = |v: f64| {
-            if v > 0.0 {
-                1.0
-            } else if v < 0.0 {
-                -1.0
-            } else {
-                0.0
-            }
-        };
         if self.n == 1 {
             let (a, b) = (alpha_dot + qd[0] * self.ratio_min, alpha_dot + qd[0] * self.ratio_max);
             if a == 0.0 && b == 0.0 {
@@ -275,15 +267,6 @@ impl FeSurface {
             return;
         }
         let quadratic = variant == DragVariant::Exact;
-        let sgn = |v: f64| {
-            if v > 0.0 {
-                1.0
-            } else if v < 0.0 {
-                -1.0
-            } else {
-                0.0
-            }
-        };
         let uniform = match variant {
             DragVariant::Global => Some(sgn(alpha_dot)),
             _ => self.uniform_sign(alpha_dot, qd),
