@@ -367,9 +367,9 @@ fn divergent_run_names_the_step_and_keeps_its_files() {
     assert!(out.file("checkpoint.bin").exists() && out.file("hf.pvd").exists());
 }
 
-/// Damped flapping (ζ = 0.05, Rayleigh, body-frame) converges like the undamped run: the damping tangent
-/// is rotated with the wing (module notes). Bound: < 6 Newton iterations per step on average ([6, 2, 1],
-/// 0.01 rad, one beat; measured 3.5; with the unrotated tangent it was 24.6).
+/// Damped flapping (ζ = 0.05, Rayleigh, objective: `fem::damping`) converges like the undamped run: the
+/// damping tangent is reassembled in the elements' rotated frames with every factorization (module notes). Bound: < 6 Newton iterations per step on average ([6, 2, 1],
+/// 0.01 rad, one beat; measured 2.0; with an unrotated tangent it was 24.6).
 #[test]
 fn damped_flapping_converges_quickly() {
     let sets = ["fluid.model=vacuum", "hf.elements=[6, 2, 1]", "run.beats=1", "run.auto_extend=false", "kinematics.amplitude=0.01", "wing.damping_ratio=0.05", "hf.checkpoint_interval=0"];
@@ -390,4 +390,153 @@ fn flapping_is_bitwise_deterministic_across_thread_counts() {
     let ((w1, s1, _), (w2, s2, _)) = (run(1), run(2));
     assert_eq!(w1, w2);
     assert_eq!((s1.iterations, s1.factorizations, s1.evaluations), (s2.iterations, s2.factorizations, s2.evaluations));
+}
+
+/// Objectivity of the Rayleigh damping (`fem::damping`): (1) at the undeformed state it is exactly
+/// `a₀ M v + a₁ K₀ v` (the linear Rayleigh damping; K₀ annihilates the spin the element frames remove);
+/// (2) any rigid motion — a 1 rad rotation about an oblique axis with a fast spin and a translation —
+/// gives no damping force; (3) a deformation velocity carried along by that rotation gives the rotated
+/// linear force, and the tangent reproduces it. Reference: the assembled K₀ and M of the same mesh.
+/// Tolerances: 1e-9 of the force scale (round-off of the polar decomposition and the sums).
+#[test]
+fn damping_is_objective() {
+    use flapfsi::fem::assembly::{spmv, Assembler};
+    use flapfsi::fem::damping::Damping;
+    use flapfsi::fem::hex8::Formulation;
+    use nalgebra::{Rotation3, Unit, Vector3};
+    let mesh = Mesh::wing(0.05, 0.02, 1.7e-4, [6, 2, 1]).unwrap();
+    let mat = paper_material();
+    let root = mesh.node_set("root").unwrap().to_vec();
+    let mut asm = Assembler::new(&mesh, &mesh.clamp_mask(&root), Formulation::Enhanced).unwrap();
+    let m = asm.mass(&mesh, 1200.0).unwrap();
+    asm.evaluate(&mesh, &mat, &vec![0.0; mesh.n_dofs()]).unwrap();
+    let k0 = asm.tangent();
+    let (a0, a1) = (12.0, 1.3e-4);
+    let damping = Damping::new(&mesh, &mat, Formulation::Enhanced, m.val(), [0.0, -0.01, 0.0], a0, a1).unwrap();
+    let n = mesh.n_dofs();
+    let still = FlapState::default();
+    // a deformation velocity: bending and twist growing along the span, zero at the root
+    let vdef: Vec<f64> = (0..n)
+        .map(|d| {
+            let x = mesh.nodes[d / 3];
+            match d % 3 {
+                2 => 3.0 * (x[1] / 0.05).powi(2) * (1.0 + 20.0 * x[0]),
+                1 => -0.2 * (x[1] / 0.05).powi(3),
+                _ => 0.0,
+            }
+        })
+        .collect();
+    let vf = asm.dofs.gather(&vdef);
+    let (mut kv, mut mv) = (vec![0.0; vf.len()], vec![0.0; vf.len()]);
+    spmv(&k0, &vf, &mut kv);
+    spmv(&m, &vf, &mut mv);
+    let linear: Vec<f64> = kv.iter().zip(&mv).map(|(k, m)| a0 * m + a1 * k).collect();
+    let scale = linear.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let f0 = damping.force(&mesh, &asm, &vec![0.0; n], &vdef, &still);
+    let err0 = f0.iter().zip(&linear).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt() / scale;
+    println!("undeformed: |f - (a0 M + a1 K0) v| / |f| = {err0:.2e}");
+    assert!(err0 < 1e-9, "{err0}");
+    // (2) rigid motion, stiffness part only (the mass part is relative to the flapping frame by design)
+    let stiff_only = Damping::new(&mesh, &mat, Formulation::Enhanced, m.val(), [0.0; 3], 0.0, a1).unwrap();
+    let lin_k: f64 = kv.iter().map(|x| (a1 * x).powi(2)).sum::<f64>().sqrt();
+    let q = Rotation3::from_axis_angle(&Unit::new_normalize(Vector3::new(1.0, 2.0, -3.0)), 1.0);
+    let (c, cdot, w) = (Vector3::new(0.01, -0.02, 0.03), Vector3::new(1.0, -2.0, 0.5), Vector3::new(30.0, -20.0, 50.0));
+    let mut u = vec![0.0; n];
+    let mut v = vec![0.0; n];
+    for (i, x0) in mesh.nodes.iter().enumerate() {
+        let x = q * Vector3::from(*x0) + c;
+        let vel = cdot + w.cross(&(x - c));
+        for k in 0..3 {
+            u[3 * i + k] = x[k] - x0[k];
+            v[3 * i + k] = vel[k];
+        }
+    }
+    let fr = stiff_only.force(&mesh, &asm, &u, &v, &still);
+    let err_rigid = fr.iter().map(|x| x * x).sum::<f64>().sqrt() / lin_k;
+    println!("rigid motion: |f| / |a1 K0 v_def| = {err_rigid:.2e}");
+    assert!(err_rigid < 1e-9, "{err_rigid}");
+    // (3) the deformation velocity rotated with the wing, on top of the rigid spin
+    let mut vq = v.clone();
+    for i in 0..mesh.n_nodes() {
+        let d = q * Vector3::new(vdef[3 * i], vdef[3 * i + 1], vdef[3 * i + 2]);
+        for k in 0..3 {
+            vq[3 * i + k] += d[k];
+        }
+    }
+    let fq = stiff_only.force(&mesh, &asm, &u, &vq, &still);
+    let mut expect_full = vec![0.0; n];
+    let kvs: Vec<f64> = kv.iter().map(|x| a1 * x).collect();
+    asm.dofs.scatter_add(&kvs, &mut expect_full);
+    for i in 0..mesh.n_nodes() {
+        let r = q * Vector3::new(expect_full[3 * i], expect_full[3 * i + 1], expect_full[3 * i + 2]);
+        for k in 0..3 {
+            expect_full[3 * i + k] = r[k];
+        }
+    }
+    let expect = asm.dofs.gather(&expect_full);
+    // the rotated deformation velocity has a spin of its own at the element centroids, which the
+    // element frames remove; K0 annihilates it only to first order in the (rotated) deformation of u = 0,
+    // i.e. exactly here
+    let err_rot = fq.iter().zip(&expect).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt() / lin_k;
+    println!("rotated deformation velocity: relative error {err_rot:.2e}");
+    assert!(err_rot < 1e-9, "{err_rot}");
+    let mut cvals = Vec::new();
+    stiff_only.tangent_into(&mesh, &asm, &u, &mut cvals);
+    let cm = faer::sparse::SparseColMat::new(asm.pattern().clone(), cvals);
+    let mut vqd = vec![0.0; n];
+    for i in 0..mesh.n_nodes() {
+        let d = q * Vector3::new(vdef[3 * i], vdef[3 * i + 1], vdef[3 * i + 2]);
+        for k in 0..3 {
+            vqd[3 * i + k] = d[k];
+        }
+    }
+    let mut ct = vec![0.0; expect.len()];
+    spmv(&cm, &asm.dofs.gather(&vqd), &mut ct);
+    let err_t = ct.iter().zip(&expect).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt() / lin_k;
+    println!("tangent: relative error {err_t:.2e}");
+    assert!(err_t < 1e-9, "{err_t}");
+}
+
+/// Damped linear free vibration in the first mode (trapezoidal rule, Rayleigh damping with ζ = 0.02 at
+/// f₁ and f₂, [8, 4, 1], tip 1e-7 m, Δt = T₁/100, 10 periods): the logarithmic decrement of the tip's
+/// successive maxima gives ζ within 1 % (reference: a Rayleigh-damped mode has exactly ζ at ω₁; the
+/// trapezoidal rule's error in ζ and ω is O(Ω²/12) = 3e-4 here).
+#[test]
+fn damped_free_vibration_has_the_rayleigh_damping_ratio() {
+    use flapfsi::fem::dynamics::rayleigh_coefficients;
+    let mesh = Mesh::wing(0.05, 0.02, 1.7e-4, [8, 4, 1]).unwrap();
+    let mat = paper_material();
+    let root = mesh.node_set("root").unwrap().to_vec();
+    let tip = mesh.node_set("tip_mid").unwrap().to_vec();
+    let modes = modal::solve(&mesh, &mat, &root, 2).unwrap();
+    let tau = std::f64::consts::TAU;
+    let (f1, f2) = (modes.frequencies_hz[0], modes.frequencies_hz[1]);
+    let zeta = 0.02;
+    let phi = &modes.modes[0];
+    let tipz = tip.iter().map(|&n| phi[3 * n + 2]).sum::<f64>() / tip.len() as f64;
+    let u0: Vec<f64> = phi.iter().map(|x| x * 1e-7 / tipz).collect();
+    let motion = |_t: f64| FlapState::default();
+    let opts = DynamicsOptions { scheme: Scheme::Trapezoidal, tolerance: 1e-12, rayleigh: rayleigh_coefficients(zeta, tau * f1, tau * f2), ..Default::default() };
+    let mut it = Integrator::new(&mesh, &mat, &root, 0.0, &motion, 0.0, Start::Rest, opts).unwrap();
+    it.set_initial_state(u0, vec![0.0; mesh.n_dofs()]).unwrap();
+    let dt = 1.0 / (f1 * 100.0);
+    let mut w = vec![it.tip_deflection(&tip)];
+    for i in 0..1000 {
+        it.step(dt, i + 1).unwrap();
+        w.push(it.tip_deflection(&tip));
+    }
+    // successive maxima (parabolic refinement), logarithmic decrement over the span of them
+    let peaks: Vec<f64> = (1..w.len() - 1)
+        .filter(|&i| w[i] > w[i - 1] && w[i] >= w[i + 1])
+        .map(|i| {
+            let (a, b, c) = (w[i - 1], w[i], w[i + 1]);
+            b - 0.125 * (a - c).powi(2) / (a - 2.0 * b + c)
+        })
+        .collect();
+    let n = peaks.len() - 1;
+    let delta = (peaks[0] / peaks[n]).ln() / n as f64;
+    let measured = delta / (tau * tau + delta * delta).sqrt();
+    println!("zeta: measured {measured:.6} from {} maxima, nominal {zeta}", peaks.len());
+    assert!(n >= 8);
+    assert!((measured - zeta).abs() < 0.01 * zeta, "{measured}");
 }

@@ -127,28 +127,33 @@ fn fe_rom_matches_fe_dynamics_in_vacuo_at_small_amplitude() {
     assert!(rel(fe.peak_m, r.tip.peak_m) < 5e-3, "peak FE {} ROM {}", fe.peak_m, r.tip.peak_m);
 }
 
-/// The same through `flapfsi hf` (the case's Rayleigh damping, zeta at f1 and f2): H1 still agrees
-/// (0.07%), but the peak only to 1.6% — the third harmonic of the stiffness-proportional damping's
-/// spurious cubic force (validation/rom_fe.md). Tolerances 0.5% (H1) and the 2% (peak).
+/// The same through `flapfsi hf`, i.e. with the case's Rayleigh damping (zeta at f1 and f2, objective:
+/// `fem::damping`). At 0.01 rad H1 and peak agree with the ROM as with mass damping (tolerance 0.5 %).
+/// At 0.3 rad, where the earlier body-frame `a1 K0` damping made the FE response 0.61 of the
+/// mass-damped one (its spurious cubic force, validation/rom_fe.md), the Rayleigh- and the mass-damped
+/// FE runs agree within 1 % (both give the first mode the same zeta; the second mode's damping differs,
+/// a few tenths of a percent here).
 #[test]
-#[ignore]
 fn fe_rom_matches_flapfsi_hf_in_vacuo_at_small_amplitude() {
     let c = vacuum_case("[6, 2, 1]", 0.01, &["rom.modes=2"]);
     let fe = flapfsi::app::hf_cmd::run(&c, &tmp_out("small"), None).unwrap();
     let r = rom::run(&c, Record::Tip).unwrap();
     assert!(rel(r.model.natural_frequencies_hz()[0], fe.natural_frequencies_hz[0]) < 1e-9);
-    assert!(
-        rel(fe.tip.harmonics_m[0], r.tip.harmonics_m[0]) < 5e-3,
-        "H1 FE {} ROM {}",
-        fe.tip.harmonics_m[0],
-        r.tip.harmonics_m[0]
+    println!(
+        "A = 0.01: FE H1 {:.5e} peak {:.5e} H3 {:.3e}; ROM-fe H1 {:.5e} peak {:.5e} H3 {:.3e}",
+        fe.tip.harmonics_m[0], fe.tip.peak_m, fe.tip.harmonics_m[2], r.tip.harmonics_m[0], r.tip.peak_m, r.tip.harmonics_m[2]
     );
-    assert!(
-        rel(fe.tip.peak_m, r.tip.peak_m) < 2e-2,
-        "peak FE {} ROM {}",
-        fe.tip.peak_m,
-        r.tip.peak_m
+    assert!(rel(fe.tip.harmonics_m[0], r.tip.harmonics_m[0]) < 5e-3, "H1 FE {} ROM {}", fe.tip.harmonics_m[0], r.tip.harmonics_m[0]);
+    assert!(rel(fe.tip.peak_m, r.tip.peak_m) < 5e-3, "peak FE {} ROM {}", fe.tip.peak_m, r.tip.peak_m);
+    let c = vacuum_case("[6, 2, 1]", 0.3, &["rom.modes=2"]);
+    let ray = flapfsi::app::hf_cmd::run(&c, &tmp_out("small03"), None).unwrap();
+    let (mass, _) = fe_vacuum_mass_damped(&c, ray.natural_frequencies_hz[0]);
+    println!(
+        "A = 0.3: Rayleigh H1 {:.5e} peak {:.5e} H3 {:.3e}; mass-damped H1 {:.5e} peak {:.5e} H3 {:.3e}",
+        ray.tip.harmonics_m[0], ray.tip.peak_m, ray.tip.harmonics_m[2], mass.harmonics_m[0], mass.peak_m, mass.harmonics_m[2]
     );
+    assert!(rel(ray.tip.harmonics_m[0], mass.harmonics_m[0]) < 1e-2, "H1 Rayleigh {} mass {}", ray.tip.harmonics_m[0], mass.harmonics_m[0]);
+    assert!(rel(ray.tip.peak_m, mass.peak_m) < 1e-2, "peak Rayleigh {} mass {}", ray.tip.peak_m, mass.peak_m);
 }
 
 /// The same check on the case's own [40, 16, 1] mesh, or the mesh in `EL` (e.g. the paper's

@@ -34,12 +34,11 @@
 //! exactly (not through the Newmark formulas).
 //!
 //! # Damping
-//! Rayleigh damping acts on the deformation velocity seen in the body frame, so that the rigid flapping
-//! itself is not damped: `f_d = R (a₀ M + a₁ K₀) Rᵀ (v − α̇ e_x × (x − p))` with K₀ the tangent of the
-//! undeformed wing (M is rotation invariant). Its tangent is `(1 − α_f) R C Rᵀ (γ/(β Δt) I − α̇ [e_x]×)`
-//! (node-block rotation of the stored C; unsymmetric while the wing rotates, so LU is used then). Leaving the
-//! rotation out is not an option even at small angles: K₀ holds the thickness stiffness, and a rotation of
-//! 0.01 rad already mixes it into the soft bending directions.
+//! Rayleigh damping `C = a₀ M + a₁ K₀`, objective ([`super::damping`]): the mass part acts on the velocity
+//! relative to the flapping root frame, the stiffness part element by element in each element's own
+//! rotating frame, so that rigid motions — the flapping, and the rotation of the parts of a bent wing —
+//! are not damped. Its tangent `(1 − α_f) γ/(β Δt) C(u)` is symmetric (Cholesky), reassembled with every
+//! factorization.
 //!
 //! # Solution strategy (cost)
 //! * The sparsity pattern and the symbolic factorization are made once.
@@ -70,7 +69,8 @@
 //!
 //! Setting the environment variable `FLAPFSI_DEBUG_NEWTON` prints every Newton iteration's residual.
 
-use super::assembly::{spmv, Assembler, AssemblyError, PRESCRIBED};
+use super::assembly::{Assembler, AssemblyError, PRESCRIBED};
+use super::damping::Damping;
 use super::hex8::{self, Enhanced, Formulation};
 use super::linsolve::{SolveError, SparseSolver};
 use super::material::Material;
@@ -393,9 +393,9 @@ pub struct Integrator<'a> {
     solver: SparseSolver,
     mass_blocks: Vec<SMatrix<f64, 8, 8>>,
     m_vals: Vec<f64>,
+    damping: Damping,
+    /// The damping tangent of the last factorization (pattern values).
     c_vals: Vec<f64>,
-    c_rot: Vec<f64>,
-    block_pattern: bool,
     damped: bool,
     /// Current state.
     pub state: State,
@@ -442,57 +442,6 @@ fn debug() -> bool {
     *D.get_or_init(|| std::env::var_os("FLAPFSI_DEBUG_NEWTON").is_some())
 }
 
-/// Whether the free-DOF pattern is made of complete 3 × 3 node blocks with equation numbers
-/// `3k, 3k+1, 3k+2` per free node (true when every node is either fully free or fully prescribed): the
-/// condition for rotating a matrix node-block-wise in place.
-fn node_block_pattern(asm: &Assembler) -> bool {
-    let sym = asm.pattern();
-    let (cp, ri) = (sym.col_ptr(), sym.row_idx());
-    let n = sym.ncols();
-    if n % 3 != 0 || asm.dofs.free.iter().enumerate().any(|(i, &d)| d % 3 != i % 3) {
-        return false;
-    }
-    for jb in (0..n).step_by(3) {
-        let len = cp[jb + 1] - cp[jb];
-        if len % 3 != 0 || (1..3).any(|l| cp[jb + l + 1] - cp[jb + l] != len) {
-            return false;
-        }
-        for o in (0..len).step_by(3) {
-            let r = ri[cp[jb] + o];
-            if r % 3 != 0 || (0..3).any(|l| (0..3).any(|k| ri[cp[jb + l] + o + k] != r + k)) {
-                return false;
-            }
-        }
-    }
-    true
-}
-
-/// `R C Rᵀ` for node-block rotations `R = R_x(α)` of a matrix with [`node_block_pattern`].
-fn rotate_blocks(asm: &Assembler, vals: &[f64], out: &mut [f64], c: f64, s: f64) {
-    let sym = asm.pattern();
-    let cp = sym.col_ptr();
-    out.copy_from_slice(vals);
-    for jb in (0..sym.ncols()).step_by(3) {
-        let len = cp[jb + 1] - cp[jb];
-        let (p1, p2) = (cp[jb + 1], cp[jb + 2]);
-        // columns: C Rᵀ → column y' = c·y − s·z, z' = s·y + c·z
-        for o in 0..len {
-            let (y, z) = (out[p1 + o], out[p2 + o]);
-            out[p1 + o] = c * y - s * z;
-            out[p2 + o] = s * y + c * z;
-        }
-        // rows: R (C Rᵀ)
-        for l in 0..3 {
-            let p = cp[jb + l];
-            for o in (0..len).step_by(3) {
-                let (y, z) = (out[p + o + 1], out[p + o + 2]);
-                out[p + o + 1] = c * y - s * z;
-                out[p + o + 2] = s * y + c * z;
-            }
-        }
-    }
-}
-
 fn norm(v: &[f64]) -> f64 {
     v.iter().map(|x| x * x).sum::<f64>().sqrt()
 }
@@ -537,17 +486,9 @@ impl<'a> Integrator<'a> {
             .collect::<Result<Vec<_>, _>>()?;
         let m_vals = asm.mass(mesh, density)?.val().to_vec();
         let damped = a0 > 0.0 || a1 > 0.0;
-        let c_vals = if damped {
-            asm.evaluate(mesh, material, &vec![0.0; n_dofs])?;
-            let k0 = asm.tangent_values();
-            asm.reset_state();
-            m_vals.iter().zip(&k0).map(|(m, k)| a0 * m + a1 * k).collect()
-        } else {
-            Vec::new()
-        };
+        let damping = Damping::new(mesh, material, options.formulation, &m_vals, [0.0, -root_offset, 0.0], a0, a1)?;
         let solver = SparseSolver::new(asm.pattern());
         let nf = asm.dofs.n_free();
-        let block_pattern = node_block_pattern(&asm);
         let state = State {
             t: t0,
             u: vec![0.0; n_dofs],
@@ -569,9 +510,8 @@ impl<'a> Integrator<'a> {
             solver,
             mass_blocks,
             m_vals,
-            c_rot: c_vals.clone(),
-            c_vals,
-            block_pattern,
+            damping,
+            c_vals: Vec::new(),
             damped,
             state,
             factor: None,
@@ -651,30 +591,7 @@ impl<'a> Integrator<'a> {
 
     /// Damping force on the free DOFs at (u, v) and flap state `fs` (module notes).
     fn damping_force(&self, u: &[f64], v: &[f64], fs: &FlapState) -> Vec<f64> {
-        let nf = self.asm.dofs.n_free();
-        if !self.damped {
-            return vec![0.0; nf];
-        }
-        let p = self.axis;
-        let (c, s) = (fs.alpha.cos(), fs.alpha.sin());
-        // body-frame deformation velocity on the free DOFs, node blocks in order
-        let mut vb = vec![0.0; self.mesh.n_dofs()];
-        for (n, x0) in self.mesh.nodes.iter().enumerate() {
-            let k = 3 * n;
-            let (y, z) = (x0[1] + u[k + 1] - p[1], x0[2] + u[k + 2] - p[2]);
-            vb[k] = v[k];
-            vb[k + 1] = v[k + 1] + fs.alpha_dot * z;
-            vb[k + 2] = v[k + 2] - fs.alpha_dot * y;
-        }
-        rot_block(&mut vb, c, s, true);
-        let vf = self.asm.dofs.gather(&vb);
-        let cm = SparseColMat::new(self.asm.pattern().clone(), self.c_vals.clone());
-        let mut yf = vec![0.0; nf];
-        spmv(&cm, &vf, &mut yf);
-        let mut full = vec![0.0; self.mesh.n_dofs()];
-        self.asm.dofs.scatter_add(&yf, &mut full);
-        rot_block(&mut full, c, s, false);
-        self.asm.dofs.gather(&full)
+        self.damping.force(self.mesh, &self.asm, u, v, fs)
     }
 
     fn initialise(&mut self, start: Start) -> Result<(), DynamicsError> {
@@ -1086,32 +1003,16 @@ impl<'a> Integrator<'a> {
             }
             if need_new {
                 let kv = self.asm.tangent_values();
-                let mut symmetric = true;
-                if self.damped && self.block_pattern {
-                    // the damping acts in the body frame: its tangent is R C Rᵀ (γ/(βΔt) I − α̇ [e_x]×),
-                    // unsymmetric while the wing rotates (LU then)
-                    rotate_blocks(&self.asm, &self.c_vals, &mut self.c_rot, fs1.alpha.cos(), fs1.alpha.sin());
-                    if fs1.alpha_dot != 0.0 {
-                        symmetric = false;
-                        let w = -(1.0 - af) * fs1.alpha_dot / cv; // scaled so that cv · c_rot carries it
-                        let cp = self.asm.pattern().col_ptr().to_vec();
-                        for jb in (0..cp.len() - 1).step_by(3) {
-                            let len = cp[jb + 1] - cp[jb];
-                            let (py, pz) = (cp[jb + 1], cp[jb + 2]);
-                            for o in 0..len {
-                                let (cy, cz) = (self.c_rot[py + o], self.c_rot[pz + o]);
-                                // (Ĉ W): column y gets Ĉ_{:,z}, column z gets −Ĉ_{:,y}
-                                self.c_rot[py + o] = cy + w * cz;
-                                self.c_rot[pz + o] = cz - w * cy;
-                            }
-                        }
-                    }
+                let symmetric = true;
+                if self.damped {
+                    // the objective damping's tangent at the current configuration (symmetric)
+                    self.damping.tangent_into(self.mesh, &self.asm, &u1, &mut self.c_vals);
                 }
                 let mut sv = Vec::with_capacity(kv.len());
                 for i in 0..kv.len() {
                     let mut v = (1.0 - af) * kv[i] + ca * self.m_vals[i];
                     if self.damped {
-                        v += cv * self.c_rot[i];
+                        v += cv * self.c_vals[i];
                     }
                     sv.push(v);
                 }

@@ -30,6 +30,7 @@ pub mod hex8;
 pub mod linsolve;
 pub mod material;
 pub mod mesh;
+pub mod damping;
 pub mod dynamics;
 pub mod modal;
 pub mod statics;
