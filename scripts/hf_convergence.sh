@@ -1,0 +1,88 @@
+#!/usr/bin/env bash
+# Convergence study behind the high-fidelity paper numbers (issue 6 acceptance): the FE + quasi-steady
+# panel model at the calibrated root offset, one refinement at a time (time step, mesh, lattice, coupling
+# tolerance), each changing the peak tip deflection by less than 2 % to count as converged.
+#
+#   scripts/hf_convergence.sh [FREQ_HZ ...]      (default: 12 8)
+#
+# Writes results/hf_convergence/<freq>/<run>/ (one flapfsi output folder per run) and
+# validation/hf_convergence.md (the table, regenerated from the runs' summary.json files). Runs that
+# already have a summary.json are not repeated; delete the folder to redo one. Each run is single-threaded
+# (RAYON_NUM_THREADS=1) so two can share the 2-core machine.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+freqs=("$@")
+[ ${#freqs[@]} -eq 0 ] && freqs=(12 8)
+bin=target/release/flapfsi
+[ -x "$bin" ] || cargo build --release
+offset=0.0192   # m, calibrated at 8 Hz (validation/hf_paper.md)
+beats=4
+common=(--set fluid.model=quasi-steady --set wing.root_offset=$offset --set run.beats=$beats --set run.auto_extend=false)
+
+# name|overrides (space separated --set values)
+runs=(
+  "base|"
+  "dt_half|hf.time_step=5e-4"
+  "mesh_80x32x1|hf.elements=[80, 32, 1]"
+  "mesh_40x16x4|hf.elements=[40, 16, 4]"
+  "lattice_32x16|fluid.panels=[32, 16]"
+  "tol_1e-5|fsi.tolerance=1e-5"
+)
+
+run_one() {
+  local f=$1 name=$2 sets=$3 out="results/hf_convergence/$1/$2"
+  if [ -f "$out/summary.json" ]; then return 0; fi
+  local args=()
+  if [ -n "$sets" ]; then
+    IFS=';' read -ra parts <<<"$sets"
+    for p in "${parts[@]}"; do args+=(--set "$p"); done
+  fi
+  mkdir -p "$out"
+  echo "[$(date -u +%H:%M:%S)] $f Hz $name ${args[*]:-}" >&2
+  RAYON_NUM_THREADS=1 "$bin" hf "cases/paper_${f}hz.toml" --out "$out" "${common[@]}" "${args[@]}" \
+    >"$out.log" 2>&1 || echo "run $f Hz $name failed (see $out.log)" >&2
+}
+
+for f in "${freqs[@]}"; do
+  for r in "${runs[@]}"; do
+    run_one "$f" "${r%%|*}" "${r#*|}"
+  done
+done
+
+python3 - "$offset" "$beats" <<'EOF'
+import json, os, sys, datetime
+offset, beats = float(sys.argv[1]), int(sys.argv[2])
+root = "results/hf_convergence"
+names = [("base", "—"), ("dt_half", "Δt 1 ms → 0.5 ms"), ("mesh_80x32x1", "mesh [40,16,1] → [80,32,1]"),
+         ("mesh_40x16x4", "mesh [40,16,1] → [40,16,4] (the paper's)"), ("lattice_32x16", "lattice 16×8 → 32×16"),
+         ("tol_1e-5", "coupling tolerance 1e-4 → 1e-5")]
+lines = ["# Convergence of the high-fidelity (FE + quasi-steady panel) peaks (issue 6 acceptance)", "",
+         "Regenerate: `scripts/hf_convergence.sh` (runs only what is missing under `results/hf_convergence/`).",
+         f"Generated {datetime.datetime.utcnow():%Y-%m-%d %H:%M} UTC on the 2-core machine.", "",
+         f"Case: `cases/paper_<f>hz.toml` with `fluid.model = \"quasi-steady\"`, `wing.root_offset = {offset*1e3:.1f} mm` "
+         "(calibrated at 8 Hz, validation/hf_paper.md), "
+         f"{beats} beats from the rigid-motion start, the last analysed; base resolution `[40, 16, 1]` mesh, 16 × 8 panels, "
+         "Δt = 1 ms, HHT(−0.05), IQN-ILS at `fsi.tolerance = 1e-4`. One refinement per row; criterion: the peak "
+         "changes by less than 2 % (the issue's tolerance).", ""]
+for f in sorted(os.listdir(root), key=lambda s: -float(s)) if os.path.isdir(root) else []:
+    lines += [f"## {f} Hz", "", "| refinement | peak (cm) | change | H1 (cm) | H3 (cm) | last-beat change | s per beat | within 2 % |",
+              "|---|---|---|---|---|---|---|---|"]
+    base = None
+    for key, label in names:
+        p = os.path.join(root, f, key, "summary.json")
+        if not os.path.exists(p):
+            lines.append(f"| {label} | (not run / failed) | | | | | | |")
+            continue
+        s = json.load(open(p))
+        peak, h = s["tip"]["peak_m"], s["tip"]["harmonics_m"]
+        if key == "base":
+            base = peak
+        ch = (peak / base - 1) * 100 if base else float("nan")
+        bb = s["tip"].get("steady_change", float("nan"))
+        ok = "—" if key == "base" else ("yes" if abs(ch) < 2 else "**no**")
+        lines.append(f"| {label} | {peak*100:.4f} | {ch:+.2f} % | {h[0]*100:.4f} | {h[2]*100:.4f} | "
+                     f"{bb:.2e} | {s.get('wall_time_per_beat_s', float('nan')):.1f} | {ok} |")
+    lines.append("")
+open("validation/hf_convergence.md", "w").write("\n".join(lines) + "\n")
+print("\n".join(lines))
+EOF
