@@ -317,6 +317,10 @@ pub struct Fsi {
     /// Relaxation factor of the first iteration (Aitken) or of an iteration without secant columns (IQN-ILS).
     #[serde(default = "default_fsi_relaxation")]
     pub initial_relaxation: f64,
+    /// Added-mass-partitioned coupling: the fluid's 3-D potential added mass, lumped per node, moves into
+    /// the structural operator and the coupling iterates on the remainder (same converged answer).
+    #[serde(default)]
+    pub added_mass_partitioned: bool,
 }
 
 fn default_fsi_tolerance() -> f64 {
@@ -342,6 +346,7 @@ impl Default for Fsi {
             max_iterations: default_fsi_iterations(),
             reuse_steps: default_fsi_reuse(),
             initial_relaxation: default_fsi_relaxation(),
+            added_mass_partitioned: false,
         }
     }
 }

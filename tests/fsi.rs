@@ -200,6 +200,49 @@ fn weak_coupling_fails_for_a_light_wing_where_strong_coupling_converges() {
     }
 }
 
+/// The added-mass-partitioned scheme (`fsi.added_mass_partitioned`: the lumped 3-D added mass in the
+/// structural operator, compensated in the fluid image) converges to the same answer as plain IQN-ILS
+/// and needs fewer coupling iterations on a light wing; the weak scheme, which diverges at 5 % of the
+/// paper's density without it (test above), runs to the end with it. Coarse quasi-steady case as above
+/// at 60 kg/m³. Reference: plain IQN-ILS. Tolerances: max |W_tip| within 1e-3 (the coupling tolerance
+/// is 1e-4 in load; measured 2e-5); iterations strictly fewer (measured 4.90 -> 3.74 per step).
+#[test]
+fn added_mass_partitioning_keeps_the_answer_and_stabilises_light_wings() {
+    let run = |scheme: &str, amp: bool| {
+        let d = "wing.density=60".to_string();
+        let s = format!("fsi.scheme=\"{scheme}\"");
+        let a = format!("fsi.added_mass_partitioned={amp}");
+        let c = paper_case(&[
+            "fluid.model=\"quasi-steady\"",
+            "hf.elements=[4, 2, 1]",
+            "fluid.panels=[4, 2]",
+            "run.beats=1",
+            "run.auto_extend=false",
+            "hf.time_step=2e-3",
+            "hf.output_interval=1.0",
+            &d,
+            &s,
+            &a,
+        ]);
+        flapfsi::app::hf_cmd::run(&c, &tmp_out(&format!("amp_{scheme}_{amp}")), None).map_err(|e| format!("{e:#}"))
+    };
+    let peak = |r: &flapfsi::app::hf_cmd::HfRun| r.history.w_tip.iter().fold(0.0f64, |m, w| m.max(w.abs()));
+    let plain = run("iqn-ils", false).unwrap();
+    let amp = run("iqn-ils", true).unwrap();
+    let weak = run("weak", true).unwrap();
+    let (ip, ia) = (plain.fluid.as_ref().unwrap().iterations_per_step, amp.fluid.as_ref().unwrap().iterations_per_step);
+    println!(
+        "5% density: IQN-ILS max|W| {:.6e} ({ip:.2} it/step), with AMP {:.6e} ({ia:.2} it/step), weak with AMP {:.6e} ({} steps)",
+        peak(&plain),
+        peak(&amp),
+        peak(&weak),
+        weak.history.t.len() - 1
+    );
+    assert!((peak(&amp) - peak(&plain)).abs() <= 1e-3 * peak(&plain));
+    assert!(ia < ip, "{ia} vs {ip}");
+    assert_eq!(weak.history.t.len(), 51);
+}
+
 /// IQN-ILS with reuse of past steps needs fewer iterations than without (Degroote et al. 2009, Table 3:
 /// reuse of a few steps roughly halves the iterations): the accelerator on a sequence of slowly changing
 /// linear fixed points x = A x + b_n (A fixed, "added-mass-like", spectral radius 2.5). Expected: reuse of

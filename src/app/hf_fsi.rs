@@ -17,7 +17,7 @@ use crate::case::{Case, FluidModel as CaseFluid};
 use crate::fem::dynamics::Integrator;
 use crate::fem::vtk;
 use crate::fluid::lattice::Lattice;
-use crate::fluid::quasi_steady::{added_mass_lattice, QuasiSteady};
+use crate::fluid::quasi_steady::{added_mass_lattice, AddedMass, QuasiSteady};
 use crate::fluid::uvlm::{Pose, Uvlm};
 use crate::fsi::coupling::CouplingOptions;
 use crate::fsi::{CouplingStats, Coupler, FluidModel};
@@ -165,6 +165,16 @@ pub fn run(case: &Case, out: &OutputDir, restart: Option<&Path>) -> Result<(HfRu
     let model_name = if case.fluid.model == CaseFluid::Uvlm { "uvlm" } else { "quasi-steady" };
     let mut c = Coupler::new(integ, fluid, &root, case.wing.root_offset, &motion, coupling_options(case))
         .with_context(|| format!("case {}: setting up the fluid-structure interface", case.name))?;
+    if case.fsi.added_mass_partitioned {
+        // the plate's 3-D potential-flow added mass on the lattice the loads live on, lumped per panel
+        let [ns, nc] = case.fluid.panels;
+        let added = match &c.fluid {
+            FluidModel::QuasiSteady { model, .. } => model.added_mass.clone(),
+            FluidModel::Uvlm { .. } => AddedMass::new(&added_mass_lattice(planform_grid(case), ns, nc)?, case.fluid.density),
+        };
+        let lumped: Vec<f64> = added.m.chunks(added.n).map(|row| row.iter().sum()).collect();
+        c.partition_added_mass(&lumped).with_context(|| format!("case {}: fsi.added_mass_partitioned", case.name))?;
+    }
     let axis = Vector3::new(0.0, -case.wing.root_offset, 0.0);
     let mut h = Histories { tip: TipHistory::default(), force: Vec::new(), coupling: Vec::new() };
     h.tip.push(0.0, kin.at(0.0).alpha, c.integ.tip_deflection(&tip_nodes));
@@ -294,6 +304,7 @@ pub fn run(case: &Case, out: &OutputDir, restart: Option<&Path>) -> Result<(HfRu
             "max_iterations": case.fsi.max_iterations,
             "reuse_steps": case.fsi.reuse_steps,
             "initial_relaxation": case.fsi.initial_relaxation,
+            "added_mass_partitioned": case.fsi.added_mass_partitioned,
             "interface_dofs": c.n_interface(),
             "iterations": cs.iterations,
             "iterations_per_step": fsum.iterations_per_step,

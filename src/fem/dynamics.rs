@@ -414,6 +414,10 @@ pub struct Integrator<'a> {
     t_target: f64,
     /// Starting displacement of the next attempt's Newton iterations ([`Integrator::set_warm_start`]).
     warm_start: Option<Vec<f64>>,
+    /// Interface mass ([`Integrator::set_interface_mass`]): per node (first free equation, mass in kg)
+    /// along the body-frame direction `iface_dir`, with the pattern positions of its 3 × 3 node block.
+    iface_mass: Vec<(usize, f64, [usize; 9])>,
+    iface_dir: [f64; 3],
 }
 
 #[inline]
@@ -522,6 +526,8 @@ impl<'a> Integrator<'a> {
             ext_span: (t0, t0),
             t_target: t0,
             warm_start: None,
+            iface_mass: Vec::new(),
+            iface_dir: [0.0, 0.0, 1.0],
         };
         me.initialise(start)?;
         Ok(me)
@@ -806,6 +812,51 @@ impl<'a> Integrator<'a> {
         self.warm_start = Some(u);
     }
 
+    /// Adds an *interface mass*: node `n` gets the mass `m` (kg) along the direction `dir` fixed in the
+    /// flapping body frame (rotated with α: `M_f = m R n nᵀ Rᵀ`). It is applied with the weighting of the
+    /// external load, `(1 − α_f) M_f(t₁) a₁ + α_f M_f(t₀) a₀`, not with the inertia's α_m weighting, so that
+    /// an external load `M_f a` set by the caller cancels it exactly. For the added-mass-partitioned
+    /// coupling ([`crate::fsi`]): the fluid's added mass, lumped, moves into the structural operator,
+    /// and the coupling iterates only on the remainder. Nodes with a driven DOF are skipped; an empty list
+    /// removes it. The next step refactorizes.
+    pub fn set_interface_mass(&mut self, masses: &[(usize, f64)], dir: [f64; 3]) -> Result<(), DynamicsError> {
+        let len = (dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]).sqrt();
+        if !(len > 0.0) || !len.is_finite() {
+            return Err(DynamicsError::Input(format!("interface mass direction {dir:?} is not a finite non-zero vector")));
+        }
+        self.iface_dir = dir.map(|c| c / len);
+        self.iface_mass.clear();
+        let sym = self.asm.pattern();
+        let (cp, ri) = (sym.col_ptr(), sym.row_idx());
+        for &(n, m) in masses {
+            if n >= self.mesh.n_nodes() || !(m >= 0.0) || !m.is_finite() {
+                return Err(DynamicsError::Input(format!("interface mass {m} at node {n} is invalid ({} nodes)", self.mesh.n_nodes())));
+            }
+            let q: Vec<usize> = (0..3).map(|k| self.asm.dofs.eq[3 * n + k]).collect();
+            if q.iter().any(|&e| e == PRESCRIBED) || m == 0.0 {
+                continue;
+            }
+            let mut pos = [0usize; 9];
+            for j in 0..3 {
+                let rows = &ri[cp[q[j]]..cp[q[j] + 1]];
+                for i in 0..3 {
+                    let at = rows.binary_search(&q[i]).expect("the pattern holds every node's diagonal block");
+                    pos[3 * j + i] = cp[q[j]] + at;
+                }
+            }
+            self.iface_mass.push((q[0], m, pos));
+        }
+        self.refactor_next = true;
+        Ok(())
+    }
+
+    /// The interface-mass direction at flap angle α (inertial frame).
+    fn iface_direction(&self, alpha: f64) -> [f64; 3] {
+        let (c, s) = (alpha.cos(), alpha.sin());
+        let d = self.iface_dir;
+        [d[0], c * d[1] - s * d[2], s * d[1] + c * d[2]]
+    }
+
     /// The external load at the start of the coming step (empty if none was ever set).
     pub fn external_force_start(&self) -> &[f64] {
         &self.ext_start
@@ -891,6 +942,19 @@ impl<'a> Integrator<'a> {
             self.external_at(self.t_target, &mut e1);
             for (i, &d) in self.asm.dofs.free.iter().enumerate() {
                 r[i] -= (1.0 - af) * e1[d] + af * e0[d];
+            }
+        }
+        if !self.iface_mass.is_empty() {
+            // interface mass, weighted like the external load (module notes of `set_interface_mass`)
+            let n0 = self.iface_direction((self.motion)(self.state.t).alpha);
+            let n1 = self.iface_direction(fs1.alpha);
+            for &(q, m, _) in &self.iface_mass {
+                let d = self.asm.dofs.free[q] / 3 * 3;
+                let a1n: f64 = (0..3).map(|k| n1[k] * a1[d + k]).sum();
+                let a0n: f64 = (0..3).map(|k| n0[k] * self.state.a[d + k]).sum();
+                for k in 0..3 {
+                    r[q + k] += m * ((1.0 - af) * n1[k] * a1n + af * n0[k] * a0n);
+                }
             }
         }
         let scale = norm(work).max(norm(&fi)).max(f64::MIN_POSITIVE);
@@ -1015,6 +1079,17 @@ impl<'a> Integrator<'a> {
                         v += cv * self.c_vals[i];
                     }
                     sv.push(v);
+                }
+                if !self.iface_mass.is_empty() {
+                    let n1 = self.iface_direction(fs1.alpha);
+                    let cm = (1.0 - af) / (beta * dt * dt);
+                    for &(_, m, pos) in &self.iface_mass {
+                        for i in 0..3 {
+                            for j in 0..3 {
+                                sv[pos[3 * j + i]] += cm * m * n1[i] * n1[j];
+                            }
+                        }
+                    }
                 }
                 let s = SparseColMat::new(self.asm.pattern().clone(), sv);
                 let tf = std::time::Instant::now();

@@ -193,6 +193,9 @@ pub struct Coupler<'a> {
     pub last_iterations: usize,
     powers: Option<(f64, f64)>,
     scale: f64,
+    /// Lumped added mass moved into the structure (kg per node, body-frame normal e_z), empty = none
+    /// ([`Coupler::partition_added_mass`]).
+    node_added_mass: Vec<f64>,
 }
 
 impl<'a> Coupler<'a> {
@@ -235,7 +238,65 @@ impl<'a> Coupler<'a> {
             last_iterations: 0,
             powers: Some((0.0, 0.0)),
             scale: 0.0,
+            node_added_mass: Vec::new(),
         })
+    }
+
+    /// The added-mass-partitioned scheme: the fluid's potential-flow added mass, lumped to one mass per
+    /// load point (`panel_mass`, kg: the row sums of the 3-D added-mass operator, i.e. each panel's share
+    /// of the plate's added mass in a uniform normal acceleration), is mapped to the structure's nodes
+    /// (transpose mapping, so the total is kept) and added to the structural operator along the plate's
+    /// body-frame normal ([`Integrator::set_interface_mass`]); the fluid image then returns
+    /// `f_fluid + M_f a`, which cancels it exactly at convergence, so the converged answer is the plain
+    /// partitioned one. The coupling iterates only on the part of the added mass the lumping misses,
+    /// which is what lets light wings converge in few iterations (the fixed-point map's contraction goes
+    /// from `M⁻¹ M_a` to `(M + M_f)⁻¹ (M_a − M_f)`).
+    pub fn partition_added_mass(&mut self, panel_mass: &[f64]) -> Result<(), FsiError> {
+        if panel_mass.len() != self.iface.points.len() {
+            return Err(FsiError::Setup(format!("{} panel masses for {} load points", panel_mass.len(), self.iface.points.len())));
+        }
+        if let Some(m) = panel_mass.iter().find(|m| !m.is_finite()) {
+            return Err(FsiError::Setup(format!("panel added mass {m} is not finite")));
+        }
+        let f: Vec<Vector3<f64>> = panel_mass.iter().map(|m| Vector3::new(0.0, 0.0, *m)).collect();
+        let nodal = self.iface.forces_to_nodes(&f);
+        let mesh = self.integ.mesh();
+        let mut node_mass = vec![0.0; mesh.n_nodes()];
+        for &d in &self.dofs {
+            if d % 3 == 2 {
+                // a node whose lumped mass came out negative (a lattice edge effect) gets none
+                node_mass[d / 3] = nodal[d].max(0.0);
+            }
+        }
+        let list: Vec<(usize, f64)> = node_mass.iter().enumerate().filter(|(_, m)| **m > 0.0).map(|(n, m)| (n, *m)).collect();
+        self.integ.set_interface_mass(&list, [0.0, 0.0, 1.0]).map_err(|e| FsiError::Setup(format!("interface mass: {e}")))?;
+        self.node_added_mass = node_mass;
+        // the compensation at the start of the first step (the structure's initial acceleration)
+        let comp = self.expand(&self.added_mass_compensation());
+        let state = self.integ.state.clone();
+        self.integ.rewind(state, comp).map_err(|e| FsiError::Setup(format!("interface mass: {e}")))?;
+        Ok(())
+    }
+
+    /// The compensating load `M_f a` on the interface DOFs at the structure's current state (zero
+    /// without [`Self::partition_added_mass`]).
+    fn added_mass_compensation(&self) -> Vec<f64> {
+        let mut out = vec![0.0; self.dofs.len()];
+        if self.node_added_mass.is_empty() {
+            return out;
+        }
+        let alpha = (self.motion)(self.integ.state.t).alpha;
+        let n = Vector3::new(0.0, -alpha.sin(), alpha.cos());
+        let a = &self.integ.state.a;
+        for (o, &d) in out.iter_mut().zip(&self.dofs) {
+            let nd = d / 3;
+            let m = self.node_added_mass[nd];
+            if m > 0.0 {
+                let an = n.dot(&Vector3::new(a[3 * nd], a[3 * nd + 1], a[3 * nd + 2]));
+                *o = m * an * n[d % 3];
+            }
+        }
+        out
     }
 
     /// Number of interface DOFs (the size of the coupling problem).
@@ -270,7 +331,8 @@ impl<'a> Coupler<'a> {
             return Err(FsiError::NotFinite { step, t, what: "the fluid load" });
         }
         let f = self.iface.forces_to_nodes(&loads.forces);
-        let xt: Vec<f64> = self.dofs.iter().map(|&d| f[d]).collect();
+        let comp = self.added_mass_compensation();
+        let xt: Vec<f64> = self.dofs.iter().zip(&comp).map(|(&d, c)| f[d] + c).collect();
         coupling += tc.elapsed().as_secs_f64();
         self.stats.time_coupling_s += coupling;
         Ok((xt, loads))
@@ -343,14 +405,18 @@ impl<'a> Coupler<'a> {
         self.last_residual = residual;
         // power on both sides of the interface at the end of the step
         let pf: f64 = loads.forces.iter().zip(&loads.velocities).map(|(f, v)| f.dot(v)).sum();
-        let ps: f64 = x_used.iter().zip(&self.dofs).map(|(f, &d)| f * self.integ.state.v[d]).sum();
+        // the fluid's share of the load the structure was solved with (the interface-mass compensation,
+        // if any, is the structure's own fictitious inertia)
+        let comp = self.added_mass_compensation();
+        let ps: f64 = x_used.iter().zip(&comp).zip(&self.dofs).map(|((f, c), &d)| (f - c) * self.integ.state.v[d]).sum();
         if let Some((pf0, ps0)) = self.powers {
             self.stats.work_fluid_side_j += 0.5 * dt * (pf0 + pf);
             self.stats.work_structure_side_j += 0.5 * dt * (ps0 + ps);
         }
         self.powers = Some((pf, ps));
         // total force and moment about the axis from the nodal loads the fluid returned
-        let f = self.expand(&xt);
+        let fluid_only: Vec<f64> = xt.iter().zip(&comp).map(|(x, c)| x - c).collect();
+        let f = self.expand(&fluid_only);
         let mesh = self.integ.mesh();
         let (mut force, mut moment) = (Vector3::zeros(), Vector3::zeros());
         for (nd, p) in mesh.nodes.iter().enumerate() {
