@@ -151,9 +151,14 @@ fn tmp_out(name: &str) -> OutputDir {
 
 /// Coarse coupled run with the quasi-steady fluid (3-D added mass): returns the tip history or the error.
 fn coarse(density: f64, scheme: &str) -> Result<flapfsi::app::hf_cmd::HfRun, String> {
+    coarse_with(density, scheme, &[])
+}
+
+/// [`coarse`] with more case overrides.
+fn coarse_with(density: f64, scheme: &str, extra: &[&str]) -> Result<flapfsi::app::hf_cmd::HfRun, String> {
     let d = format!("wing.density={density}");
     let s = format!("fsi.scheme=\"{scheme}\"");
-    let c = paper_case(&[
+    let mut sets = vec![
         "fluid.model=\"quasi-steady\"",
         "hf.elements=[4, 2, 1]",
         "fluid.panels=[4, 2]",
@@ -163,8 +168,11 @@ fn coarse(density: f64, scheme: &str) -> Result<flapfsi::app::hf_cmd::HfRun, Str
         "hf.output_interval=1.0",
         &d,
         &s,
-    ]);
-    flapfsi::app::hf_cmd::run(&c, &tmp_out(&format!("{density}_{scheme}")), None).map_err(|e| format!("{e:#}"))
+    ];
+    sets.extend_from_slice(extra);
+    let c = paper_case(&sets);
+    let tag: String = extra.iter().flat_map(|e| e.chars().filter(|c| c.is_alphanumeric())).collect();
+    flapfsi::app::hf_cmd::run(&c, &tmp_out(&format!("{density}_{scheme}{tag}")), None).map_err(|e| format!("{e:#}"))
 }
 
 /// The added-mass instability of the weak (explicit) scheme and its cure by strong coupling (Causin,
@@ -208,24 +216,7 @@ fn weak_coupling_fails_for_a_light_wing_where_strong_coupling_converges() {
 /// is 1e-4 in load; measured 2e-5); iterations strictly fewer (measured 4.90 -> 3.74 per step).
 #[test]
 fn added_mass_partitioning_keeps_the_answer_and_stabilises_light_wings() {
-    let run = |scheme: &str, amp: bool| {
-        let d = "wing.density=60".to_string();
-        let s = format!("fsi.scheme=\"{scheme}\"");
-        let a = format!("fsi.added_mass_partitioned={amp}");
-        let c = paper_case(&[
-            "fluid.model=\"quasi-steady\"",
-            "hf.elements=[4, 2, 1]",
-            "fluid.panels=[4, 2]",
-            "run.beats=1",
-            "run.auto_extend=false",
-            "hf.time_step=2e-3",
-            "hf.output_interval=1.0",
-            &d,
-            &s,
-            &a,
-        ]);
-        flapfsi::app::hf_cmd::run(&c, &tmp_out(&format!("amp_{scheme}_{amp}")), None).map_err(|e| format!("{e:#}"))
-    };
+    let run = |scheme: &str, amp: bool| coarse_with(60.0, scheme, &[if amp { "fsi.added_mass_partitioned=true" } else { "fsi.added_mass_partitioned=false" }]);
     let peak = |r: &flapfsi::app::hf_cmd::HfRun| r.history.w_tip.iter().fold(0.0f64, |m, w| m.max(w.abs()));
     let plain = run("iqn-ils", false).unwrap();
     let amp = run("iqn-ils", true).unwrap();
