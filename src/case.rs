@@ -318,8 +318,9 @@ pub struct Fsi {
     #[serde(default = "default_fsi_relaxation")]
     pub initial_relaxation: f64,
     /// Added-mass-partitioned coupling: the fluid's 3-D potential added mass, lumped per node, moves into
-    /// the structural operator and the coupling iterates on the remainder (same converged answer).
-    #[serde(default)]
+    /// the structural operator and the coupling iterates on the remainder (same converged answer; fewer
+    /// iterations, and the weak scheme stays stable on light wings: validation/fsi.md §3). Default on.
+    #[serde(default = "default_true")]
     pub added_mass_partitioned: bool,
 }
 
@@ -346,7 +347,7 @@ impl Default for Fsi {
             max_iterations: default_fsi_iterations(),
             reuse_steps: default_fsi_reuse(),
             initial_relaxation: default_fsi_relaxation(),
-            added_mass_partitioned: false,
+            added_mass_partitioned: true,
         }
     }
 }

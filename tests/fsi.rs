@@ -150,8 +150,9 @@ fn tmp_out(name: &str) -> OutputDir {
 }
 
 /// Coarse coupled run with the quasi-steady fluid (3-D added mass): returns the tip history or the error.
+/// Without the partitioned added mass (which would keep the weak scheme stable, see below).
 fn coarse(density: f64, scheme: &str) -> Result<flapfsi::app::hf_cmd::HfRun, String> {
-    coarse_with(density, scheme, &[])
+    coarse_with(density, scheme, &["fsi.added_mass_partitioned=false"])
 }
 
 /// [`coarse`] with more case overrides.
