@@ -11,9 +11,10 @@
 //! - `--kinematics backward`: the kinematic velocity of every grid point at step k is the backward
 //!   difference (x_k − x_{k−1})/dt of its positions, and the flapping part is zero at step 0 — what Ptera
 //!   feeds its no-penetration condition; `exact` uses the analytic ω × r.
-//! - `--wake prescribed`: after each step the wake points are put back where they were shed (Earth-fixed:
-//!   Ptera's prescribed wake convects with the freestream only); `free` keeps flapfsi's free wake.
-//!   The prescribed mode still pays for flapfsi's free-wake velocity evaluation (an upper bound on cost).
+//! - `--wake prescribed`: the library's prescribed wake (`UvlmConfig::wake_convection = Freestream`, case
+//!   key `fluid.wake_convection = "freestream"`): the wake points stay where they were shed (Earth-fixed:
+//!   Ptera's prescribed wake convects with the freestream only), no wake-point velocity sums; `free` keeps
+//!   flapfsi's free wake.
 //! - `--core`: the Vatistas core radius of flapfsi, set to Ptera's 3% of the chord by the script.
 //!
 //! `--mode steady` instead prints the steady lift slope of the same lattice (`uvlm::steady`) and of an
@@ -21,12 +22,12 @@
 //!
 //! Output: a CSV history (`--out`) with t, φ, C_L = F_z/(½ρU²S), C_D = F_x/(½ρU²S) and the wall time of
 //! each step; one JSON summary line on stdout. The wall time per step is measured around `Uvlm::step`
-//! (and the prescribed-wake reset) only, excluding the lattice and solver set-up.
+//! only, excluding the lattice and solver set-up.
 
 use clap::{Parser, ValueEnum};
 use flapfsi::fluid::biot_savart::direct_sum;
-use flapfsi::fluid::lattice::{Edge, Lattice};
-use flapfsi::fluid::uvlm::{squire_growth, steady, Pose, StepInput, Uvlm, UvlmConfig};
+use flapfsi::fluid::lattice::Lattice;
+use flapfsi::fluid::uvlm::{squire_growth, steady, Pose, StepInput, Uvlm, UvlmConfig, WakeConvection};
 use nalgebra::{Matrix3, Vector3};
 use std::io::Write;
 use std::time::Instant;
@@ -156,25 +157,11 @@ fn config(a: &Args, dt: f64) -> UvlmConfig {
     cfg.core_radius = a.core.unwrap_or(0.03 * a.chord);
     cfg.core_growth = squire_growth(a.nu, 1.0);
     cfg.wake_rows = (a.wake_rows > 0).then_some(a.wake_rows);
+    cfg.wake_convection = match a.wake {
+        Wake::Prescribed => WakeConvection::Freestream,
+        Wake::Free => WakeConvection::Free,
+    };
     cfg
-}
-
-/// Puts every wake point back where it was shed (Earth-fixed wake) after a step: row 0 on this step's
-/// trailing-edge ring vertices, the older rows where the previous reset left them (the oldest dropped
-/// if the step truncated the wake).
-fn prescribe_wake(uvlm: &mut Uvlm, before: &[Vec<Vec<Vector3<f64>>>]) -> anyhow::Result<()> {
-    let (chain, _) = uvlm.lattice.edge_chain(Edge::Trailing);
-    let edge_row: Vec<Vector3<f64>> = chain.iter().map(|&g| uvlm.rings_inertial[g]).collect();
-    for (sheet, old) in uvlm.sheets.iter_mut().zip(before) {
-        let mut rows = Vec::with_capacity(old.len() + 1);
-        rows.push(edge_row.clone());
-        rows.extend(old.iter().cloned());
-        // the step may have dropped the oldest row (wake truncation)
-        anyhow::ensure!(rows.len() >= sheet.rows.len(), "wake rows {} after the step, expected at most {}", sheet.rows.len(), rows.len());
-        rows.truncate(sheet.rows.len());
-        sheet.rows = rows;
-    }
-    Ok(())
 }
 
 /// Σ_j ρ (Γ_k − Γ_{k−1}) (V_rel × l) over the trailing-edge bound segments (ring order, as in
@@ -213,11 +200,7 @@ fn run_flap(a: &Args) -> anyhow::Result<()> {
         let v = grid_velocity(a, &grid, k, dt);
         let input = StepInput { t, pose: pose(a, t), grid_velocity: &v, moment_point: Vector3::zeros() };
         let t0 = Instant::now();
-        let before: Vec<Vec<Vec<Vector3<f64>>>> = uvlm.sheets.iter().map(|s| s.rows.clone()).collect();
         let f = uvlm.step(&input).map_err(|e| anyhow::anyhow!("flapfsi UVLM, step {k}: {e}"))?.force;
-        if a.wake == Wake::Prescribed {
-            prescribe_wake(&mut uvlm, &before)?;
-        }
         let wall = t0.elapsed().as_secs_f64();
         let f = if a.te_force { f + te_segment_force(&uvlm, &gamma_prev, &v) } else { f };
         gamma_prev = uvlm.gamma.clone();
@@ -266,11 +249,7 @@ fn run_steady(a: &Args) -> anyhow::Result<()> {
         let t = k as f64 * dt;
         let input = StepInput { t, pose: Pose { rot, trans: Vector3::new(-a.speed * t, 0.0, 0.0) }, grid_velocity: &v, moment_point: Vector3::zeros() };
         let t0 = Instant::now();
-        let before: Vec<Vec<Vec<Vector3<f64>>>> = uvlm.sheets.iter().map(|s| s.rows.clone()).collect();
         let f = uvlm.step(&input).map_err(|e| anyhow::anyhow!("flapfsi UVLM, step {k}: {e}"))?.force;
-        if a.wake == Wake::Prescribed {
-            prescribe_wake(&mut uvlm, &before)?;
-        }
         total += t0.elapsed().as_secs_f64();
         cl = f.z / q_s; // freestream along x here: lift is F_z
     }

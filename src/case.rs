@@ -206,6 +206,11 @@ pub struct Fluid {
     /// Blow-up detector: stop when a wake point moves faster than this many times the fastest wing point.
     #[serde(default = "default_blowup_factor")]
     pub blowup_factor: f64,
+    /// UVLM wake convection: `free` (the local velocity of the whole vortex system, the default) or
+    /// `freestream` (a prescribed wake carried by the undisturbed air, which is at rest in the inertial
+    /// frame: no wake-point velocity sums; for forward-flight comparisons, not for the hovering plate).
+    #[serde(default)]
+    pub wake_convection: crate::fluid::uvlm::WakeConvection,
     /// Steps between VTK outputs of the lattice and wake (`flapfsi aero`); 0 = none.
     #[serde(default = "default_output_interval")]
     pub output_interval: usize,
@@ -281,6 +286,7 @@ impl Default for Fluid {
             wake_lifetime: default_wake_lifetime(),
             wake_coarsening: default_wake_coarsening(),
             blowup_factor: default_blowup_factor(),
+            wake_convection: Default::default(),
             output_interval: default_output_interval(),
         }
     }

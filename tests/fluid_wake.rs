@@ -141,3 +141,65 @@ fn coarsened_wake_keeps_the_wagner_response() {
         assert!((coarse[k] / rings[k] - 1.0).abs() < 0.01, "s = {s}: {} vs all rings {}", coarse[k], rings[k]);
     }
 }
+
+/// The prescribed (freestream) wake, `fluid.wake_convection = "freestream"`: the air is at rest in the
+/// inertial frame, so every point row stays where it was shed (row r on the trailing edge's ring vertices
+/// of r steps before, exactly), and the impulsively started AR 200 wing at 2° — whose free wake stays
+/// nearly flat — follows Wagner within 5% from s = 4 (issue 5's tolerance) and its free-wake run within
+/// 0.5% (the free wake barely rolls up after a 2° start; measured 0.005%).
+#[test]
+fn freestream_wake_stays_where_shed_and_keeps_the_wagner_response() {
+    use flapfsi::fluid::lattice::Edge;
+    use flapfsi::fluid::uvlm::WakeConvection;
+    let a = 2f64.to_radians();
+    let (free, _) = impulsive(200.0, 20, 8, a, 80, |_| {});
+    let (pres, u) = impulsive(200.0, 20, 8, a, 80, |c| c.wake_convection = WakeConvection::Freestream);
+    let (chain, _) = u.lattice.edge_chain(Edge::Trailing);
+    let u_rel = Vector3::new(a.cos(), 0.0, a.sin());
+    let dt = 1.0 / 8.0;
+    let sh = &u.sheets[0];
+    assert_eq!(sh.rows.len(), 80);
+    for (r, row) in sh.rows.iter().enumerate() {
+        // the pose of step k = 80 − r translates the body frame by −u_rel t_k
+        let t = (80 - r) as f64 * dt;
+        for (p, &g) in row.iter().zip(&chain) {
+            assert_eq!(*p, u.lattice.rings[g] - u_rel * t, "row {r}");
+        }
+    }
+    for (k, s, w) in [(15usize, 4.0, 0.7580), (39, 10.0, 0.8750), (79, 20.0, 0.9366)] {
+        println!("s = {s}: free {:.5}, freestream {:.5}, Wagner {w}", free[k], pres[k]);
+        assert!((pres[k] / w - 1.0).abs() < 0.05, "s = {s}: {} vs Wagner {w}", pres[k]);
+        assert!((pres[k] / free[k] - 1.0).abs() < 0.005, "s = {s}: {} vs free wake {}", pres[k], free[k]);
+    }
+}
+
+/// Results do not depend on the number of threads (DESIGN.md): 40 steps of the paper's flapping (8 × 4,
+/// all free edges, 1 ms) with the direct sums and with the tree code (θ = 0.5), on 1 and 2 threads: the
+/// forces, circulations and wake are bitwise identical.
+#[test]
+fn uvlm_is_bitwise_deterministic_across_thread_counts() {
+    for theta in [0.0, 0.5] {
+        let run = |threads: usize| {
+            rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(|| {
+                let lat = Lattice::rectangular(0.05, 0.02, 8, 4, 0.25).unwrap().with_span_inset(0.0, 0.25).unwrap();
+                let mut c = UvlmConfig::all_free_edges(1.25, 1e-3);
+                c.core_radius = 2.5e-3;
+                c.bound_core_for_wake = 5e-3;
+                c.theta = theta;
+                let mut u = Uvlm::new(lat, c).unwrap();
+                let mut f = Vec::new();
+                for k in 1..=40 {
+                    let t = k as f64 * 1e-3;
+                    let w = 20.0 * std::f64::consts::PI;
+                    let pose = Pose::flap(0.96 * (w * t).sin(), Vector3::zeros());
+                    let om = Vector3::new(0.96 * w * (w * t).cos(), 0.0, 0.0);
+                    let gv: Vec<Vector3<f64>> = u.lattice.grid.iter().map(|p| om.cross(&pose.apply(p))).collect();
+                    f.push(u.step(&StepInput { t, pose, grid_velocity: &gv, moment_point: Vector3::zeros() }).unwrap().force);
+                }
+                (f, u.gamma.clone(), u.wake_segments())
+            })
+        };
+        let (a, b) = (run(1), run(2));
+        assert!(a.0 == b.0 && a.1 == b.1 && a.2 == b.2, "theta {theta}: results differ between 1 and 2 threads");
+    }
+}

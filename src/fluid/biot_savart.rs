@@ -35,14 +35,14 @@ pub fn segment(x: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>, rc: f64) ->
     if l2 == 0.0 || n1 == 0.0 || n2 == 0.0 {
         return Vector3::zeros();
     }
-    // h² l² = |r1 × r2|²
-    let h2 = c2 / l2;
-    let den = l2 * (h2 * h2 + rc.powi(4)).sqrt();
+    // |r1 × r2|² = h² l², so l² (h⁴ + r_c⁴)^½ = (c2² + r_c⁴ l⁴)^½; and r0 · (r1/n1 − r2/n2) over one
+    // division (the kernel is division- and root-bound: three roots and one division per segment)
+    let den = (c2 * c2 + rc.powi(4) * (l2 * l2)).sqrt();
     if den <= 1e-300 || c2 <= 1e-24 * l2 * l2 {
         return Vector3::zeros();
     }
-    let proj = r0.dot(&(r1 / n1 - r2 / n2));
-    c * (INV_4PI * proj / den)
+    let proj = (r0.dot(&r1) * n2 - r0.dot(&r2) * n1) / (n1 * n2 * den);
+    c * (INV_4PI * proj)
 }
 
 /// Velocity induced at `x` by a closed quadrilateral ring `p[0] → p[1] → p[2] → p[3] → p[0]` of unit

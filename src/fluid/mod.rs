@@ -3,6 +3,7 @@
 //!
 //! - [`lattice`]: vortex rings on a (deforming) mid-surface grid;
 //! - [`biot_savart`]: the regularised segment kernel (Vatistas n = 2 core);
+//! - [`kernel`]: structure-of-arrays segment sets and the vectorised direct sum (bitwise the scalar one);
 //! - [`tree`]: Barnes–Hut sums over many segments (wake), direct sum as θ = 0;
 //! - [`uvlm`]: no-penetration solve, wake shedding and free-wake convection;
 //! - [`particles`]: the far wake as amalgamated vortex particles;
@@ -28,6 +29,7 @@
 //! ```
 
 pub mod biot_savart;
+pub mod kernel;
 pub mod lattice;
 pub mod loads;
 pub mod particles;

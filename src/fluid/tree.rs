@@ -1,53 +1,92 @@
-//! Barnes–Hut acceleration of the velocity induced by many vortex segments (the wake).
+//! Tree-code acceleration of the velocity induced by many vortex segments (the wake), direct sum as θ = 0.
 //!
-//! Each segment is, seen from far away, a vortex particle of vector strength α = Γ (b − a) at its
-//! midpoint, inducing u = (1/4π) α × r / |r|³. A box of the octree holds the moments about its centre c
-//! of its segments: A = Σ α_i and M = Σ α_i ⊗ d_i (d_i = x_i − c). Expanding r_i = r − d_i to first order,
+//! **Far field.** The velocity of a vorticity distribution is u = ∇ × ψ with ψ(x) = (1/4π) ∫ ω(y)/|x − y| dy.
+//! Expanding 1/|x − y| about a box centre c (r = x − c, d = y − c) to second order gives, with G = 1/|r|,
 //!
-//! u(x) ≈ (1/4π) [ A × r/|r|³ − w/|r|³ + 3 (M r) × r / |r|⁵ ],   r = x − c,  w_k = ε_kab M_ab.
+//! u_m = (1/4π) ε_mnk [ A_k ∂_n G − M_ki ∂_n∂_i G + ½ Q_kij ∂_n∂_i∂_j G ],
 //!
-//! The dipole term matters: a cluster of whole vortex rings has A = 0, and its field is all dipole.
-//! A box is accepted when size / distance < θ (the multipole-acceptance criterion); otherwise its
-//! children are visited, and leaves are summed directly with the regularised segment kernel. The cost per
-//! target is O(log N), so a sweep over all wake points is O(N log N). Each target's sum is traversed in a
-//! fixed order, so the result does not depend on the thread schedule. θ = 0 reproduces the direct sum.
+//! with the box's moments of vector strength A = Σ α, M_ki = Σ α_k d_i, Q_kij = Σ α_k (d_i d_j + l_i l_j/12)
+//! (a straight segment of vector strength α = Γ l, l = b − a, spread uniformly over its length: the l l/12
+//! term is its own second moment, so the expansion is that of the segments, not of point particles). The
+//! dipole and quadrupole terms are what matter: a cluster of whole vortex rings has A = 0, and its field is
+//! all dipole, whose relative error with a dipole-only expansion is O(size/distance); with the quadrupole it
+//! is O((size/distance)²).
+//!
+//! **Traversal.** Targets are grouped (median splits, at most [`GROUP`] per group); for each group the
+//! source tree is walked once and a box is accepted when, seen from the group's nearest point, it is small,
+//! 2 R < θ d (R the box radius about c, d the distance from c to the group's bounding sphere), and the
+//! group lies outside its cores, d − R > [`CORE_CLEARANCE`] × (largest core in the box) — the expansion is
+//! that of the singular kernel, and the Vatistas core changes a segment's field by ½ (r_c/h)⁴ (4e-4 at five
+//! core radii). Other boxes are opened; leaves are summed directly with the vectorised kernel of
+//! [`super::kernel`]. The cost per target is O(log N), a sweep over all wake points O(N log N).
+//!
+//! **Determinism.** The groups, the interaction lists and the order of every sum depend on the geometry
+//! only, not on the thread schedule. With θ = 0 every velocity is the direct sum over the segments in the
+//! tree's order (the order of the previous implementation, so its direct-sum results are reproduced bit
+//! for bit).
 
-use super::biot_savart::{segment, Segment, INV_4PI};
-use nalgebra::{Matrix3, Vector3};
+use super::biot_savart::{Segment, INV_4PI};
+use super::kernel::{accumulate_lanes, load_block, store_block, Block, SegmentSoa, LANES};
+use nalgebra::Vector3;
+use rayon::prelude::*;
 
+/// Segments per leaf.
 const LEAF: usize = 12;
+/// Targets per group (one interaction list).
+pub const GROUP: usize = 4 * LANES;
+/// A box is accepted only for targets farther than this many of its largest core radii from it.
+pub const CORE_CLEARANCE: f64 = 5.0;
+
+/// Moments of a box's segments about its centre: A (3), M (3 × 3, row k = α_k), Q (3 × 6, row k, the
+/// symmetric ij as xx, xy, xz, yy, yz, zz).
+#[derive(Debug, Clone, Copy, Default)]
+struct Moments {
+    a: [f64; 3],
+    m: [[f64; 3]; 3],
+    q: [[f64; 6]; 3],
+}
 
 #[derive(Debug, Clone)]
 struct Node {
     centre: Vector3<f64>,
-    /// Half the largest side of the box bounding the segments (endpoints included).
-    size: f64,
-    a: Vector3<f64>,
-    m: Matrix3<f64>,
+    /// Largest distance of a segment end point from the centre.
+    radius: f64,
+    /// Largest effective core radius in the box.
+    core: f64,
+    mom: Moments,
     /// Range into the permuted segment array.
     start: usize,
     end: usize,
-    /// Children (indices into nodes), empty for a leaf.
-    children: Vec<usize>,
+    /// Children (indices into nodes), none for a leaf.
+    children: Option<(usize, usize)>,
 }
 
-/// An octree over vortex segments with first-order (dipole) moments.
+/// An octree-like binary tree over vortex segments with second-order moments.
 #[derive(Debug, Clone)]
 pub struct SegmentTree {
     segs: Vec<Segment>,
+    soa: SegmentSoa,
     nodes: Vec<Node>,
     theta: f64,
     rc: f64,
 }
 
+/// What a target group's interaction list holds.
+#[derive(Debug, Clone, Copy)]
+enum Interaction {
+    Far(usize),
+    Near(usize, usize),
+}
+
 impl SegmentTree {
-    /// Builds the tree over `segs` with opening angle `theta` and core radius `rc`.
+    /// Builds the tree over `segs` with opening angle `theta` (0 = direct sums) and core radius `rc`.
     pub fn build(segs: &[Segment], theta: f64, rc: f64) -> SegmentTree {
-        let mut t = SegmentTree { segs: segs.to_vec(), nodes: Vec::new(), theta, rc };
+        let mut t = SegmentTree { segs: segs.to_vec(), soa: SegmentSoa::default(), nodes: Vec::new(), theta, rc };
         if !t.segs.is_empty() {
             let n = t.segs.len();
             t.build_node(0, n, 0);
         }
+        t.soa = SegmentSoa::new(&t.segs, rc);
         t
     }
 
@@ -68,17 +107,30 @@ impl SegmentTree {
             hi = hi.sup(&s.a.sup(&s.b));
         }
         let centre = 0.5 * (lo + hi);
-        let size = 0.5 * (hi - lo).max();
-        let mut a = Vector3::zeros();
-        let mut m = Matrix3::zeros();
+        let half_side = 0.5 * (hi - lo).max();
+        let mut mom = Moments::default();
+        let (mut radius, mut core) = (0.0f64, 0.0f64);
         for s in &self.segs[start..end] {
-            let al = s.alpha();
-            a += al;
-            m += al * (s.mid() - centre).transpose();
+            let l = s.b - s.a;
+            let al = s.gamma * l;
+            let d = s.mid() - centre;
+            radius = radius.max((s.a - centre).norm()).max((s.b - centre).norm());
+            core = core.max(self.rc.max(s.core));
+            let dd = [d.x * d.x, d.x * d.y, d.x * d.z, d.y * d.y, d.y * d.z, d.z * d.z];
+            let ll = [l.x * l.x, l.x * l.y, l.x * l.z, l.y * l.y, l.y * l.z, l.z * l.z];
+            for k in 0..3 {
+                mom.a[k] += al[k];
+                for i in 0..3 {
+                    mom.m[k][i] += al[k] * d[i];
+                }
+                for p in 0..6 {
+                    mom.q[k][p] += al[k] * (dd[p] + ll[p] / 12.0);
+                }
+            }
         }
         let id = self.nodes.len();
-        self.nodes.push(Node { centre, size, a, m, start, end, children: Vec::new() });
-        if end - start > LEAF && depth < 40 && size > 0.0 {
+        self.nodes.push(Node { centre, radius, core, mom, start, end, children: None });
+        if end - start > LEAF && depth < 40 && half_side > 0.0 {
             // split along the longest axis at the median of midpoints (balanced binary tree)
             let ext = hi - lo;
             let axis = if ext.x >= ext.y && ext.x >= ext.z { 0 } else if ext.y >= ext.z { 1 } else { 2 };
@@ -86,40 +138,179 @@ impl SegmentTree {
             self.segs[start..end].select_nth_unstable_by(mid - start, |p, q| p.mid()[axis].total_cmp(&q.mid()[axis]));
             let c0 = self.build_node(start, mid, depth + 1);
             let c1 = self.build_node(mid, end, depth + 1);
-            self.nodes[id].children = vec![c0, c1];
+            self.nodes[id].children = Some((c0, c1));
         }
         id
     }
 
     /// Velocity induced at `x` by all segments of the tree.
     pub fn velocity(&self, x: &Vector3<f64>) -> Vector3<f64> {
-        let mut u = Vector3::zeros();
-        if self.nodes.is_empty() {
-            return u;
+        self.velocities(std::slice::from_ref(x))[0]
+    }
+
+    /// Velocities induced at all `targets` (rayon-parallel over target groups; deterministic).
+    pub fn velocities(&self, targets: &[Vector3<f64>]) -> Vec<Vector3<f64>> {
+        if self.nodes.is_empty() || targets.is_empty() {
+            return vec![Vector3::zeros(); targets.len()];
         }
+        if self.theta == 0.0 {
+            return self.soa.velocities(targets);
+        }
+        let mut order: Vec<usize> = (0..targets.len()).collect();
+        let mut groups = Vec::new();
+        group_targets(targets, &mut order, 0, &mut groups);
+        let per_group: Vec<Vec<Vector3<f64>>> = groups.par_iter().map(|&(s, e)| self.group_velocities(targets, &order[s..e])).collect();
+        let mut out = vec![Vector3::zeros(); targets.len()];
+        for (&(s, e), u) in groups.iter().zip(per_group) {
+            for (&i, v) in order[s..e].iter().zip(u) {
+                out[i] = v;
+            }
+        }
+        out
+    }
+
+    /// Interaction list of a group of targets with bounding sphere (`c`, `r`).
+    fn interactions(&self, c: &Vector3<f64>, r: f64) -> Vec<Interaction> {
+        let mut list = Vec::new();
         let mut stack = vec![0usize];
         while let Some(id) = stack.pop() {
             let nd = &self.nodes[id];
-            let r = x - nd.centre;
-            let d = r.norm();
-            let accept = self.theta > 0.0 && d > 0.0 && 2.0 * nd.size < self.theta * d && nd.end - nd.start > 2;
-            if accept {
-                let d3 = d * d * d;
-                let w = Vector3::new(nd.m[(1, 2)] - nd.m[(2, 1)], nd.m[(2, 0)] - nd.m[(0, 2)], nd.m[(0, 1)] - nd.m[(1, 0)]);
-                u += INV_4PI * (nd.a.cross(&r) / d3 - w / d3 + 3.0 * (nd.m * r).cross(&r) / (d3 * d * d));
-            } else if nd.children.is_empty() {
-                for s in &self.segs[nd.start..nd.end] {
-                    u += s.gamma * segment(x, &s.a, &s.b, self.rc.max(s.core));
-                }
-            } else {
-                // visit children in a fixed order
-                for &c in nd.children.iter().rev() {
-                    stack.push(c);
+            let d = (c - nd.centre).norm() - r;
+            let accept = d > 0.0 && 2.0 * nd.radius < self.theta * d && d - nd.radius > CORE_CLEARANCE * nd.core && nd.end - nd.start > 2;
+            match (accept, nd.children) {
+                (true, _) => list.push(Interaction::Far(id)),
+                (false, None) => list.push(Interaction::Near(nd.start, nd.end)),
+                (false, Some((c0, c1))) => {
+                    stack.push(c1);
+                    stack.push(c0);
                 }
             }
         }
-        u
+        list
     }
+
+    fn group_velocities(&self, targets: &[Vector3<f64>], idx: &[usize]) -> Vec<Vector3<f64>> {
+        let mut lo = Vector3::repeat(f64::INFINITY);
+        let mut hi = Vector3::repeat(f64::NEG_INFINITY);
+        for &i in idx {
+            lo = lo.inf(&targets[i]);
+            hi = hi.sup(&targets[i]);
+        }
+        let c = 0.5 * (lo + hi);
+        let r = idx.iter().map(|&i| (targets[i] - c).norm()).fold(0.0, f64::max);
+        let list = self.interactions(&c, r);
+        let pts: Vec<Vector3<f64>> = idx.iter().map(|&i| targets[i]).collect();
+        let mut out = vec![Vector3::zeros(); pts.len()];
+        for (o, t) in out.chunks_mut(LANES).zip(pts.chunks(LANES)) {
+            let x = load_block(t);
+            let mut u = [[0.0; LANES]; 3];
+            self.eval(&list, &x, &mut u);
+            store_block(&u, o);
+        }
+        out
+    }
+
+    fn eval(&self, list: &[Interaction], x: &Block, u: &mut Block) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx512f") {
+                // SAFETY: the CPU supports AVX-512F (checked above).
+                return unsafe { eval_avx512(self, list, x, u) };
+            }
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU supports AVX2 (checked above).
+                return unsafe { eval_avx2(self, list, x, u) };
+            }
+        }
+        eval_lanes(self, list, x, u)
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn eval_avx512(t: &SegmentTree, list: &[Interaction], x: &Block, u: &mut Block) {
+    eval_lanes(t, list, x, u)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn eval_avx2(t: &SegmentTree, list: &[Interaction], x: &Block, u: &mut Block) {
+    eval_lanes(t, list, x, u)
+}
+
+#[inline(always)]
+fn eval_lanes(t: &SegmentTree, list: &[Interaction], x: &Block, u: &mut Block) {
+    for it in list {
+        match *it {
+            Interaction::Near(s, e) => accumulate_lanes(&t.soa, s..e, x, u),
+            Interaction::Far(id) => {
+                let nd = &t.nodes[id];
+                far_lanes(&nd.centre, &nd.mom, x, u);
+            }
+        }
+    }
+}
+
+/// Adds the second-order expansion of a box (moments `mo` about `c`) at the targets of a block.
+#[inline(always)]
+fn far_lanes(c: &Vector3<f64>, mo: &Moments, x: &Block, u: &mut Block) {
+    let (a, m, q) = (&mo.a, &mo.m, &mo.q);
+    // antisymmetric part of M (the dipole's 1/r³ term)
+    let wm = [m[2][1] - m[1][2], m[0][2] - m[2][0], m[1][0] - m[0][1]];
+    let tr = [q[0][0] + q[0][3] + q[0][5], q[1][0] + q[1][3] + q[1][5], q[2][0] + q[2][3] + q[2][5]];
+    for l in 0..LANES {
+        let r = [x[0][l] - c.x, x[1][l] - c.y, x[2][l] - c.z];
+        let r2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
+        let inv = 1.0 / r2.sqrt();
+        let i2 = inv * inv;
+        let i3 = inv * i2;
+        let i5 = i3 * i2;
+        let i7 = i5 * i2;
+        // M r, Q_k r, r·Q_k r
+        let mr = [
+            m[0][0] * r[0] + m[0][1] * r[1] + m[0][2] * r[2],
+            m[1][0] * r[0] + m[1][1] * r[1] + m[1][2] * r[2],
+            m[2][0] * r[0] + m[2][1] * r[1] + m[2][2] * r[2],
+        ];
+        let mut p = [[0.0; 3]; 3];
+        let mut beta = [0.0; 3];
+        for k in 0..3 {
+            let qk = &q[k];
+            p[k] = [qk[0] * r[0] + qk[1] * r[1] + qk[2] * r[2], qk[1] * r[0] + qk[3] * r[1] + qk[4] * r[2], qk[2] * r[0] + qk[4] * r[1] + qk[5] * r[2]];
+            let s = p[k][0] * r[0] + p[k][1] * r[1] + p[k][2] * r[2];
+            beta[k] = -15.0 * s * i7 + 3.0 * tr[k] * i5;
+        }
+        let wq = [p[2][1] - p[1][2], p[0][2] - p[2][0], p[1][0] - p[0][1]];
+        let cross = |v: &[f64; 3]| [r[1] * v[2] - r[2] * v[1], r[2] * v[0] - r[0] * v[2], r[0] * v[1] - r[1] * v[0]];
+        let (ra, rm, rb) = (cross(a), cross(&mr), cross(&beta));
+        for d in 0..3 {
+            let v = -ra[d] * i3 - 3.0 * rm[d] * i5 + wm[d] * i3 + 0.5 * rb[d] + 3.0 * wq[d] * i5;
+            u[d][l] += INV_4PI * v;
+        }
+    }
+}
+
+/// Recursive median split of `order[..]` (indices into `targets`) into groups of at most [`GROUP`].
+fn group_targets(targets: &[Vector3<f64>], order: &mut [usize], offset: usize, groups: &mut Vec<(usize, usize)>) {
+    let n = order.len();
+    if n <= GROUP {
+        groups.push((offset, offset + n));
+        return;
+    }
+    let mut lo = Vector3::repeat(f64::INFINITY);
+    let mut hi = Vector3::repeat(f64::NEG_INFINITY);
+    for &i in order.iter() {
+        lo = lo.inf(&targets[i]);
+        hi = hi.sup(&targets[i]);
+    }
+    let ext = hi - lo;
+    let axis = if ext.x >= ext.y && ext.x >= ext.z { 0 } else if ext.y >= ext.z { 1 } else { 2 };
+    // a multiple of the block size on the left keeps the blocks full
+    let mid = ((n / 2).div_ceil(LANES) * LANES).min(n - 1);
+    order.select_nth_unstable_by(mid, |&p, &q| targets[p][axis].total_cmp(&targets[q][axis]).then(p.cmp(&q)));
+    let (l, r) = order.split_at_mut(mid);
+    group_targets(targets, l, offset, groups);
+    group_targets(targets, r, offset + mid, groups);
 }
 
 #[cfg(test)]
@@ -127,30 +318,65 @@ mod tests {
     use super::super::biot_savart::direct_sum;
     use super::*;
 
-    /// A pseudo-random rolled-up sheet of rings: the tree agrees with the direct sum.
-    #[test]
-    fn tree_matches_direct_sum() {
-        let mut segs = Vec::new();
-        let mut s = 1u64;
+    fn rings(n: usize, seed: u64) -> Vec<Segment> {
+        let mut s = seed;
         let mut rnd = || {
             s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
             (s >> 11) as f64 / (1u64 << 53) as f64
         };
-        for _ in 0..3000 {
+        let mut segs = Vec::new();
+        for _ in 0..n {
+            // closed quadrilateral rings (zero net vorticity: the dipole field is all there is)
             let p = Vector3::new(rnd(), rnd(), rnd() * 0.3);
-            let q = p + 0.02 * Vector3::new(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5);
-            segs.push(Segment { a: p, b: q, gamma: rnd() - 0.5, core: 0.0 });
+            let e1 = 0.02 * Vector3::new(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5);
+            let e2 = 0.02 * Vector3::new(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5);
+            let g = rnd() - 0.5;
+            let q = [p, p + e1, p + e1 + e2, p + e2];
+            for k in 0..4 {
+                segs.push(Segment { a: q[k], b: q[(k + 1) % 4], gamma: g, core: 0.0 });
+            }
         }
-        let tree = SegmentTree::build(&segs, 0.4, 1e-3);
-        let mut err: f64 = 0.0;
-        let mut mag: f64 = 0.0;
-        for k in 0..50 {
-            let x = Vector3::new(0.02 * k as f64, 0.5, 0.15);
-            let ud = direct_sum(&x, &segs, 1e-3);
-            let ut = tree.velocity(&x);
-            err = err.max((ud - ut).norm());
-            mag = mag.max(ud.norm());
+        segs
+    }
+
+    /// The expansion of one box converges at third order in size/distance against the direct sum (the
+    /// quadrupole is the last term kept): for a cluster of rings (A = 0) the field is O(d⁻³) and the error
+    /// O(d⁻⁵), so doubling the distance divides the error by 32 (asserted > 20: the next term's share).
+    #[test]
+    fn box_expansion_is_third_order() {
+        let segs: Vec<Segment> = rings(50, 3).into_iter().map(|mut s| {
+            s.a = 0.05 * s.a;
+            s.b = 0.05 * s.b;
+            s
+        }).collect();
+        let tree = SegmentTree::build(&segs, 0.9, 0.0);
+        let root = &tree.nodes[0];
+        let err = |dist: f64| {
+            let x = root.centre + dist * Vector3::new(0.6, -0.48, 0.64);
+            let mut u = [[0.0; LANES]; 3];
+            far_lanes(&root.centre, &root.mom, &load_block(&[x]), &mut u);
+            (Vector3::new(u[0][0], u[1][0], u[2][0]) - direct_sum(&x, &segs, 0.0)).norm()
+        };
+        let (e1, e2) = (err(0.2), err(0.4));
+        assert!(e1 / e2 > 20.0, "error ratio {} for doubled distance ({e1:e}, {e2:e})", e1 / e2);
+    }
+
+    /// A pseudo-random cloud of rings: at θ = 0.3 the tree agrees with the direct sum to 1e-3 of the largest
+    /// velocity (the bound the UVLM's tree option is used with, validation/fluid.md), and θ = 0 is bitwise
+    /// the scalar direct sum in the tree's order.
+    #[test]
+    fn tree_matches_direct_sum() {
+        let segs = rings(800, 1);
+        let targets: Vec<Vector3<f64>> = (0..200).map(|k| Vector3::new(0.005 * k as f64, 0.5, 0.15)).collect();
+        let ud: Vec<Vector3<f64>> = targets.iter().map(|x| direct_sum(x, &segs, 1e-3)).collect();
+        let mag = ud.iter().map(|u| u.norm()).fold(0.0, f64::max);
+        let tree = SegmentTree::build(&segs, 0.3, 1e-3);
+        let ut = tree.velocities(&targets);
+        let err = ud.iter().zip(&ut).map(|(a, b)| (a - b).norm()).fold(0.0, f64::max);
+        assert!(err < 1e-3 * mag, "tree error {err:e} vs max |u| {mag:e}");
+        let direct = SegmentTree::build(&segs, 0.0, 1e-3);
+        for (x, v) in targets.iter().zip(direct.velocities(&targets)) {
+            assert_eq!(direct_sum(x, &direct.segs, 1e-3).map(f64::to_bits), v.map(f64::to_bits));
         }
-        assert!(err < 5e-3 * mag, "tree error {err:e} vs max |u| {mag:e}");
     }
 }

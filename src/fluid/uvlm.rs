@@ -30,6 +30,10 @@
 //!   blow up earlier (beat 3);
 //! - `wake_rows`: rows older than this are dropped.
 //!
+//! **Prescribed wake.** With [`WakeConvection::Freestream`] the wake points are not convected but stay
+//! where they were shed (the undisturbed air is at rest in the inertial frame): the classical
+//! prescribed-wake UVLM of forward flight, which skips the wake-point velocity sums.
+//!
 //! **Blow-up detector.** Before the wake is moved, its fastest point is compared with the fastest wing
 //! point seen so far; beyond `blowup_factor` times that the step fails with [`UvlmError::Diverged`]
 //! naming the step and time, and the state of the last good step is kept.
@@ -42,8 +46,9 @@
 //! convects the wake with the last trial's circulations, applies the far-wake simplifications and
 //! advances the step.
 //!
-//! **Fast sums.** Wake and bound velocities at the collocation points, the segment midpoints and the wake
-//! points are evaluated with the Barnes–Hut tree of [`super::tree`] (θ = 0 gives the direct sum).
+//! **Fast sums.** Wake and bound velocities at the collocation points, the distinct bound-segment midpoints
+//! and the wake points are evaluated with the tree code of [`super::tree`] (θ = 0 gives the vectorised
+//! direct sum of [`super::kernel`]).
 
 use super::biot_savart::{ring as ring_velocity, Segment};
 use super::lattice::{Edge, Lattice, LatticeError};
@@ -128,6 +133,25 @@ pub struct UvlmConfig {
     /// Blow-up detector: the run stops when a wake point would move faster than this many times the
     /// fastest wing point seen so far.
     pub blowup_factor: f64,
+    /// How the wake moves after each step: with the local velocity of the whole vortex system (free
+    /// wake, the reference) or with the undisturbed air only (prescribed wake).
+    pub wake_convection: WakeConvection,
+}
+
+/// Wake convection model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum WakeConvection {
+    /// Every wake point moves with the velocity the bound lattice and the whole wake induce there.
+    #[default]
+    Free,
+    /// Prescribed wake: the wake is carried by the undisturbed air, which is at rest in flapfsi's inertial
+    /// frame (a forward-flight case moves the wing through it, the wake then trails behind along the
+    /// freestream) — no wake-on-wake or wing-on-wake induction and no velocity sums at the wake points.
+    /// Right for a wing that leaves its wake behind (forward flight at moderate reduced frequency, the
+    /// classical prescribed-wake UVLM, e.g. PteraSoftware's default); wrong for the paper's hovering plate,
+    /// which meets its own rolled-up wake every stroke.
+    Freestream,
 }
 
 /// Default of [`UvlmConfig::blowup_factor`]: in the paper's case the fastest wake point moves at up to
@@ -159,6 +183,7 @@ impl UvlmConfig {
             particle_cell: 0.0,
             particle_lifetime: None,
             blowup_factor: DEFAULT_BLOWUP_FACTOR,
+            wake_convection: WakeConvection::Free,
         }
     }
     /// All free edges (leading, tip, trailing) shed.
@@ -637,10 +662,8 @@ impl Uvlm {
         let tp = std::time::Instant::now();
         let wake = self.wake_segments();
         let wtree = SegmentTree::build(&wake, self.config.theta, rc);
-        let rhs: Vec<f64> = (0..n)
-            .into_par_iter()
-            .map(|k| -(wtree.velocity(&self.colloc_inertial[k]) - colloc_v[k]).dot(&self.normals_inertial[k]))
-            .collect();
+        let u_wake = wtree.velocities(&self.colloc_inertial);
+        let rhs: Vec<f64> = (0..n).map(|k| -(u_wake[k] - colloc_v[k]).dot(&self.normals_inertial[k])).collect();
         let gamma = solve(self.lu.as_ref().expect("factorised above"), &rhs);
         let t_rhs = tp.elapsed().as_secs_f64();
         if let Some(k) = gamma.iter().position(|g| !g.is_finite()) {
@@ -659,7 +682,11 @@ impl Uvlm {
         all.extend(self.bound_segments());
         let tree = SegmentTree::build(&all, self.config.theta, rc);
         let l = &self.lattice;
-        let mut seg_in: Vec<(usize, Vector3<f64>, Vector3<f64>, Vector3<f64>)> = Vec::with_capacity(4 * n);
+        // (ring, l, midpoint, segment velocity, index of the midpoint among the distinct ones): neighbouring
+        // rings share a segment, whose midpoint is evaluated once
+        let mut seg_in: Vec<(usize, Vector3<f64>, Vector3<f64>, Vector3<f64>, usize)> = Vec::with_capacity(4 * n);
+        let mut mids: Vec<Vector3<f64>> = Vec::with_capacity(4 * n);
+        let mut mid_of: std::collections::HashMap<(usize, usize), usize> = std::collections::HashMap::with_capacity(4 * n);
         for j in 0..l.ns {
             for i in 0..l.nc {
                 let k = l.pi(i, j);
@@ -673,14 +700,18 @@ impl Uvlm {
                     let (a, b) = (ids[s], ids[(s + 1) % 4]);
                     let pa = self.rings_inertial[a];
                     let pb = self.rings_inertial[b];
-                    seg_in.push((k, pb - pa, 0.5 * (pa + pb), 0.5 * (ring_v[a] + ring_v[b])));
+                    let mid = 0.5 * (pa + pb);
+                    let q = *mid_of.entry((a.min(b), a.max(b))).or_insert_with(|| {
+                        mids.push(mid);
+                        mids.len() - 1
+                    });
+                    seg_in.push((k, pb - pa, mid, 0.5 * (ring_v[a] + ring_v[b]), q));
                 }
             }
         }
-        let segs: Vec<SegmentLoadInput> = seg_in
-            .par_iter()
-            .map(|&(ring, lv, mid, vs)| SegmentLoadInput { ring, l: lv, mid, v_rel: tree.velocity(&mid) - vs })
-            .collect();
+        let u_mid = tree.velocities(&mids);
+        let segs: Vec<SegmentLoadInput> =
+            seg_in.iter().map(|&(ring, lv, mid, vs, q)| SegmentLoadInput { ring, l: lv, mid, v_rel: u_mid[q] - vs }).collect();
         let rings: Vec<[Vector3<f64>; 4]> = (0..l.ns).flat_map(|j| (0..l.nc).map(move |i| (i, j))).map(|(i, j)| self.ring_inertial(i, j)).collect();
         let va: Vec<Vector3<f64>> = rings.iter().map(vector_area).collect();
         let cen: Vec<Vector3<f64>> = rings.iter().map(|r| 0.25 * (r[0] + r[1] + r[2] + r[3])).collect();
@@ -718,15 +749,19 @@ impl Uvlm {
         let tp = std::time::Instant::now();
         let rc = self.config.core_radius;
         let dt = self.config.dt;
-        let mut all = self.wake_segments();
-        let bound_core = self.config.bound_core_for_wake.max(rc);
-        all.extend(self.bound_segments().into_iter().map(|mut s| {
-            s.core = bound_core;
-            s
-        }));
-        let tree = SegmentTree::build(&all, self.config.theta, rc);
         let pts: Vec<Vector3<f64>> = self.sheets.iter().flat_map(|s| s.rows.iter().flatten().copied()).chain(self.particles.iter().map(|p| p.x)).collect();
-        let vel: Vec<Vector3<f64>> = pts.par_iter().map(|p| tree.velocity(p)).collect();
+        let vel = match self.config.wake_convection {
+            WakeConvection::Free => {
+                let mut all = self.wake_segments();
+                let bound_core = self.config.bound_core_for_wake.max(rc);
+                all.extend(self.bound_segments().into_iter().map(|mut s| {
+                    s.core = bound_core;
+                    s
+                }));
+                SegmentTree::build(&all, self.config.theta, rc).velocities(&pts)
+            }
+            WakeConvection::Freestream => vec![Vector3::zeros(); pts.len()],
+        };
         let wing = self.wing_speed_max.max(tr.wing_speed);
         let limit = if wing > 0.0 { self.config.blowup_factor * wing } else { 1e4 };
         let (q, vmax) = vel.iter().enumerate().map(|(q, v)| (q, v.norm())).fold((0, 0.0f64), |a, b| if !(b.1 <= a.1) { b } else { a });

@@ -1,0 +1,198 @@
+//! Structure-of-arrays vortex-segment sets and the vectorised direct Biot–Savart sum.
+//!
+//! The velocity sums over the wake are nearly the whole cost of a UVLM step (validation/fluid.md). Here a
+//! set of segments is stored as one array per coordinate, with what the kernel needs per segment
+//! precomputed (a, b, b − a, |b − a|², the core radius to the fourth power, Γ). Targets are processed in
+//! blocks of [`LANES`]: for one segment at a time the inner loop runs over the lanes of the block, which
+//! the compiler turns into SIMD instructions (AVX-512 or AVX2 when the CPU has them, chosen at run time,
+//! SSE2 otherwise).
+//!
+//! Each target's sum runs over the segments in their stored order with exactly the floating-point
+//! operations of [`super::biot_savart::segment`] times Γ, so a target's velocity is bitwise that of the
+//! scalar [`super::biot_savart::direct_sum`] — for any SIMD width, any block it falls in and any number
+//! of threads (no fused multiply-add: Rust never contracts `a * b + c`).
+
+use super::biot_savart::{Segment, INV_4PI};
+use nalgebra::Vector3;
+use rayon::prelude::*;
+
+/// Targets per block (one AVX-512 register of f64, two AVX2 ones).
+pub const LANES: usize = 8;
+
+/// A block of [`LANES`] target coordinates or velocities, `[x, y, z][lane]`.
+pub type Block = [[f64; LANES]; 3];
+
+/// Vortex segments in structure-of-arrays form, each with its effective core (the larger of its own and
+/// the set's global core radius).
+#[derive(Debug, Clone, Default)]
+pub struct SegmentSoa {
+    a: [Vec<f64>; 3],
+    b: [Vec<f64>; 3],
+    r0: [Vec<f64>; 3],
+    l2: Vec<f64>,
+    /// r_c⁴ l⁴ (the core term of the kernel's denominator).
+    rc4l4: Vec<f64>,
+    gamma: Vec<f64>,
+}
+
+impl SegmentSoa {
+    /// The set of `segs` (in this order) with global core radius `rc`.
+    pub fn new(segs: &[Segment], rc: f64) -> SegmentSoa {
+        let mut s = SegmentSoa::default();
+        for seg in segs {
+            s.push(seg, rc);
+        }
+        s
+    }
+
+    /// Appends a segment (global core radius `rc`).
+    pub fn push(&mut self, s: &Segment, rc: f64) {
+        let r0 = s.b - s.a;
+        for d in 0..3 {
+            self.a[d].push(s.a[d]);
+            self.b[d].push(s.b[d]);
+            self.r0[d].push(r0[d]);
+        }
+        let l2 = r0.norm_squared();
+        self.l2.push(l2);
+        self.rc4l4.push(rc.max(s.core).powi(4) * (l2 * l2));
+        self.gamma.push(s.gamma);
+    }
+
+    /// Number of segments.
+    pub fn len(&self) -> usize {
+        self.gamma.len()
+    }
+
+    /// Whether the set is empty.
+    pub fn is_empty(&self) -> bool {
+        self.gamma.is_empty()
+    }
+
+    /// Adds to `u` the velocity the segments `range` induce at the targets `x` (one block).
+    pub fn accumulate(&self, range: std::ops::Range<usize>, x: &Block, u: &mut Block) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx512f") {
+                // SAFETY: the CPU supports AVX-512F (checked above).
+                return unsafe { accumulate_avx512(self, range, x, u) };
+            }
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU supports AVX2 (checked above).
+                return unsafe { accumulate_avx2(self, range, x, u) };
+            }
+        }
+        accumulate_lanes(self, range, x, u)
+    }
+
+    /// Velocities induced by all segments at `targets` (direct sum, rayon-parallel over target blocks).
+    pub fn velocities(&self, targets: &[Vector3<f64>]) -> Vec<Vector3<f64>> {
+        let mut out = vec![Vector3::zeros(); targets.len()];
+        out.par_chunks_mut(LANES).zip(targets.par_chunks(LANES)).for_each(|(o, t)| {
+            let x = load_block(t);
+            let mut u = [[0.0; LANES]; 3];
+            self.accumulate(0..self.len(), &x, &mut u);
+            store_block(&u, o);
+        });
+        out
+    }
+}
+
+/// A block from up to [`LANES`] targets (the last one repeated into unused lanes).
+pub fn load_block(t: &[Vector3<f64>]) -> Block {
+    let mut x = [[0.0; LANES]; 3];
+    for l in 0..LANES {
+        let p = t[l.min(t.len() - 1)];
+        for d in 0..3 {
+            x[d][l] = p[d];
+        }
+    }
+    x
+}
+
+/// Writes the first `o.len()` lanes of a block.
+pub fn store_block(u: &Block, o: &mut [Vector3<f64>]) {
+    for (l, v) in o.iter_mut().enumerate() {
+        *v = Vector3::new(u[0][l], u[1][l], u[2][l]);
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn accumulate_avx512(s: &SegmentSoa, range: std::ops::Range<usize>, x: &Block, u: &mut Block) {
+    accumulate_lanes(s, range, x, u)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn accumulate_avx2(s: &SegmentSoa, range: std::ops::Range<usize>, x: &Block, u: &mut Block) {
+    accumulate_lanes(s, range, x, u)
+}
+
+/// The kernel: [`super::biot_savart::segment`] operation by operation, the lanes of a block side by side.
+#[inline(always)]
+pub(super) fn accumulate_lanes(s: &SegmentSoa, range: std::ops::Range<usize>, x: &Block, u: &mut Block) {
+    let (mut ux, mut uy, mut uz) = (u[0], u[1], u[2]);
+    for j in range {
+        let (ax, ay, az) = (s.a[0][j], s.a[1][j], s.a[2][j]);
+        let (bx, by, bz) = (s.b[0][j], s.b[1][j], s.b[2][j]);
+        let (r0x, r0y, r0z) = (s.r0[0][j], s.r0[1][j], s.r0[2][j]);
+        let (l2, rc4l4, g) = (s.l2[j], s.rc4l4[j], s.gamma[j]);
+        let lim = 1e-24 * l2 * l2;
+        for l in 0..LANES {
+            let (r1x, r1y, r1z) = (x[0][l] - ax, x[1][l] - ay, x[2][l] - az);
+            let (r2x, r2y, r2z) = (x[0][l] - bx, x[1][l] - by, x[2][l] - bz);
+            let n1 = (r1x * r1x + r1y * r1y + r1z * r1z).sqrt();
+            let n2 = (r2x * r2x + r2y * r2y + r2z * r2z).sqrt();
+            let cx = r1y * r2z - r1z * r2y;
+            let cy = r1z * r2x - r1x * r2z;
+            let cz = r1x * r2y - r1y * r2x;
+            let c2 = cx * cx + cy * cy + cz * cz;
+            let den = (c2 * c2 + rc4l4).sqrt();
+            let d1 = r0x * r1x + r0y * r1y + r0z * r1z;
+            let d2 = r0x * r2x + r0y * r2y + r0z * r2z;
+            let f = INV_4PI * ((d1 * n2 - d2 * n1) / (n1 * n2 * den));
+            // the scalar kernel's cut-offs (NaN inputs propagate as there)
+            let zero = (l2 == 0.0) | (n1 == 0.0) | (n2 == 0.0) | (den <= 1e-300) | (c2 <= lim);
+            let f = if zero { 0.0 } else { f };
+            ux[l] += g * (cx * f);
+            uy[l] += g * (cy * f);
+            uz[l] += g * (cz * f);
+        }
+    }
+    *u = [ux, uy, uz];
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::biot_savart::direct_sum;
+    use super::*;
+
+    /// The vectorised sum is bitwise the scalar direct sum (same operations in the same order), including
+    /// targets on a segment's line and at its end points (the kernel's cut-offs), for a target count that
+    /// is not a multiple of the block size.
+    #[test]
+    fn soa_sum_is_bitwise_the_scalar_sum() {
+        let mut s = 7u64;
+        let mut rnd = || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut segs = Vec::new();
+        for k in 0..301 {
+            let a = Vector3::new(rnd(), rnd(), 0.2 * rnd());
+            let b = a + 0.05 * Vector3::new(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5);
+            segs.push(Segment { a, b, gamma: rnd() - 0.5, core: if k % 3 == 0 { 2e-3 * rnd() } else { 0.0 } });
+        }
+        segs.push(Segment { a: Vector3::zeros(), b: Vector3::zeros(), gamma: 1.0, core: 0.0 }); // degenerate
+        let mut targets: Vec<Vector3<f64>> = (0..61).map(|_| Vector3::new(rnd(), rnd(), 0.2 * rnd())).collect();
+        targets.push(segs[5].a);
+        targets.push(segs[9].mid());
+        let soa = SegmentSoa::new(&segs, 1e-3);
+        let u = soa.velocities(&targets);
+        for (x, v) in targets.iter().zip(&u) {
+            let d = direct_sum(x, &segs, 1e-3);
+            assert_eq!(d.map(f64::to_bits), v.map(f64::to_bits), "at {x:?}: {d:?} vs {v:?}");
+        }
+    }
+}
