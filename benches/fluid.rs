@@ -1,21 +1,25 @@
 //! `cargo bench --bench fluid`: wall time of the fluid model (figures printed, not asserted).
 //!
-//! 1. Wake velocity sums, Barnes–Hut tree (θ = 0.5) vs direct, against the number of wake segments
-//!    (a rolled sheet of rings, every segment's start point a target), with the tree's worst relative
-//!    error and log-log fits of the cost exponent.
-//! 2. UVLM time per step on the paper's flapping case (10 Hz, 0.96 rad, 1 ms, all free edges) against
-//!    the bound panels, for the all-ring wake (direct sums, the reference) and the far-wake particle model
-//!    (50 ring rows, particles amalgamated in quarter-chord cells, two-period lifetime), with the wake size.
-//! 3. With `FLUID_BENCH_FULL=1`: the paper's rigid-wing run, 16 x 8, 5 beats, particle far wake, per beat.
+//! 0. The Biot–Savart kernel alone, one thread: ns per segment–target evaluation, scalar
+//!    (`biot_savart::direct_sum`) vs the vectorised structure-of-arrays sum (`kernel::SegmentSoa`).
+//! 1. Wake velocity sums, tree code vs direct, against the number of wake segments (a rolled sheet of
+//!    rings, every segment's start point a target), with the tree's worst relative error and log-log fits
+//!    of the cost exponent.
+//! 2. The paper's real wake (16 x 8, 10 Hz, 0.96 rad, 1 ms, all free edges, particle far wake, direct sums
+//!    up to the snapshot): the convection sum (all wake points, sources = wake + bound lattice) by the tree
+//!    at several opening angles against the direct sum: max and rms velocity error relative to the largest
+//!    wake velocity, and the time, at growing wake sizes (`FLUID_BENCH_WAKE_STEPS`, default 100,200,300).
+//! 3. UVLM time per step on the paper's case, 16 x 8, direct sums vs the tree (θ = `FLUID_BENCH_THETA`,
+//!    default 0.3), steps 1-100, 101-200, ..., `FLUID_BENCH_STEPS` (default 300; 500 = five beats).
 //!
 //! Each figure is the best of `FLUID_BENCH_REPEAT` (default 3) repeats: the machine is shared.
 
 use flapfsi::fluid::biot_savart::{direct_sum, Segment};
+use flapfsi::fluid::kernel::SegmentSoa;
 use flapfsi::fluid::lattice::Lattice;
 use flapfsi::fluid::tree::SegmentTree;
 use flapfsi::fluid::uvlm::{squire_growth, Pose, StepInput, Uvlm, UvlmConfig, NU_AIR};
 use nalgebra::Vector3;
-use rayon::prelude::*;
 use std::time::Instant;
 
 fn sheet(n_rows: usize, n_cols: usize) -> Vec<Segment> {
@@ -81,83 +85,140 @@ fn flap_step(u: &mut Uvlm, k: usize) -> bool {
     let pose = Pose::flap(a, Vector3::zeros());
     let om = Vector3::new(ad, 0.0, 0.0);
     let gv: Vec<Vector3<f64>> = u.lattice.grid.iter().map(|p| om.cross(&pose.apply(p))).collect();
-    u.step(&StepInput { t, pose, grid_velocity: &gv, moment_point: Vector3::zeros() }).is_ok()
+    match u.step(&StepInput { t, pose, grid_velocity: &gv, moment_point: Vector3::zeros() }) {
+        Ok(_) => true,
+        Err(e) => {
+            println!("  {e}");
+            false
+        }
+    }
 }
 
 fn main() {
     let rep: usize = std::env::var("FLUID_BENCH_REPEAT").ok().and_then(|v| v.parse().ok()).unwrap_or(3).max(1);
-    println!("# 1. wake sums: all wake points (one per segment) as targets, best of {rep}");
-    println!("{:>9} {:>12} {:>12} {:>10} {:>12}", "segments", "tree ms", "direct ms", "speed-up", "tree max err");
-    let (mut n_t, mut t_t, mut n_d, mut t_d) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    for rows in [25usize, 50, 100, 200, 400] {
-        let segs = sheet(rows, 40);
-        let targets: Vec<Vector3<f64>> = segs.iter().map(|s| s.a).collect();
-        let (tt, ut) = best_of(rep, || {
-            let tree = SegmentTree::build(&segs, 0.5, 5e-4);
-            targets.par_iter().map(|x| tree.velocity(x)).collect::<Vec<_>>()
-        });
-        n_t.push(segs.len() as f64);
-        t_t.push(tt);
-        let (td, err) = if segs.len() <= 16000 {
-            let (td, ud) = best_of(if segs.len() > 4000 { 1 } else { rep }, || targets.par_iter().map(|x| direct_sum(x, &segs, 5e-4)).collect::<Vec<_>>());
-            let umax = ud.iter().map(|u| u.norm()).fold(0.0, f64::max);
-            n_d.push(segs.len() as f64);
-            t_d.push(td);
-            (td, ud.iter().zip(&ut).map(|(a, b)| (a - b).norm()).fold(0.0, f64::max) / umax)
-        } else {
-            (f64::NAN, f64::NAN)
-        };
-        println!("{:>9} {:>12.2} {:>12.2} {:>10.1} {:>12.2e}", segs.len(), 1e3 * tt, 1e3 * td, td / tt, err);
+    let parts = std::env::var("FLUID_BENCH_PARTS").unwrap_or("0123".into());
+    if parts.contains('0') {
+        println!("# 0. kernel, one thread: 1024 targets x 4000 segments, best of {rep}");
+        let segs = sheet(50, 40);
+        let targets: Vec<Vector3<f64>> = (0..1024).map(|k| Vector3::new(0.011 * (k as f64 * 0.37).cos(), 0.05 * (k % 97) as f64 / 97.0, 0.011 * (k as f64 * 0.37).sin())).collect();
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+        let evals = (segs.len() * targets.len()) as f64;
+        let (ts, us) = best_of(rep, || targets.iter().map(|x| direct_sum(x, &segs, 5e-4)).collect::<Vec<_>>());
+        let soa = SegmentSoa::new(&segs, 5e-4);
+        let (tv, uv) = best_of(rep, || pool.install(|| soa.velocities(&targets)));
+        let same = us.iter().zip(&uv).all(|(a, b)| a == b);
+        println!("  scalar {:.2} ns/evaluation, SoA vectorised {:.2} ns/evaluation ({:.1}x; results bitwise equal: {same})", 1e9 * ts / evals, 1e9 * tv / evals, ts / tv);
     }
-    println!("  cost exponent (log-log fit, all sizes): tree {:.2}, direct {:.2}", exponent(&n_t, &t_t), exponent(&n_d, &t_d));
-
-    let full = std::env::var("FLUID_BENCH_FULL").is_ok();
-    if !full {
-        println!("# 2. UVLM step on the paper's case (10 Hz, 0.96 rad, 1 ms, all free edges), steps 51-100 and 151-200");
-        for (ns, nc) in [(4usize, 2usize), (8, 4), (16, 8)] {
-            for (particles, label) in [(false, "all rings, direct"), (true, "particle far wake, direct")] {
-                if !particles && ns > 8 {
-                    continue; // hours on this machine: the all-ring wake grows as N^2
-                }
-                let mut u = paper_uvlm(ns, nc, particles, 0.0);
-                let mut t_block = Instant::now();
-                for k in 1..=200 {
-                    if !flap_step(&mut u, k) {
-                        println!("  {ns:>2} x {nc} {label}: diverged at step {k}");
-                        break;
+    if parts.contains('1') {
+        println!("# 1. wake sums: all wake points (one per segment) as targets, best of {rep}");
+        println!("{:>9} {:>6} {:>12} {:>12} {:>10} {:>12}", "segments", "theta", "tree ms", "direct ms", "speed-up", "tree max err");
+        let thetas = [0.3, 0.5];
+        let mut n_t = vec![Vec::new(); thetas.len()];
+        let mut t_t = vec![Vec::new(); thetas.len()];
+        let (mut n_d, mut t_d) = (Vec::new(), Vec::new());
+        for rows in [25usize, 50, 100, 200, 400] {
+            let segs = sheet(rows, 40);
+            let targets: Vec<Vector3<f64>> = segs.iter().map(|s| s.a).collect();
+            let direct = (segs.len() <= 16000).then(|| {
+                let d = SegmentTree::build(&segs, 0.0, 5e-4);
+                best_of(if segs.len() > 4000 { 1 } else { rep }, || d.velocities(&targets))
+            });
+            if let Some((td, _)) = &direct {
+                n_d.push(segs.len() as f64);
+                t_d.push(*td);
+            }
+            for (q, &theta) in thetas.iter().enumerate() {
+                let (tt, ut) = best_of(rep, || SegmentTree::build(&segs, theta, 5e-4).velocities(&targets));
+                n_t[q].push(segs.len() as f64);
+                t_t[q].push(tt);
+                let (td, err) = match &direct {
+                    Some((td, ud)) => {
+                        let umax = ud.iter().map(|u| u.norm()).fold(0.0, f64::max);
+                        (*td, ud.iter().zip(&ut).map(|(a, b)| (a - b).norm()).fold(0.0, f64::max) / umax)
                     }
-                    if k == 50 || k == 150 {
-                        t_block = Instant::now();
-                    }
-                    if k == 100 || k == 200 {
-                        let (np, nr) = u.wake_size();
-                        println!(
-                            "  {ns:>2} x {nc} {label:<26} steps {:>3}-{k:<3} {:>8.2} ms/step, wake {np} points ({} particles), {nr} rings, {} segments",
-                            k - 49,
-                            t_block.elapsed().as_secs_f64() * 1e3 / 50.0,
-                            u.particles.len(),
-                            u.wake_segments().len()
-                        );
-                    }
-                }
+                    None => (f64::NAN, f64::NAN),
+                };
+                println!("{:>9} {theta:>6} {:>12.2} {:>12.2} {:>10.1} {:>12.2e}", segs.len(), 1e3 * tt, 1e3 * td, td / tt, err);
             }
         }
-    } else {
-        println!("# 3. the paper's rigid-wing run: 16 x 8, 10 Hz, 5 beats, 1 ms, particle far wake");
+        for (q, theta) in thetas.iter().enumerate() {
+            println!("  cost exponent (log-log fit, all sizes): tree theta {theta} {:.2}", exponent(&n_t[q], &t_t[q]));
+        }
+        println!("  cost exponent direct {:.2}", exponent(&n_d, &t_d));
+    }
+
+    let wake_steps: Vec<usize> = std::env::var("FLUID_BENCH_WAKE_STEPS").ok().map(|v| v.split(',').filter_map(|x| x.trim().parse().ok()).collect()).unwrap_or(vec![100, 200, 300]);
+    if parts.contains('2') {
+        println!("# 2. the paper's wake (16 x 8, particle far wake, direct-sum run): convection sum, tree vs direct, best of {rep}");
+        println!("{:>5} {:>7} {:>9} {:>6} {:>10} {:>10} {:>9} {:>11} {:>11} {:>8} {:>8}", "step", "points", "segments", "theta", "tree ms", "direct ms", "speed-up", "max err", "rms err", "near/pt", "boxes/pt");
         let mut u = paper_uvlm(16, 8, true, 0.0);
-        let t_all = Instant::now();
-        let mut t_block = Instant::now();
-        for k in 1..=500 {
+        let last = wake_steps.iter().copied().max().unwrap_or(0);
+        let (mut n2, mut t2) = (Vec::new(), vec![Vec::new(); 3]);
+        for k in 1..=last {
             if !flap_step(&mut u, k) {
                 println!("  diverged at step {k}");
                 break;
             }
-            if k % 100 == 0 {
-                let (np, nr) = u.wake_size();
-                println!("  beat {}: {:>8.2} ms/step, wake {np} points ({} particles), {nr} rings", k / 100, t_block.elapsed().as_secs_f64() * 10.0, u.particles.len());
-                t_block = Instant::now();
+            if !wake_steps.contains(&k) {
+                continue;
+            }
+            let mut all = u.wake_segments();
+            let bc = u.config.bound_core_for_wake.max(u.config.core_radius);
+            all.extend(u.bound_segments().into_iter().map(|mut s| {
+                s.core = bc;
+                s
+            }));
+            let pts: Vec<Vector3<f64>> = u.sheets.iter().flat_map(|s| s.rows.iter().flatten().copied()).chain(u.particles.iter().map(|p| p.x)).collect();
+            let rc = u.config.core_radius;
+            let (td, ud) = best_of(rep, || SegmentTree::build(&all, 0.0, rc).velocities(&pts));
+            let umax = ud.iter().map(|v| v.norm()).fold(0.0, f64::max);
+            n2.push(pts.len() as f64 * all.len() as f64);
+            for (q, theta) in [0.3, 0.5, 0.9].into_iter().enumerate() {
+                let (tt, ut) = best_of(rep, || SegmentTree::build(&all, theta, rc).velocities(&pts));
+                let (near, far) = SegmentTree::build(&all, theta, rc).work(&pts);
+                let e: Vec<f64> = ud.iter().zip(&ut).map(|(a, b)| (a - b).norm() / umax).collect();
+                let rms = (e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64).sqrt();
+                t2[q].push(tt);
+                println!(
+                    "{k:>5} {:>7} {:>9} {theta:>6} {:>10.2} {:>10.2} {:>9.1} {:>11.2e} {:>11.2e} {:>8.0} {:>8.0}",
+                    pts.len(),
+                    all.len(),
+                    1e3 * tt,
+                    1e3 * td,
+                    td / tt,
+                    e.iter().fold(0.0f64, |a, &b| a.max(b)),
+                    rms,
+                    near as f64 / pts.len() as f64,
+                    far as f64 / pts.len() as f64
+                );
             }
         }
-        println!("  500 steps in {:.1} s", t_all.elapsed().as_secs_f64());
+    }
+
+    let steps: usize = std::env::var("FLUID_BENCH_STEPS").ok().and_then(|v| v.parse().ok()).unwrap_or(300);
+    let theta: f64 = std::env::var("FLUID_BENCH_THETA").ok().and_then(|v| v.parse().ok()).unwrap_or(0.3);
+    if parts.contains('3') {
+        println!("# 3. UVLM step on the paper's case, 16 x 8, particle far wake, ms per step (wall) per block of 100 steps");
+        for th in [theta, 0.0] {
+            let mut u = paper_uvlm(16, 8, true, th);
+            let mut t_block = Instant::now();
+            for k in 1..=steps {
+                if !flap_step(&mut u, k) {
+                    println!("  theta {th}: diverged at step {k}");
+                    break;
+                }
+                if k % 100 == 0 {
+                    let (np, nr) = u.wake_size();
+                    println!(
+                        "  theta {th}: steps {:>3}-{k:<3} {:>8.2} ms/step, wake {np} points ({} particles), {nr} rings, {} segments",
+                        k - 99,
+                        t_block.elapsed().as_secs_f64() * 10.0,
+                        u.particles.len(),
+                        u.wake_segments().len()
+                    );
+                    t_block = Instant::now();
+                }
+            }
+        }
     }
 }

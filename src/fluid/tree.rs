@@ -24,6 +24,12 @@
 //! only, not on the thread schedule. With θ = 0 every velocity is the direct sum over the segments in the
 //! tree's order (the order of the previous implementation, so its direct-sum results are reproduced bit
 //! for bit).
+//!
+//! **Where it pays.** On compact clouds of short segments (the synthetic rolled sheet of the fluid bench:
+//! 12× at 16 000 segments, θ = 0.5, 4e-4 error). On the paper's hovering wake it does not: the wake's
+//! segments are long (median 17 mm in a ~100 mm wake, stretched sheets and merged particles) and the
+//! far-wake particles have cores of 12–85 mm, so 75–80% of the segment–target pairs stay in the near field
+//! at any θ < 1 (`SegmentTree::work`; validation/fluid.md).
 
 use super::biot_savart::{Segment, INV_4PI};
 use super::kernel::{accumulate_lanes, load_block, store_block, Block, SegmentSoa, LANES};
@@ -31,9 +37,9 @@ use nalgebra::Vector3;
 use rayon::prelude::*;
 
 /// Segments per leaf.
-const LEAF: usize = 12;
+const LEAF: usize = 8;
 /// Targets per group (one interaction list).
-pub const GROUP: usize = 4 * LANES;
+pub const GROUP: usize = 2 * LANES;
 /// A box is accepted only for targets farther than this many of its largest core radii from it.
 pub const CORE_CLEARANCE: f64 = 5.0;
 
@@ -169,6 +175,31 @@ impl SegmentTree {
         out
     }
 
+    /// Work of a sweep over `targets` (the same grouping as [`SegmentTree::velocities`]): segment–target
+    /// kernel evaluations and box–target expansion evaluations (a load-independent cost measure).
+    pub fn work(&self, targets: &[Vector3<f64>]) -> (usize, usize) {
+        if self.nodes.is_empty() || targets.is_empty() {
+            return (0, 0);
+        }
+        if self.theta == 0.0 {
+            return (self.len() * targets.len(), 0);
+        }
+        let mut order: Vec<usize> = (0..targets.len()).collect();
+        let mut groups = Vec::new();
+        group_targets(targets, &mut order, 0, &mut groups);
+        let (mut near, mut far) = (0, 0);
+        for &(s, e) in &groups {
+            let (c, r) = bounding_sphere(targets, &order[s..e]);
+            for it in self.interactions(&c, r) {
+                match it {
+                    Interaction::Far(_) => far += e - s,
+                    Interaction::Near(a, b) => near += (b - a) * (e - s),
+                }
+            }
+        }
+        (near, far)
+    }
+
     /// Interaction list of a group of targets with bounding sphere (`c`, `r`).
     fn interactions(&self, c: &Vector3<f64>, r: f64) -> Vec<Interaction> {
         let mut list = Vec::new();
@@ -190,14 +221,7 @@ impl SegmentTree {
     }
 
     fn group_velocities(&self, targets: &[Vector3<f64>], idx: &[usize]) -> Vec<Vector3<f64>> {
-        let mut lo = Vector3::repeat(f64::INFINITY);
-        let mut hi = Vector3::repeat(f64::NEG_INFINITY);
-        for &i in idx {
-            lo = lo.inf(&targets[i]);
-            hi = hi.sup(&targets[i]);
-        }
-        let c = 0.5 * (lo + hi);
-        let r = idx.iter().map(|&i| (targets[i] - c).norm()).fold(0.0, f64::max);
+        let (c, r) = bounding_sphere(targets, idx);
         let list = self.interactions(&c, r);
         let pts: Vec<Vector3<f64>> = idx.iter().map(|&i| targets[i]).collect();
         let mut out = vec![Vector3::zeros(); pts.len()];
@@ -288,6 +312,18 @@ fn far_lanes(c: &Vector3<f64>, mo: &Moments, x: &Block, u: &mut Block) {
             u[d][l] += INV_4PI * v;
         }
     }
+}
+
+/// Centre of the bounding box of `targets[idx]` and the radius of the sphere about it holding them.
+fn bounding_sphere(targets: &[Vector3<f64>], idx: &[usize]) -> (Vector3<f64>, f64) {
+    let mut lo = Vector3::repeat(f64::INFINITY);
+    let mut hi = Vector3::repeat(f64::NEG_INFINITY);
+    for &i in idx {
+        lo = lo.inf(&targets[i]);
+        hi = hi.sup(&targets[i]);
+    }
+    let c = 0.5 * (lo + hi);
+    (c, idx.iter().map(|&i| (targets[i] - c).norm()).fold(0.0, f64::max))
 }
 
 /// Recursive median split of `order[..]` (indices into `targets`) into groups of at most [`GROUP`].
