@@ -15,7 +15,8 @@
 //!   key `fluid.wake_convection = "freestream"`): the wake points stay where they were shed (Earth-fixed:
 //!   Ptera's prescribed wake convects with the freestream only), no wake-point velocity sums; `free` keeps
 //!   flapfsi's free wake.
-//! - `--core`: the Vatistas core radius of flapfsi, set to Ptera's 3% of the chord by the script.
+//! - `--core`: the core radius of flapfsi, set to Ptera's 3% of the chord by the script;
+//!   `--core-model scully` uses Ptera's core profile (n = 1) on all segments instead of Vatistas n = 2.
 //!
 //! `--mode steady` instead prints the steady lift slope of the same lattice (`uvlm::steady`) and of an
 //! impulsively started run at a fixed angle of attack, for the theory check against Katz & Plotkin.
@@ -25,7 +26,7 @@
 //! only, excluding the lattice and solver set-up.
 
 use clap::{Parser, ValueEnum};
-use flapfsi::fluid::biot_savart::direct_sum;
+use flapfsi::fluid::biot_savart::{direct_sum_with, CoreModel};
 use flapfsi::fluid::lattice::Lattice;
 use flapfsi::fluid::uvlm::{squire_growth, steady, Pose, StepInput, Uvlm, UvlmConfig, WakeConvection};
 use nalgebra::{Matrix3, Vector3};
@@ -42,6 +43,12 @@ enum Mode {
 enum Wake {
     Prescribed,
     Free,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum Core {
+    Vatistas,
+    Scully,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -110,6 +117,12 @@ struct Args {
     /// force does; flapfsi treats the shedding edge as force-free). Prescribed wake only.
     #[arg(long)]
     te_force: bool,
+    /// Tree-code opening angle of the velocity sums (0 = direct sums).
+    #[arg(long, default_value_t = 0.0)]
+    theta: f64,
+    /// Vortex-core profile of all segments (`scully`: Ptera's n = 1 core on bound and wake filaments).
+    #[arg(long, value_enum, default_value = "vatistas")]
+    core_model: Core,
     /// CSV history output.
     #[arg(long)]
     out: Option<std::path::PathBuf>,
@@ -157,6 +170,11 @@ fn config(a: &Args, dt: f64) -> UvlmConfig {
     cfg.core_radius = a.core.unwrap_or(0.03 * a.chord);
     cfg.core_growth = squire_growth(a.nu, 1.0);
     cfg.wake_rows = (a.wake_rows > 0).then_some(a.wake_rows);
+    cfg.theta = a.theta;
+    cfg.core_model = match a.core_model {
+        Core::Vatistas => CoreModel::Vatistas,
+        Core::Scully => CoreModel::Scully,
+    };
     cfg.wake_convection = match a.wake {
         Wake::Prescribed => WakeConvection::Freestream,
         Wake::Free => WakeConvection::Free,
@@ -179,7 +197,7 @@ fn te_segment_force(uvlm: &Uvlm, gamma_prev: &[f64], grid_velocity: &[Vector3<f6
         let (ia, ib) = (l.gi(l.nc, j + 1), l.gi(l.nc, j));
         let (pa, pb) = (uvlm.rings_inertial[ia], uvlm.rings_inertial[ib]);
         let mid = 0.5 * (pa + pb);
-        let v_rel = direct_sum(&mid, &segs, rc) - 0.5 * (ring_v[ia] + ring_v[ib]);
+        let v_rel = direct_sum_with(&mid, &segs, rc, uvlm.config.core_model) - 0.5 * (ring_v[ia] + ring_v[ib]);
         f += uvlm.config.density * (uvlm.gamma[k] - gamma_prev[k]) * v_rel.cross(&(pb - pa));
     }
     f

@@ -56,8 +56,9 @@ def flapfsi(exe, case, extra, out_csv=None):
     # CPU time of the whole child process (all threads; includes its few-ms set-up), less load-sensitive
     summary["cpu_s"] = (ru1.ru_utime - ru0.ru_utime) + (ru1.ru_stime - ru0.ru_stime)
     prof = np.array([[float(x) for x in re.findall(r"([0-9.]+) ms", line)] for line in r.stderr.splitlines() if "rhs+solve" in line])
+    conv = np.array([float(re.findall(r"convection ([0-9.]+) ms", line)[0]) for line in r.stderr.splitlines() if "convection" in line])
     if len(prof) > 1:
-        summary["profile_ms"] = prof[1:].mean(axis=0).tolist()  # solve, loads, convection
+        summary["profile_ms"] = prof[1:].mean(axis=0).tolist() + ([float(conv[1:].mean())] if len(conv) > 1 else [])  # solve, loads, convection
     if out_csv:
         d = np.genfromtxt(out_csv, delimiter=",", names=True)
         summary["t"], summary["CL"], summary["CD"] = d["t"], d["CL"], d["CD"]
@@ -184,6 +185,8 @@ def main():
         st[name + "_uvlm_impulsive"] = s["CLa_uvlm_final"]
         s0 = flapfsi(exe, c, ["--mode", "steady", "--alpha", c.alpha, "--steps", 1, "--core", "1e-9"] + extra)
         st[name + "_steady_vlm_no_core"] = s0["CLa_steady_vlm"]
+    # Ptera's core profile (Scully, n = 1) on all of flapfsi's segments, bound ones included
+    st["flapfsi_scully_uvlm_impulsive"] = flapfsi(exe, c, ["--mode", "steady", "--alpha", c.alpha, "--steps", n_imp, "--core-model", "scully"])["CLa_uvlm_final"]
     for k, v in st.items():
         print(f"  {k:40s} C_La = {v:.4f} /rad ({100 * (v / KP_AR25 - 1):+.2f}% vs K&P {KP_AR25})")
     res["steady"] = st
@@ -199,7 +202,13 @@ def main():
                 ("flapfsi_prescribed_tip_inset", ["--wake", "prescribed", "--kinematics", "backward", "--span-inset", "0.25"]),
                 ("flapfsi_free", ["--wake", "free", "--kinematics", "backward"]),
                 # attribution only: Ptera's force on the shed trailing-edge segment added to flapfsi's loads
-                ("flapfsi_prescribed_te_force", ["--wake", "prescribed", "--kinematics", "backward", "--te-force"])]
+                ("flapfsi_prescribed_te_force", ["--wake", "prescribed", "--kinematics", "backward", "--te-force"]),
+                # attribution: Ptera's core profile (Scully n = 1 on bound and wake filaments), alone and with
+                # the trailing-edge segment force
+                ("flapfsi_prescribed_scully", ["--wake", "prescribed", "--kinematics", "backward", "--core-model", "scully"]),
+                ("flapfsi_prescribed_scully_te_force", ["--wake", "prescribed", "--kinematics", "backward", "--core-model", "scully", "--te-force"]),
+                # speed: the tree code (theta 0.5) on the velocity sums
+                ("flapfsi_prescribed_tree", ["--wake", "prescribed", "--kinematics", "backward", "--theta", "0.5"])]
     if c.free:
         fsteps = int(round(c.free_cycles / (c.freq * c.dt)))
         t, cl, cd, t_run, t_setup = ptera_unsteady(ps, c, fsteps, c.amp, prescribed=False)
@@ -207,7 +216,7 @@ def main():
         variants.append(("flapfsi_free_short", ["--wake", "free", "--kinematics", "backward", "--steps", fsteps]))
     for name, extra in variants:
         best = None
-        for _ in range(2 if name == "flapfsi_prescribed" else 1):  # shared machine: the timing run best of two
+        for _ in range(3 if name in ("flapfsi_prescribed", "flapfsi_prescribed_tree") else 1):  # shared machine: timing runs best of three
             s = flapfsi(exe, c, ["--steps", steps] + extra, out_csv=c.out / f"{name}.csv")
             if best is None or s["wall_per_step_s"] < best["wall_per_step_s"]:
                 best = s
@@ -219,7 +228,9 @@ def main():
     cmp = []
     pairs = [("flapfsi_prescribed", "ptera_prescribed"), ("flapfsi_prescribed_exact_velocity", "ptera_prescribed"),
              ("flapfsi_prescribed_tip_inset", "ptera_prescribed"), ("flapfsi_free", "ptera_prescribed"),
-             ("flapfsi_prescribed_te_force", "ptera_prescribed"), ("flapfsi_free", "flapfsi_prescribed")]
+             ("flapfsi_prescribed_te_force", "ptera_prescribed"), ("flapfsi_prescribed_scully", "ptera_prescribed"),
+             ("flapfsi_prescribed_scully_te_force", "ptera_prescribed"), ("flapfsi_prescribed_tree", "ptera_prescribed"),
+             ("flapfsi_free", "flapfsi_prescribed"), ("flapfsi_prescribed_tree", "flapfsi_prescribed")]
     if c.free:
         pairs.append(("flapfsi_free_short", "ptera_free"))
     for a, b in pairs:
@@ -301,6 +312,7 @@ def write_report(c, res, runs, steps):
              "flapfsi_steady_vlm_no_core": "flapfsi steady VLM, rings on panel edges (no core)",
              "flapfsi_steady_vlm": "flapfsi steady VLM, rings on panel edges (core 0.03c)",
              "flapfsi_uvlm_impulsive": "flapfsi UVLM impulsive, rings on panel edges (core 0.03c)",
+             "flapfsi_scully_uvlm_impulsive": "flapfsi UVLM impulsive, rings on panel edges, Ptera's Scully core (0.03c)",
              "flapfsi_tip_inset_steady_vlm_no_core": "flapfsi steady VLM, quarter-panel tip inset (no core)",
              "flapfsi_tip_inset_steady_vlm": "flapfsi steady VLM, tip inset (core 0.03c)",
              "flapfsi_tip_inset_uvlm_impulsive": "flapfsi UVLM impulsive, tip inset (core 0.03c)"}
@@ -339,9 +351,10 @@ def write_report(c, res, runs, steps):
                  + " | ".join(f"{runs[k]['CD'][i]:+.5f}" for k in keys) + " |")
     L.append("")
     L.append("## 3. Wall time per step\n")
-    L.append("flapfsi: measured by `examples/peer_uvlm.rs` around `Uvlm::step` (plus the prescribed-wake reset), summed over "
-             "all steps / steps; excludes the lattice and solver construction, includes the one LU factorisation and, in the "
-             "prescribed-wake runs, flapfsi's (discarded) free-wake velocity evaluation. Ptera: `solver.run()` wall time / "
+    L.append("flapfsi: measured by `examples/peer_uvlm.rs` around `Uvlm::step`, summed over "
+             "all steps / steps; excludes the lattice and solver construction, includes the one LU factorisation; the "
+             "prescribed-wake runs use the library's `fluid.wake_convection = \"freestream\"` (no wake-point velocity sums). "
+             "Ptera: `solver.run()` wall time / "
              "steps (numba JIT compiled beforehand by a short warm-up run, not counted; `calculate_streamlines=False`); "
              "its problem construction (the geometry of every step, done before `run()`) is listed separately. "
              "Both on all cores (rayon / numba threads).\n")
@@ -357,11 +370,7 @@ def write_report(c, res, runs, steps):
         if r["reference"].startswith("ptera"):
             L.append(f"- {r['run']} vs {r['reference']}: flapfsi {r['speedup']:.2f}x faster per step in wall time, "
                      f"{runs[r['reference']]['cpu_per_step'] / runs[r['run']]['cpu_per_step']:.2f}x in CPU time")
-    pf = runs["flapfsi_prescribed"].get("profile_ms")
-    if pf:
-        L.append(f"- flapfsi_prescribed without its discarded free-wake convection (solve + loads only, from the library's "
-                 f"FLAPFSI_PROFILE timers, which see the same load): {pf[0] + pf[1]:.2f} ms/step, "
-                 f"{runs['ptera_prescribed']['per_step'] * 1e3 / (pf[0] + pf[1]):.2f}x faster than Ptera's prescribed wake")
+
     L.append("")
     L.append(ANALYSIS)
     c.report.write_text("\n".join(L) + "\n")

@@ -211,6 +211,10 @@ pub struct Fluid {
     /// frame: no wake-point velocity sums; for forward-flight comparisons, not for the hovering plate).
     #[serde(default)]
     pub wake_convection: crate::fluid::uvlm::WakeConvection,
+    /// UVLM vortex-core profile of every segment: `vatistas` (n = 2, the default) or `scully` (n = 1, the
+    /// profile PteraSoftware applies to bound and wake filaments; for peer comparisons).
+    #[serde(default)]
+    pub core_model: crate::fluid::biot_savart::CoreModel,
     /// Steps between VTK outputs of the lattice and wake (`flapfsi aero`); 0 = none.
     #[serde(default = "default_output_interval")]
     pub output_interval: usize,
@@ -287,6 +291,7 @@ impl Default for Fluid {
             wake_coarsening: default_wake_coarsening(),
             blowup_factor: default_blowup_factor(),
             wake_convection: Default::default(),
+            core_model: Default::default(),
             output_interval: default_output_interval(),
         }
     }

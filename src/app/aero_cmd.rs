@@ -72,6 +72,7 @@ pub fn uvlm_config(case: &Case) -> UvlmConfig {
     cfg.particle_cell = f.wake_cell * case.wing.chord;
     cfg.blowup_factor = f.blowup_factor;
     cfg.wake_convection = f.wake_convection;
+    cfg.core_model = f.core_model;
     cfg.particle_lifetime = (f.wake_lifetime > 0.0).then(|| f.wake_lifetime / case.kinematics.frequency);
     cfg
 }
@@ -198,6 +199,7 @@ pub fn run(case: &Case, out: &OutputDir) -> Result<AeroRun> {
             "wake_truncation": case.fluid.wake_truncation,
             "tree_opening": case.fluid.tree_opening,
             "wake_convection": case.fluid.wake_convection,
+            "core_model": case.fluid.core_model,
             "wake_ring_rows": case.fluid.wake_ring_rows,
             "wake_coarsening": case.fluid.wake_coarsening,
             "wake_cell_m": uvlm_config(case).particle_cell,

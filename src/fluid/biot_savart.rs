@@ -20,10 +20,50 @@ use nalgebra::Vector3;
 /// 1/(4π).
 pub const INV_4PI: f64 = 0.25 / std::f64::consts::PI;
 
+/// Vortex-core profile of the segment kernel.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CoreModel {
+    /// Vatistas n = 2: swirl Γ h / (2π (h⁴ + r_c⁴)^½); |r1 × r2|² → (|r1 × r2|⁴ + r_c⁴ l⁴)^½. flapfsi's model
+    /// (module docs: why).
+    #[default]
+    Vatistas,
+    /// Scully (Vatistas n = 1): swirl Γ h / (2π (h² + r_c²)); |r1 × r2|² → |r1 × r2|² + r_c² l², the form
+    /// PteraSoftware applies to every filament, bound ones included. Its far field converges only as
+    /// (r_c/h)², so it also changes the bound lattice's self-influence (a 2.4% stiffer steady lift slope at
+    /// r_c = 0.03 c on the peer case's 8 × 16 lattice, validation/peer_pterasoftware.md).
+    Scully,
+}
+
+impl CoreModel {
+    /// The per-segment core term added to |r1 × r2|² (Scully) or under the root (Vatistas).
+    #[inline]
+    pub fn core_term(self, rc: f64, l2: f64) -> f64 {
+        match self {
+            CoreModel::Vatistas => rc.powi(4) * (l2 * l2),
+            CoreModel::Scully => rc * rc * l2,
+        }
+    }
+    /// The regularised |r1 × r2|² (h² l²) from |r1 × r2|² and the core term.
+    #[inline(always)]
+    pub fn denominator(self, c2: f64, term: f64) -> f64 {
+        match self {
+            CoreModel::Vatistas => (c2 * c2 + term).sqrt(),
+            CoreModel::Scully => c2 + term,
+        }
+    }
+}
+
 /// Velocity induced at `x` by a segment `a → b` of unit circulation, Vatistas n = 2 core of radius `rc`
 /// (`rc = 0` gives the singular kernel, with a zero cut-off on the segment's line).
 #[inline]
 pub fn segment(x: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>, rc: f64) -> Vector3<f64> {
+    segment_with(x, a, b, rc, CoreModel::Vatistas)
+}
+
+/// [`segment`] with the core profile `model`.
+#[inline]
+pub fn segment_with(x: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>, rc: f64, model: CoreModel) -> Vector3<f64> {
     let r1 = x - a;
     let r2 = x - b;
     let r0 = b - a;
@@ -37,7 +77,7 @@ pub fn segment(x: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>, rc: f64) ->
     }
     // |r1 × r2|² = h² l², so l² (h⁴ + r_c⁴)^½ = (c2² + r_c⁴ l⁴)^½; and r0 · (r1/n1 − r2/n2) over one
     // division (the kernel is division- and root-bound: three roots and one division per segment)
-    let den = (c2 * c2 + rc.powi(4) * (l2 * l2)).sqrt();
+    let den = model.denominator(c2, model.core_term(rc, l2));
     if den <= 1e-300 || c2 <= 1e-24 * l2 * l2 {
         return Vector3::zeros();
     }
@@ -49,7 +89,13 @@ pub fn segment(x: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>, rc: f64) ->
 /// circulation.
 #[inline]
 pub fn ring(x: &Vector3<f64>, p: &[Vector3<f64>; 4], rc: f64) -> Vector3<f64> {
-    segment(x, &p[0], &p[1], rc) + segment(x, &p[1], &p[2], rc) + segment(x, &p[2], &p[3], rc) + segment(x, &p[3], &p[0], rc)
+    ring_with(x, p, rc, CoreModel::Vatistas)
+}
+
+/// [`ring`] with the core profile `model`.
+#[inline]
+pub fn ring_with(x: &Vector3<f64>, p: &[Vector3<f64>; 4], rc: f64, m: CoreModel) -> Vector3<f64> {
+    segment_with(x, &p[0], &p[1], rc, m) + segment_with(x, &p[1], &p[2], rc, m) + segment_with(x, &p[2], &p[3], rc, m) + segment_with(x, &p[3], &p[0], rc, m)
 }
 
 /// A vortex segment with its circulation, the element the wake sums run over.
@@ -76,9 +122,14 @@ impl Segment {
 
 /// Direct sum of the velocities induced at `x` by `segs`, in their order (deterministic).
 pub fn direct_sum(x: &Vector3<f64>, segs: &[Segment], rc: f64) -> Vector3<f64> {
+    direct_sum_with(x, segs, rc, CoreModel::Vatistas)
+}
+
+/// [`direct_sum`] with the core profile `model`.
+pub fn direct_sum_with(x: &Vector3<f64>, segs: &[Segment], rc: f64, model: CoreModel) -> Vector3<f64> {
     let mut u = Vector3::zeros();
     for s in segs {
-        u += s.gamma * segment(x, &s.a, &s.b, rc.max(s.core));
+        u += s.gamma * segment_with(x, &s.a, &s.b, rc.max(s.core), model);
     }
     u
 }
@@ -98,6 +149,19 @@ mod tests {
         assert!((u.norm() - exact).abs() < 1e-6 * exact);
         // right-hand rule: Γ along +y, point above (+z): velocity along +x
         assert!(u.x > 0.0);
+    }
+
+    /// The Scully (n = 1) option: swirl Γ h / (2π (h² + rc²)) (Scully 1975; Vatistas et al. 1991 with n = 1).
+    #[test]
+    fn core_profile_scully() {
+        let a = Vector3::new(0.0, -1e4, 0.0);
+        let b = Vector3::new(0.0, 1e4, 0.0);
+        let rc: f64 = 0.1;
+        for h in [0.0, 0.02, 0.1, 0.3] {
+            let u = segment_with(&Vector3::new(0.0, 0.0, h), &a, &b, rc, CoreModel::Scully).norm();
+            let exact = h / (2.0 * std::f64::consts::PI * (h * h + rc * rc));
+            assert!((u - exact).abs() < 1e-9, "h {h}: {u} vs {exact}");
+        }
     }
 
     /// Inside the core the swirl follows Vatistas n = 2: Γ h / (2π (h⁴ + rc⁴)^½).

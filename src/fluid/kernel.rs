@@ -12,7 +12,7 @@
 //! scalar [`super::biot_savart::direct_sum`] — for any SIMD width, any block it falls in and any number
 //! of threads (no fused multiply-add: Rust never contracts `a * b + c`).
 
-use super::biot_savart::{Segment, INV_4PI};
+use super::biot_savart::{CoreModel, Segment, INV_4PI};
 use nalgebra::Vector3;
 use rayon::prelude::*;
 
@@ -30,15 +30,21 @@ pub struct SegmentSoa {
     b: [Vec<f64>; 3],
     r0: [Vec<f64>; 3],
     l2: Vec<f64>,
-    /// r_c⁴ l⁴ (the core term of the kernel's denominator).
+    /// The core term of the kernel's denominator ([`CoreModel::core_term`]).
     rc4l4: Vec<f64>,
+    model: CoreModel,
     gamma: Vec<f64>,
 }
 
 impl SegmentSoa {
     /// The set of `segs` (in this order) with global core radius `rc`.
     pub fn new(segs: &[Segment], rc: f64) -> SegmentSoa {
-        let mut s = SegmentSoa::default();
+        SegmentSoa::new_with(segs, rc, CoreModel::Vatistas)
+    }
+
+    /// The set of `segs` with global core radius `rc` and core profile `model`.
+    pub fn new_with(segs: &[Segment], rc: f64, model: CoreModel) -> SegmentSoa {
+        let mut s = SegmentSoa { model, ..SegmentSoa::default() };
         for seg in segs {
             s.push(seg, rc);
         }
@@ -55,7 +61,7 @@ impl SegmentSoa {
         }
         let l2 = r0.norm_squared();
         self.l2.push(l2);
-        self.rc4l4.push(rc.max(s.core).powi(4) * (l2 * l2));
+        self.rc4l4.push(self.model.core_term(rc.max(s.core), l2));
         self.gamma.push(s.gamma);
     }
 
@@ -132,6 +138,14 @@ unsafe fn accumulate_avx2(s: &SegmentSoa, range: std::ops::Range<usize>, x: &Blo
 /// The kernel: [`super::biot_savart::segment`] operation by operation, the lanes of a block side by side.
 #[inline(always)]
 pub(super) fn accumulate_lanes(s: &SegmentSoa, range: std::ops::Range<usize>, x: &Block, u: &mut Block) {
+    match s.model {
+        CoreModel::Vatistas => accumulate_model(s, range, x, u, CoreModel::Vatistas),
+        CoreModel::Scully => accumulate_model(s, range, x, u, CoreModel::Scully),
+    }
+}
+
+#[inline(always)]
+fn accumulate_model(s: &SegmentSoa, range: std::ops::Range<usize>, x: &Block, u: &mut Block, model: CoreModel) {
     let (mut ux, mut uy, mut uz) = (u[0], u[1], u[2]);
     for j in range {
         let (ax, ay, az) = (s.a[0][j], s.a[1][j], s.a[2][j]);
@@ -148,7 +162,7 @@ pub(super) fn accumulate_lanes(s: &SegmentSoa, range: std::ops::Range<usize>, x:
             let cy = r1z * r2x - r1x * r2z;
             let cz = r1x * r2y - r1y * r2x;
             let c2 = cx * cx + cy * cy + cz * cz;
-            let den = (c2 * c2 + rc4l4).sqrt();
+            let den = model.denominator(c2, rc4l4);
             let d1 = r0x * r1x + r0y * r1y + r0z * r1z;
             let d2 = r0x * r2x + r0y * r2y + r0z * r2z;
             let f = INV_4PI * ((d1 * n2 - d2 * n1) / (n1 * n2 * den));
@@ -165,10 +179,11 @@ pub(super) fn accumulate_lanes(s: &SegmentSoa, range: std::ops::Range<usize>, x:
 
 #[cfg(test)]
 mod tests {
-    use super::super::biot_savart::direct_sum;
+    use super::super::biot_savart::direct_sum_with;
     use super::*;
 
-    /// The vectorised sum is bitwise the scalar direct sum (same operations in the same order), including
+    /// The vectorised sum is bitwise the scalar direct sum (same operations in the same order), for both
+    /// core profiles, including
     /// targets on a segment's line and at its end points (the kernel's cut-offs), for a target count that
     /// is not a multiple of the block size.
     #[test]
@@ -188,11 +203,13 @@ mod tests {
         let mut targets: Vec<Vector3<f64>> = (0..61).map(|_| Vector3::new(rnd(), rnd(), 0.2 * rnd())).collect();
         targets.push(segs[5].a);
         targets.push(segs[9].mid());
-        let soa = SegmentSoa::new(&segs, 1e-3);
-        let u = soa.velocities(&targets);
-        for (x, v) in targets.iter().zip(&u) {
-            let d = direct_sum(x, &segs, 1e-3);
-            assert_eq!(d.map(f64::to_bits), v.map(f64::to_bits), "at {x:?}: {d:?} vs {v:?}");
+        for model in [CoreModel::Vatistas, CoreModel::Scully] {
+            let soa = SegmentSoa::new_with(&segs, 1e-3, model);
+            let u = soa.velocities(&targets);
+            for (x, v) in targets.iter().zip(&u) {
+                let d = direct_sum_with(x, &segs, 1e-3, model);
+                assert_eq!(d.map(f64::to_bits), v.map(f64::to_bits), "{model:?} at {x:?}: {d:?} vs {v:?}");
+            }
         }
     }
 }

@@ -21,9 +21,8 @@
 //! [`super::kernel`]. The cost per target is O(log N), a sweep over all wake points O(N log N).
 //!
 //! **Determinism.** The groups, the interaction lists and the order of every sum depend on the geometry
-//! only, not on the thread schedule. With θ = 0 every velocity is the direct sum over the segments in the
-//! tree's order (the order of the previous implementation, so its direct-sum results are reproduced bit
-//! for bit).
+//! only, not on the thread schedule. With θ = 0 no tree is built and every velocity is the direct sum over
+//! the segments in the given order, bitwise [`super::biot_savart::direct_sum`].
 //!
 //! **Where it pays.** On compact clouds of short segments (the synthetic rolled sheet of the fluid bench:
 //! 12× at 16 000 segments, θ = 0.5, 4e-4 error). On the paper's hovering wake it does not: the wake's
@@ -31,7 +30,7 @@
 //! far-wake particles have cores of 12–85 mm, so 75–80% of the segment–target pairs stay in the near field
 //! at any θ < 1 (`SegmentTree::work`; validation/fluid.md).
 
-use super::biot_savart::{Segment, INV_4PI};
+use super::biot_savart::{CoreModel, Segment, INV_4PI};
 use super::kernel::{accumulate_lanes, load_block, store_block, Block, SegmentSoa, LANES};
 use nalgebra::Vector3;
 use rayon::prelude::*;
@@ -75,6 +74,8 @@ pub struct SegmentTree {
     nodes: Vec<Node>,
     theta: f64,
     rc: f64,
+    /// Core clearance of an accepted box, in its largest core radii.
+    clearance: f64,
 }
 
 /// What a target group's interaction list holds.
@@ -87,12 +88,23 @@ enum Interaction {
 impl SegmentTree {
     /// Builds the tree over `segs` with opening angle `theta` (0 = direct sums) and core radius `rc`.
     pub fn build(segs: &[Segment], theta: f64, rc: f64) -> SegmentTree {
-        let mut t = SegmentTree { segs: segs.to_vec(), soa: SegmentSoa::default(), nodes: Vec::new(), theta, rc };
-        if !t.segs.is_empty() {
+        SegmentTree::build_with(segs, theta, rc, CoreModel::Vatistas)
+    }
+
+    /// [`SegmentTree::build`] with the core profile `model` (the Scully core's far field converges as
+    /// (r_c/h)² only: its boxes need ten times the core clearance).
+    pub fn build_with(segs: &[Segment], theta: f64, rc: f64, model: CoreModel) -> SegmentTree {
+        let clearance = match model {
+            CoreModel::Vatistas => CORE_CLEARANCE,
+            CoreModel::Scully => 10.0 * CORE_CLEARANCE,
+        };
+        let mut t = SegmentTree { segs: segs.to_vec(), soa: SegmentSoa::default(), nodes: Vec::new(), theta, rc, clearance };
+        // θ = 0: the direct sum in the given order, no tree
+        if !t.segs.is_empty() && theta > 0.0 {
             let n = t.segs.len();
             t.build_node(0, n, 0);
         }
-        t.soa = SegmentSoa::new(&t.segs, rc);
+        t.soa = SegmentSoa::new_with(&t.segs, rc, model);
         t
     }
 
@@ -156,11 +168,11 @@ impl SegmentTree {
 
     /// Velocities induced at all `targets` (rayon-parallel over target groups; deterministic).
     pub fn velocities(&self, targets: &[Vector3<f64>]) -> Vec<Vector3<f64>> {
-        if self.nodes.is_empty() || targets.is_empty() {
-            return vec![Vector3::zeros(); targets.len()];
-        }
         if self.theta == 0.0 {
             return self.soa.velocities(targets);
+        }
+        if self.nodes.is_empty() || targets.is_empty() {
+            return vec![Vector3::zeros(); targets.len()];
         }
         let mut order: Vec<usize> = (0..targets.len()).collect();
         let mut groups = Vec::new();
@@ -178,11 +190,11 @@ impl SegmentTree {
     /// Work of a sweep over `targets` (the same grouping as [`SegmentTree::velocities`]): segment–target
     /// kernel evaluations and box–target expansion evaluations (a load-independent cost measure).
     pub fn work(&self, targets: &[Vector3<f64>]) -> (usize, usize) {
-        if self.nodes.is_empty() || targets.is_empty() {
-            return (0, 0);
-        }
         if self.theta == 0.0 {
             return (self.len() * targets.len(), 0);
+        }
+        if self.nodes.is_empty() || targets.is_empty() {
+            return (0, 0);
         }
         let mut order: Vec<usize> = (0..targets.len()).collect();
         let mut groups = Vec::new();
@@ -207,7 +219,7 @@ impl SegmentTree {
         while let Some(id) = stack.pop() {
             let nd = &self.nodes[id];
             let d = (c - nd.centre).norm() - r;
-            let accept = d > 0.0 && 2.0 * nd.radius < self.theta * d && d - nd.radius > CORE_CLEARANCE * nd.core && nd.end - nd.start > 2;
+            let accept = d > 0.0 && 2.0 * nd.radius < self.theta * d && d - nd.radius > self.clearance * nd.core && nd.end - nd.start > 2;
             match (accept, nd.children) {
                 (true, _) => list.push(Interaction::Far(id)),
                 (false, None) => list.push(Interaction::Near(nd.start, nd.end)),
@@ -399,7 +411,7 @@ mod tests {
 
     /// A pseudo-random cloud of rings: at θ = 0.3 the tree agrees with the direct sum to 1e-3 of the largest
     /// velocity (the bound the UVLM's tree option is used with, validation/fluid.md), and θ = 0 is bitwise
-    /// the scalar direct sum in the tree's order.
+    /// the scalar direct sum.
     #[test]
     fn tree_matches_direct_sum() {
         let segs = rings(800, 1);

@@ -50,7 +50,7 @@
 //! and the wake points are evaluated with the tree code of [`super::tree`] (θ = 0 gives the vectorised
 //! direct sum of [`super::kernel`]).
 
-use super::biot_savart::{ring as ring_velocity, Segment};
+use super::biot_savart::{ring_with, CoreModel, Segment};
 use super::lattice::{Edge, Lattice, LatticeError};
 use super::loads::{assemble, vector_area, Loads, SegmentLoadInput};
 use super::particles::{amalgamate, Particle};
@@ -136,6 +136,9 @@ pub struct UvlmConfig {
     /// How the wake moves after each step: with the local velocity of the whole vortex system (free
     /// wake, the reference) or with the undisturbed air only (prescribed wake).
     pub wake_convection: WakeConvection,
+    /// Vortex-core profile of every segment, bound and wake (Vatistas n = 2, flapfsi's model, or Scully,
+    /// PteraSoftware's).
+    pub core_model: CoreModel,
 }
 
 /// Wake convection model.
@@ -184,6 +187,7 @@ impl UvlmConfig {
             particle_lifetime: None,
             blowup_factor: DEFAULT_BLOWUP_FACTOR,
             wake_convection: WakeConvection::Free,
+            core_model: CoreModel::Vatistas,
         }
     }
     /// All free edges (leading, tip, trailing) shed.
@@ -402,7 +406,7 @@ pub struct StepInput<'a> {
 
 /// Influence matrix A_kl = u_ring l(x_k) · n_k of a lattice (body frame), plus optional extra
 /// influence of rings tied to panels (steady wake), as (panel, ring, factor).
-fn influence(l: &Lattice, rc: f64, extra: &[(usize, [Vector3<f64>; 4], f64)]) -> Mat<f64> {
+fn influence(l: &Lattice, rc: f64, model: CoreModel, extra: &[(usize, [Vector3<f64>; 4], f64)]) -> Mat<f64> {
     let n = l.n();
     let rings: Vec<[Vector3<f64>; 4]> = (0..l.ns).flat_map(|j| (0..l.nc).map(move |i| (i, j))).map(|(i, j)| l.ring(i, j)).collect();
     let rows: Vec<Vec<f64>> = (0..n)
@@ -410,9 +414,9 @@ fn influence(l: &Lattice, rc: f64, extra: &[(usize, [Vector3<f64>; 4], f64)]) ->
         .map(|k| {
             let x = l.colloc[k];
             let nk = l.normals[k];
-            let mut row: Vec<f64> = rings.iter().map(|r| ring_velocity(&x, r, rc).dot(&nk)).collect();
+            let mut row: Vec<f64> = rings.iter().map(|r| ring_with(&x, r, rc, model).dot(&nk)).collect();
             for (p, r, f) in extra {
-                row[*p] += f * ring_velocity(&x, r, rc).dot(&nk);
+                row[*p] += f * ring_with(&x, r, rc, model).dot(&nk);
             }
             row
         })
@@ -652,7 +656,7 @@ impl Uvlm {
         let n = self.lattice.n();
         let rc = self.config.core_radius;
         if self.lu.is_none() {
-            self.lu = Some(influence(&self.lattice, rc, &[]).partial_piv_lu());
+            self.lu = Some(influence(&self.lattice, rc, self.config.core_model, &[]).partial_piv_lu());
             self.factorisations += 1;
         }
         let l = &self.lattice;
@@ -661,7 +665,7 @@ impl Uvlm {
         let prof = std::env::var_os("FLAPFSI_PROFILE").is_some();
         let tp = std::time::Instant::now();
         let wake = self.wake_segments();
-        let wtree = SegmentTree::build(&wake, self.config.theta, rc);
+        let wtree = SegmentTree::build_with(&wake, self.config.theta, rc, self.config.core_model);
         let u_wake = wtree.velocities(&self.colloc_inertial);
         let rhs: Vec<f64> = (0..n).map(|k| -(u_wake[k] - colloc_v[k]).dot(&self.normals_inertial[k])).collect();
         let gamma = solve(self.lu.as_ref().expect("factorised above"), &rhs);
@@ -680,7 +684,7 @@ impl Uvlm {
         // loads
         let mut all = wake;
         all.extend(self.bound_segments());
-        let tree = SegmentTree::build(&all, self.config.theta, rc);
+        let tree = SegmentTree::build_with(&all, self.config.theta, rc, self.config.core_model);
         let l = &self.lattice;
         // (ring, l, midpoint, segment velocity, index of the midpoint among the distinct ones): neighbouring
         // rings share a segment, whose midpoint is evaluated once
@@ -758,7 +762,7 @@ impl Uvlm {
                     s.core = bound_core;
                     s
                 }));
-                SegmentTree::build(&all, self.config.theta, rc).velocities(&pts)
+                SegmentTree::build_with(&all, self.config.theta, rc, self.config.core_model).velocities(&pts)
             }
             WakeConvection::Freestream => vec![Vector3::zeros(); pts.len()],
         };
@@ -863,7 +867,7 @@ pub fn steady(l: &Lattice, u_inf: Vector3<f64>, density: f64, rc: f64, wake_leng
         let b = l.rings[l.gi(l.nc, j + 1)];
         extra.push((l.pi(l.nc - 1, j), [a, b, b + dir, a + dir], 1.0));
     }
-    let a = influence(l, rc, &extra);
+    let a = influence(l, rc, CoreModel::Vatistas, &extra);
     let rhs: Vec<f64> = (0..l.n()).map(|k| -u_inf.dot(&l.normals[k])).collect();
     let gamma = solve(&a.partial_piv_lu(), &rhs);
     let mut all: Vec<Segment> = Vec::new();
