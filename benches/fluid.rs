@@ -221,4 +221,20 @@ fn main() {
             }
         }
     }
+    if parts.contains('4') {
+        // sensitivity of the free wake to perturbations at rounding level and to the tree's error
+        println!("# 4. the paper's case, 16 x 8, 300 steps: blow-up step under tiny perturbations of the core radius and with the tree");
+        for (eps, th) in [(0.0, 0.0), (1e-12, 0.0), (1e-9, 0.0), (1e-6, 0.0), (1e-4, 0.0), (1e-3, 0.0), (1e-2, 0.0), (0.0, 0.1), (0.0, 0.3), (0.0, 0.5)] {
+            let mut u = paper_uvlm(16, 8, true, th);
+            u.config.core_radius *= 1.0 + eps;
+            let mut end = "ran 300 steps".to_string();
+            for k in 1..=300 {
+                if !flap_step(&mut u, k) {
+                    end = format!("detector fired at step {k}");
+                    break;
+                }
+            }
+            println!("  core radius x (1 + {eps:e}), theta {th}: {end}");
+        }
+    }
 }

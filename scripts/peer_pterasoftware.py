@@ -388,55 +388,43 @@ quarter chord, collocation at 3/4 chord, rings on the spanwise panel edges, last
 behind the trailing edge), the Kutta condition (wake ring strength = the trailing-edge ring's strength of
 the previous step), the time step, the wake truncation (80 rows), the kinematic velocity (Ptera's backward
 difference of positions, zero flapping velocity at step 0) and the wake model (Ptera's default prescribed
-wake, convected with the freestream; flapfsi's wake points held where they were shed). Ptera's prescribed
-wake is the default and flapfsi has only a free wake, so flapfsi was matched to Ptera, not the reverse;
-flapfsi's own free wake differs from its prescribed one by at most 0.27% of the C_L amplitude here (small
-amplitude, wake carried away by U), so the wake model is not what separates the two.
+wake, convected with the freestream; flapfsi's `fluid.wake_convection = "freestream"`, the wake points
+held where they were shed). flapfsi's own free wake differs from its prescribed one by at most 0.27% of
+the C_L amplitude here (small amplitude, wake carried away by U), so the wake model is not what separates
+the two.
 
 **Not the same, and what each costs** (last cycle, relative to Ptera's C_L half peak-to-peak 0.403):
-- *Core profile on the bound lattice.* Ptera regularises every filament, bound ones included, with a
-  Scully-type (n = 1) core of r_c0 = 0.03 c (hard-wired); flapfsi uses Vatistas n = 2 with the same radius
-  (its far field converges as (r_c/h)^4 instead of (r_c/h)^2). On the steady wing this makes Ptera's
-  unsteady solver 2.4% stiffer in lift than its own steady solver, flapfsi's 0.24%: ~2.1% of the gap,
-  visible as flapfsi's C_L peaks 1.7% lower (0.392 vs 0.399).
+- *Core profile.* Ptera regularises every filament, bound ones included, with a Scully (n = 1) core of
+  r_c0 = 0.03 c; flapfsi by default with Vatistas n = 2 of the same radius (far field converging as
+  (r_c/h)^4 instead of (r_c/h)^2). With `fluid.core_model = "scully"` (run `flapfsi_prescribed_scully`) flapfsi
+  uses Ptera's profile on all its segments: its impulsively started steady lift slope becomes 3.104 /rad
+  (Ptera's 3.049, +1.8%; Vatistas 2.985, -2.1%), and in the flapping case C_D moves onto Ptera's (max 5.6% ->
+  2.2%) while C_L overshoots (5.2% -> 7.0% max): the core alone is not the whole story.
 - *Force on the shed trailing-edge segment.* Ptera puts a Kutta-Joukowski force on the trailing-edge
   panels' back legs with the effective strength Gamma_k - Gamma_k-1 (the vorticity shed in the step);
   flapfsi treats the shedding edge as force-free (Katz & Plotkin's pressure formula has no such term).
-  Adding Ptera's term to flapfsi's loads (run `flapfsi_prescribed_te_force`, an attribution run, not a
-  flapfsi option) lowers the max C_L difference from 5.2% to 4.6% (RMS 3.7% -> 3.2%).
-- *dGamma/dt.* Ptera differences it first order, (Gamma_k - Gamma_k-1)/dt (a lag of dt/2 = 0.04 rad of
-  phase here); flapfsi uses second-order BDF2. Not isolated (it needs a change inside fluid/loads.rs, which
-  is another helper's file right now); with the backward-difference kinematics it is the prime candidate
-  for the remaining phase difference (flapfsi's C_L crosses zero ~0.6 step earlier: 0.074 vs 0.054 at the
-  sampled crossing, i.e. most of the remaining max difference sits at the zero crossings).
-- *Trailing-edge ring and first wake row.* Ptera places them a quarter of the trailing edge's relative
-  displacement per step behind the edge (along the local relative velocity), flapfsi a quarter panel
-  along the chord. Identical in steady flight with U dt = one panel (hence the steady agreement); in the
-  flapping case they differ by 1/4 dz_TE/dt dt <= 0.17 mm normal to the plate at the tip (panel 2.5 mm).
-  Not isolated.
+  Adding Ptera's term to flapfsi's loads (`--te-force`, an attribution switch of the example, not a library
+  option) alone lowers the max C_L difference from 5.2% to 4.6%.
+- *Both together* (run `flapfsi_prescribed_scully_te_force`): **C_L within 0.50% max / 0.32% RMS, C_D within
+  0.96% / 0.61%** of Ptera. The 5% difference of the matched default run is therefore fully explained by
+  these two modelling choices (core profile and shed-segment force); dGamma/dt order (Ptera first order,
+  flapfsi BDF2) and the first wake row's placement account for at most the remaining 0.5%.
 - *Kinematics.* With flapfsi's analytic omega x r instead of the backward difference, the difference
   grows to 9.0% max: Ptera's collocation-point velocity is the exact velocity at t - dt/2.
 - *Tip inset.* flapfsi's own choice for free side edges (quarter-panel inset) is 0.35% from Katz & Plotkin
   where Ptera's lattice is 4.8% high; on the flapping case it differs from Ptera by 7.6% max.
 
-**Verdict on the issue's goals.** Forces: not within 3% on the maximum (5.2%), 3.7% RMS; the residual is
-explained above by modelling choices (core profile ~2%, trailing-edge segment force ~0.6%, dGamma/dt
-order and first-row placement for the phase), none tuned. Speed: **not met, by far**: per step flapfsi is
-*slower* than Ptera, not 50x faster: flapfsi_prescribed vs Ptera 0.51x in CPU time and 0.50x in wall time
-in the run tabulated above (0.6x and 1.04x wall in two earlier runs of the script; the machine had a load
-average of 9-20 on 2 cores, so wall times vary 2x between runs; the CPU times are the steadier figure). Why: both
-codes spend the step in compiled Biot-Savart loops (Ptera's numba kernels run in parallel), Ptera's
-prescribed wake skips the wake-on-wake sums, while flapfsi's public API has no prescribed wake, so the
-runner lets it compute the free-wake convection (~2/3 of its step, per the library's own profile timers)
-and discards it. Excluding that, flapfsi's solve + loads alone were 1.6x faster than Ptera's step in
-wall time in the tabulated run (1.8x and 3.0x in the earlier two).
-flapfsi's structural advantage (one LU factorisation for a rigid motion, where Ptera rebuilds and solves
-the 128 x 128 system every step) is small at this lattice size. A 50x ratio against a numba-compiled UVLM
-on the same machine is not a realistic target for the same O(N_wake) work per step; what would change the
-ratio: an additive `prescribed wake` option in UvlmConfig (skip the convection), cheaper loads (they sum
-over all segments at every bound-segment midpoint), or the Barnes-Hut tree once it is accurate enough
-(validation/fluid.md). The `--free` comparison (both free wakes) exists in the script but was not run for
-this report (Ptera's free wake is O(N_wake^2) per step in Python-driven numba calls).
+**Verdict on the issue's goals.** Forces: met with Ptera's core profile and shed-segment force (0.5% max on
+C_L, 1.0% on C_D); with flapfsi's defaults 5.2% max / 3.7% RMS, for the documented reasons above. Speed:
+**not met**: 10-20x per step in CPU time and 13-24x in wall time on the shared machine (tables above;
+direct sums; the tree code at theta = 0.5 is 1.5x faster again and changes C_L by 0.07% of its amplitude),
+against 50x asked. Where flapfsi's step goes: ~1.2 M Biot-Savart evaluations (the wake at the collocation
+points and at the ~260 distinct bound-segment midpoints), at ~3.5 ns each in the vectorised kernel (three
+square roots and one division per evaluation, AVX-512); Ptera's step (numba kernels, and the influence
+matrix rebuilt and solved every step) takes 10-20x that. A further 3x would need fewer evaluations
+(a far wake the tree can open less often, e.g. coarsened old rows) rather than a faster kernel.
+The `--free` comparison (both free wakes) exists in the script but was not run for this report (Ptera's
+free wake is O(N_wake^2) per step in Python-driven numba calls).
 """
 
 if __name__ == "__main__":
