@@ -11,6 +11,10 @@
 //!    wake velocity, and the time, at growing wake sizes (`FLUID_BENCH_WAKE_STEPS`, default 100,200,300).
 //! 3. UVLM time per step on the paper's case, 16 x 8, direct sums vs the tree (θ = `FLUID_BENCH_THETA`,
 //!    default 0.3), steps 1-100, 101-200, ..., `FLUID_BENCH_STEPS` (default 300; 500 = five beats).
+//! 4. The same case, 300 steps: the step at which the blow-up detector fires under tiny perturbations of
+//!    the core radius (direct sums) and with the tree code (θ = 0.1, 0.3, 0.5) — the free wake's sensitivity.
+//!
+//! `FLUID_BENCH_PARTS` (default `0123`) selects the parts.
 //!
 //! Each figure is the best of `FLUID_BENCH_REPEAT` (default 3) repeats: the machine is shared.
 

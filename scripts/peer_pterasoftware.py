@@ -416,9 +416,10 @@ the two.
 
 **Verdict on the issue's goals.** Forces: met with Ptera's core profile and shed-segment force (0.5% max on
 C_L, 1.0% on C_D); with flapfsi's defaults 5.2% max / 3.7% RMS, for the documented reasons above. Speed:
-**not met**: 10-20x per step in CPU time and 13-24x in wall time on the shared machine (tables above;
-direct sums; the tree code at theta = 0.5 is 1.5x faster again and changes C_L by 0.07% of its amplitude),
-against 50x asked. Where flapfsi's step goes: ~1.2 M Biot-Savart evaluations (the wake at the collocation
+**not met**: with direct sums 9.7-10.7x per step in CPU time and 16-22x in wall time, with the tree code
+(theta = 0.5, which changes C_L by 0.07% of its amplitude) 16-20x in CPU time and 24-35x in wall time, over
+the three runs of this script in the session that added the fast sums (the tables above are the last
+run; the machine was shared, so the CPU times are the steadier figure), against 50x asked. Where flapfsi's step goes: ~1.2 M Biot-Savart evaluations (the wake at the collocation
 points and at the ~260 distinct bound-segment midpoints), at ~3.5 ns each in the vectorised kernel (three
 square roots and one division per evaluation, AVX-512); Ptera's step (numba kernels, and the influence
 matrix rebuilt and solved every step) takes 10-20x that. A further 3x would need fewer evaluations
