@@ -185,7 +185,7 @@ pub struct Fluid {
     /// Keep at most this many wake rows (time steps) per edge; 0 keeps the whole wake.
     #[serde(default)]
     pub wake_truncation: usize,
-    /// Barnes–Hut opening angle of the wake sums; 0 = direct sums (the default, see validation/fluid.md).
+    /// Tree-code opening angle of the velocity sums; 0 = direct sums (the default, see validation/fluid.md).
     #[serde(default = "default_tree_opening")]
     pub tree_opening: f64,
     /// Wake rows (time steps) per edge kept as vortex rings; older rings become amalgamated vortex
@@ -236,8 +236,8 @@ fn default_fluid_panels() -> [usize; 2] {
     [16, 8]
 }
 fn default_tree_opening() -> f64 {
-    // direct sums: at 0.5 the tree's ~1.5% velocity error made the paper case's free wake and loads
-    // visibly noisier, and on that clustered wake it was not faster (validation/fluid.md)
+    // direct sums: on the paper case's wake (long segments, fat far-wake particles) the tree is at most
+    // 1.8x faster, and with it the free wake trips the blow-up detector in beat 1 (validation/fluid.md)
     0.0
 }
 // far wake as amalgamated particles after 50 steps, cells of a quarter chord, dropped after two

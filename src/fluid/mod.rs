@@ -4,7 +4,7 @@
 //! - [`lattice`]: vortex rings on a (deforming) mid-surface grid;
 //! - [`biot_savart`]: the regularised segment kernel (Vatistas n = 2 core);
 //! - [`kernel`]: structure-of-arrays segment sets and the vectorised direct sum (bitwise the scalar one);
-//! - [`tree`]: Barnes–Hut sums over many segments (wake), direct sum as θ = 0;
+//! - [`tree`]: tree-code sums (quadrupole boxes, grouped targets) over many segments, direct sum as θ = 0;
 //! - [`uvlm`]: no-penetration solve, wake shedding and free-wake convection;
 //! - [`particles`]: the far wake as amalgamated vortex particles;
 //! - [`loads`]: Kutta–Joukowski + dΓ/dt loads per panel, totals, moment;
