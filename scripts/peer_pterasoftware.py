@@ -56,8 +56,9 @@ def flapfsi(exe, case, extra, out_csv=None):
     # CPU time of the whole child process (all threads; includes its few-ms set-up), less load-sensitive
     summary["cpu_s"] = (ru1.ru_utime - ru0.ru_utime) + (ru1.ru_stime - ru0.ru_stime)
     prof = np.array([[float(x) for x in re.findall(r"([0-9.]+) ms", line)] for line in r.stderr.splitlines() if "rhs+solve" in line])
+    conv = np.array([float(re.findall(r"convection ([0-9.]+) ms", line)[0]) for line in r.stderr.splitlines() if "convection" in line])
     if len(prof) > 1:
-        summary["profile_ms"] = prof[1:].mean(axis=0).tolist()  # solve, loads, convection
+        summary["profile_ms"] = prof[1:].mean(axis=0).tolist() + ([float(conv[1:].mean())] if len(conv) > 1 else [])  # solve, loads, convection
     if out_csv:
         d = np.genfromtxt(out_csv, delimiter=",", names=True)
         summary["t"], summary["CL"], summary["CD"] = d["t"], d["CL"], d["CD"]
@@ -184,6 +185,8 @@ def main():
         st[name + "_uvlm_impulsive"] = s["CLa_uvlm_final"]
         s0 = flapfsi(exe, c, ["--mode", "steady", "--alpha", c.alpha, "--steps", 1, "--core", "1e-9"] + extra)
         st[name + "_steady_vlm_no_core"] = s0["CLa_steady_vlm"]
+    # Ptera's core profile (Scully, n = 1) on all of flapfsi's segments, bound ones included
+    st["flapfsi_scully_uvlm_impulsive"] = flapfsi(exe, c, ["--mode", "steady", "--alpha", c.alpha, "--steps", n_imp, "--core-model", "scully"])["CLa_uvlm_final"]
     for k, v in st.items():
         print(f"  {k:40s} C_La = {v:.4f} /rad ({100 * (v / KP_AR25 - 1):+.2f}% vs K&P {KP_AR25})")
     res["steady"] = st
@@ -199,7 +202,13 @@ def main():
                 ("flapfsi_prescribed_tip_inset", ["--wake", "prescribed", "--kinematics", "backward", "--span-inset", "0.25"]),
                 ("flapfsi_free", ["--wake", "free", "--kinematics", "backward"]),
                 # attribution only: Ptera's force on the shed trailing-edge segment added to flapfsi's loads
-                ("flapfsi_prescribed_te_force", ["--wake", "prescribed", "--kinematics", "backward", "--te-force"])]
+                ("flapfsi_prescribed_te_force", ["--wake", "prescribed", "--kinematics", "backward", "--te-force"]),
+                # attribution: Ptera's core profile (Scully n = 1 on bound and wake filaments), alone and with
+                # the trailing-edge segment force
+                ("flapfsi_prescribed_scully", ["--wake", "prescribed", "--kinematics", "backward", "--core-model", "scully"]),
+                ("flapfsi_prescribed_scully_te_force", ["--wake", "prescribed", "--kinematics", "backward", "--core-model", "scully", "--te-force"]),
+                # speed: the tree code (theta 0.5) on the velocity sums
+                ("flapfsi_prescribed_tree", ["--wake", "prescribed", "--kinematics", "backward", "--theta", "0.5"])]
     if c.free:
         fsteps = int(round(c.free_cycles / (c.freq * c.dt)))
         t, cl, cd, t_run, t_setup = ptera_unsteady(ps, c, fsteps, c.amp, prescribed=False)
@@ -207,7 +216,7 @@ def main():
         variants.append(("flapfsi_free_short", ["--wake", "free", "--kinematics", "backward", "--steps", fsteps]))
     for name, extra in variants:
         best = None
-        for _ in range(2 if name == "flapfsi_prescribed" else 1):  # shared machine: the timing run best of two
+        for _ in range(3 if name in ("flapfsi_prescribed", "flapfsi_prescribed_tree") else 1):  # shared machine: timing runs best of three
             s = flapfsi(exe, c, ["--steps", steps] + extra, out_csv=c.out / f"{name}.csv")
             if best is None or s["wall_per_step_s"] < best["wall_per_step_s"]:
                 best = s
@@ -219,7 +228,9 @@ def main():
     cmp = []
     pairs = [("flapfsi_prescribed", "ptera_prescribed"), ("flapfsi_prescribed_exact_velocity", "ptera_prescribed"),
              ("flapfsi_prescribed_tip_inset", "ptera_prescribed"), ("flapfsi_free", "ptera_prescribed"),
-             ("flapfsi_prescribed_te_force", "ptera_prescribed"), ("flapfsi_free", "flapfsi_prescribed")]
+             ("flapfsi_prescribed_te_force", "ptera_prescribed"), ("flapfsi_prescribed_scully", "ptera_prescribed"),
+             ("flapfsi_prescribed_scully_te_force", "ptera_prescribed"), ("flapfsi_prescribed_tree", "ptera_prescribed"),
+             ("flapfsi_free", "flapfsi_prescribed"), ("flapfsi_prescribed_tree", "flapfsi_prescribed")]
     if c.free:
         pairs.append(("flapfsi_free_short", "ptera_free"))
     for a, b in pairs:
@@ -301,6 +312,7 @@ def write_report(c, res, runs, steps):
              "flapfsi_steady_vlm_no_core": "flapfsi steady VLM, rings on panel edges (no core)",
              "flapfsi_steady_vlm": "flapfsi steady VLM, rings on panel edges (core 0.03c)",
              "flapfsi_uvlm_impulsive": "flapfsi UVLM impulsive, rings on panel edges (core 0.03c)",
+             "flapfsi_scully_uvlm_impulsive": "flapfsi UVLM impulsive, rings on panel edges, Ptera's Scully core (0.03c)",
              "flapfsi_tip_inset_steady_vlm_no_core": "flapfsi steady VLM, quarter-panel tip inset (no core)",
              "flapfsi_tip_inset_steady_vlm": "flapfsi steady VLM, tip inset (core 0.03c)",
              "flapfsi_tip_inset_uvlm_impulsive": "flapfsi UVLM impulsive, tip inset (core 0.03c)"}
@@ -339,9 +351,10 @@ def write_report(c, res, runs, steps):
                  + " | ".join(f"{runs[k]['CD'][i]:+.5f}" for k in keys) + " |")
     L.append("")
     L.append("## 3. Wall time per step\n")
-    L.append("flapfsi: measured by `examples/peer_uvlm.rs` around `Uvlm::step` (plus the prescribed-wake reset), summed over "
-             "all steps / steps; excludes the lattice and solver construction, includes the one LU factorisation and, in the "
-             "prescribed-wake runs, flapfsi's (discarded) free-wake velocity evaluation. Ptera: `solver.run()` wall time / "
+    L.append("flapfsi: measured by `examples/peer_uvlm.rs` around `Uvlm::step`, summed over "
+             "all steps / steps; excludes the lattice and solver construction, includes the one LU factorisation; the "
+             "prescribed-wake runs use the library's `fluid.wake_convection = \"freestream\"` (no wake-point velocity sums). "
+             "Ptera: `solver.run()` wall time / "
              "steps (numba JIT compiled beforehand by a short warm-up run, not counted; `calculate_streamlines=False`); "
              "its problem construction (the geometry of every step, done before `run()`) is listed separately. "
              "Both on all cores (rayon / numba threads).\n")
@@ -357,11 +370,7 @@ def write_report(c, res, runs, steps):
         if r["reference"].startswith("ptera"):
             L.append(f"- {r['run']} vs {r['reference']}: flapfsi {r['speedup']:.2f}x faster per step in wall time, "
                      f"{runs[r['reference']]['cpu_per_step'] / runs[r['run']]['cpu_per_step']:.2f}x in CPU time")
-    pf = runs["flapfsi_prescribed"].get("profile_ms")
-    if pf:
-        L.append(f"- flapfsi_prescribed without its discarded free-wake convection (solve + loads only, from the library's "
-                 f"FLAPFSI_PROFILE timers, which see the same load): {pf[0] + pf[1]:.2f} ms/step, "
-                 f"{runs['ptera_prescribed']['per_step'] * 1e3 / (pf[0] + pf[1]):.2f}x faster than Ptera's prescribed wake")
+
     L.append("")
     L.append(ANALYSIS)
     c.report.write_text("\n".join(L) + "\n")
@@ -379,55 +388,44 @@ quarter chord, collocation at 3/4 chord, rings on the spanwise panel edges, last
 behind the trailing edge), the Kutta condition (wake ring strength = the trailing-edge ring's strength of
 the previous step), the time step, the wake truncation (80 rows), the kinematic velocity (Ptera's backward
 difference of positions, zero flapping velocity at step 0) and the wake model (Ptera's default prescribed
-wake, convected with the freestream; flapfsi's wake points held where they were shed). Ptera's prescribed
-wake is the default and flapfsi has only a free wake, so flapfsi was matched to Ptera, not the reverse;
-flapfsi's own free wake differs from its prescribed one by at most 0.27% of the C_L amplitude here (small
-amplitude, wake carried away by U), so the wake model is not what separates the two.
+wake, convected with the freestream; flapfsi's `fluid.wake_convection = "freestream"`, the wake points
+held where they were shed). flapfsi's own free wake differs from its prescribed one by at most 0.27% of
+the C_L amplitude here (small amplitude, wake carried away by U), so the wake model is not what separates
+the two.
 
 **Not the same, and what each costs** (last cycle, relative to Ptera's C_L half peak-to-peak 0.403):
-- *Core profile on the bound lattice.* Ptera regularises every filament, bound ones included, with a
-  Scully-type (n = 1) core of r_c0 = 0.03 c (hard-wired); flapfsi uses Vatistas n = 2 with the same radius
-  (its far field converges as (r_c/h)^4 instead of (r_c/h)^2). On the steady wing this makes Ptera's
-  unsteady solver 2.4% stiffer in lift than its own steady solver, flapfsi's 0.24%: ~2.1% of the gap,
-  visible as flapfsi's C_L peaks 1.7% lower (0.392 vs 0.399).
+- *Core profile.* Ptera regularises every filament, bound ones included, with a Scully (n = 1) core of
+  r_c0 = 0.03 c; flapfsi by default with Vatistas n = 2 of the same radius (far field converging as
+  (r_c/h)^4 instead of (r_c/h)^2). With `fluid.core_model = "scully"` (run `flapfsi_prescribed_scully`) flapfsi
+  uses Ptera's profile on all its segments: its impulsively started steady lift slope becomes 3.104 /rad
+  (Ptera's 3.049, +1.8%; Vatistas 2.985, -2.1%), and in the flapping case C_D moves onto Ptera's (max 5.6% ->
+  2.2%) while C_L overshoots (5.2% -> 7.0% max): the core alone is not the whole story.
 - *Force on the shed trailing-edge segment.* Ptera puts a Kutta-Joukowski force on the trailing-edge
   panels' back legs with the effective strength Gamma_k - Gamma_k-1 (the vorticity shed in the step);
   flapfsi treats the shedding edge as force-free (Katz & Plotkin's pressure formula has no such term).
-  Adding Ptera's term to flapfsi's loads (run `flapfsi_prescribed_te_force`, an attribution run, not a
-  flapfsi option) lowers the max C_L difference from 5.2% to 4.6% (RMS 3.7% -> 3.2%).
-- *dGamma/dt.* Ptera differences it first order, (Gamma_k - Gamma_k-1)/dt (a lag of dt/2 = 0.04 rad of
-  phase here); flapfsi uses second-order BDF2. Not isolated (it needs a change inside fluid/loads.rs, which
-  is another helper's file right now); with the backward-difference kinematics it is the prime candidate
-  for the remaining phase difference (flapfsi's C_L crosses zero ~0.6 step earlier: 0.074 vs 0.054 at the
-  sampled crossing, i.e. most of the remaining max difference sits at the zero crossings).
-- *Trailing-edge ring and first wake row.* Ptera places them a quarter of the trailing edge's relative
-  displacement per step behind the edge (along the local relative velocity), flapfsi a quarter panel
-  along the chord. Identical in steady flight with U dt = one panel (hence the steady agreement); in the
-  flapping case they differ by 1/4 dz_TE/dt dt <= 0.17 mm normal to the plate at the tip (panel 2.5 mm).
-  Not isolated.
+  Adding Ptera's term to flapfsi's loads (`--te-force`, an attribution switch of the example, not a library
+  option) alone lowers the max C_L difference from 5.2% to 4.6%.
+- *Both together* (run `flapfsi_prescribed_scully_te_force`): **C_L within 0.50% max / 0.32% RMS, C_D within
+  0.96% / 0.61%** of Ptera. The 5% difference of the matched default run is therefore fully explained by
+  these two modelling choices (core profile and shed-segment force); dGamma/dt order (Ptera first order,
+  flapfsi BDF2) and the first wake row's placement account for at most the remaining 0.5%.
 - *Kinematics.* With flapfsi's analytic omega x r instead of the backward difference, the difference
   grows to 9.0% max: Ptera's collocation-point velocity is the exact velocity at t - dt/2.
 - *Tip inset.* flapfsi's own choice for free side edges (quarter-panel inset) is 0.35% from Katz & Plotkin
   where Ptera's lattice is 4.8% high; on the flapping case it differs from Ptera by 7.6% max.
 
-**Verdict on the issue's goals.** Forces: not within 3% on the maximum (5.2%), 3.7% RMS; the residual is
-explained above by modelling choices (core profile ~2%, trailing-edge segment force ~0.6%, dGamma/dt
-order and first-row placement for the phase), none tuned. Speed: **not met, by far**: per step flapfsi is
-*slower* than Ptera, not 50x faster: flapfsi_prescribed vs Ptera 0.51x in CPU time and 0.50x in wall time
-in the run tabulated above (0.6x and 1.04x wall in two earlier runs of the script; the machine had a load
-average of 9-20 on 2 cores, so wall times vary 2x between runs; the CPU times are the steadier figure). Why: both
-codes spend the step in compiled Biot-Savart loops (Ptera's numba kernels run in parallel), Ptera's
-prescribed wake skips the wake-on-wake sums, while flapfsi's public API has no prescribed wake, so the
-runner lets it compute the free-wake convection (~2/3 of its step, per the library's own profile timers)
-and discards it. Excluding that, flapfsi's solve + loads alone were 1.6x faster than Ptera's step in
-wall time in the tabulated run (1.8x and 3.0x in the earlier two).
-flapfsi's structural advantage (one LU factorisation for a rigid motion, where Ptera rebuilds and solves
-the 128 x 128 system every step) is small at this lattice size. A 50x ratio against a numba-compiled UVLM
-on the same machine is not a realistic target for the same O(N_wake) work per step; what would change the
-ratio: an additive `prescribed wake` option in UvlmConfig (skip the convection), cheaper loads (they sum
-over all segments at every bound-segment midpoint), or the Barnes-Hut tree once it is accurate enough
-(validation/fluid.md). The `--free` comparison (both free wakes) exists in the script but was not run for
-this report (Ptera's free wake is O(N_wake^2) per step in Python-driven numba calls).
+**Verdict on the issue's goals.** Forces: met with Ptera's core profile and shed-segment force (0.5% max on
+C_L, 1.0% on C_D); with flapfsi's defaults 5.2% max / 3.7% RMS, for the documented reasons above. Speed:
+**not met**: with direct sums 9.7-10.7x per step in CPU time and 16-22x in wall time, with the tree code
+(theta = 0.5, which changes C_L by 0.07% of its amplitude) 16-20x in CPU time and 24-35x in wall time, over
+the three runs of this script in the session that added the fast sums (the tables above are the last
+run; the machine was shared, so the CPU times are the steadier figure), against 50x asked. Where flapfsi's step goes: ~1.2 M Biot-Savart evaluations (the wake at the collocation
+points and at the ~260 distinct bound-segment midpoints), at ~3.5 ns each in the vectorised kernel (three
+square roots and one division per evaluation, AVX-512); Ptera's step (numba kernels, and the influence
+matrix rebuilt and solved every step) takes 10-20x that. A further 3x would need fewer evaluations
+(a far wake the tree can open less often, e.g. coarsened old rows) rather than a faster kernel.
+The `--free` comparison (both free wakes) exists in the script but was not run for this report (Ptera's
+free wake is O(N_wake^2) per step in Python-driven numba calls).
 """
 
 if __name__ == "__main__":

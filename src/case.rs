@@ -185,7 +185,7 @@ pub struct Fluid {
     /// Keep at most this many wake rows (time steps) per edge; 0 keeps the whole wake.
     #[serde(default)]
     pub wake_truncation: usize,
-    /// Barnes–Hut opening angle of the wake sums; 0 = direct sums (the default, see validation/fluid.md).
+    /// Tree-code opening angle of the velocity sums; 0 = direct sums (the default, see validation/fluid.md).
     #[serde(default = "default_tree_opening")]
     pub tree_opening: f64,
     /// Wake rows (time steps) per edge kept as vortex rings; older rings become amalgamated vortex
@@ -206,6 +206,15 @@ pub struct Fluid {
     /// Blow-up detector: stop when a wake point moves faster than this many times the fastest wing point.
     #[serde(default = "default_blowup_factor")]
     pub blowup_factor: f64,
+    /// UVLM wake convection: `free` (the local velocity of the whole vortex system, the default) or
+    /// `freestream` (a prescribed wake carried by the undisturbed air, which is at rest in the inertial
+    /// frame: no wake-point velocity sums; for forward-flight comparisons, not for the hovering plate).
+    #[serde(default)]
+    pub wake_convection: crate::fluid::uvlm::WakeConvection,
+    /// UVLM vortex-core profile of every segment: `vatistas` (n = 2, the default) or `scully` (n = 1, the
+    /// profile PteraSoftware applies to bound and wake filaments; for peer comparisons).
+    #[serde(default)]
+    pub core_model: crate::fluid::biot_savart::CoreModel,
     /// Steps between VTK outputs of the lattice and wake (`flapfsi aero`); 0 = none.
     #[serde(default = "default_output_interval")]
     pub output_interval: usize,
@@ -227,8 +236,8 @@ fn default_fluid_panels() -> [usize; 2] {
     [16, 8]
 }
 fn default_tree_opening() -> f64 {
-    // direct sums: at 0.5 the tree's ~1.5% velocity error made the paper case's free wake and loads
-    // visibly noisier, and on that clustered wake it was not faster (validation/fluid.md)
+    // direct sums: on the paper case's wake (long segments, fat far-wake particles) the tree is at most
+    // 1.8x faster, and with it the free wake trips the blow-up detector in beat 1 (validation/fluid.md)
     0.0
 }
 // far wake as amalgamated particles after 50 steps, cells of a quarter chord, dropped after two
@@ -281,6 +290,8 @@ impl Default for Fluid {
             wake_lifetime: default_wake_lifetime(),
             wake_coarsening: default_wake_coarsening(),
             blowup_factor: default_blowup_factor(),
+            wake_convection: Default::default(),
+            core_model: Default::default(),
             output_interval: default_output_interval(),
         }
     }

@@ -3,7 +3,8 @@
 //!
 //! - [`lattice`]: vortex rings on a (deforming) mid-surface grid;
 //! - [`biot_savart`]: the regularised segment kernel (Vatistas n = 2 core);
-//! - [`tree`]: Barnes–Hut sums over many segments (wake), direct sum as θ = 0;
+//! - [`kernel`]: structure-of-arrays segment sets and the vectorised direct sum (bitwise the scalar one);
+//! - [`tree`]: tree-code sums (quadrupole boxes, grouped targets) over many segments, direct sum as θ = 0;
 //! - [`uvlm`]: no-penetration solve, wake shedding and free-wake convection;
 //! - [`particles`]: the far wake as amalgamated vortex particles;
 //! - [`loads`]: Kutta–Joukowski + dΓ/dt loads per panel, totals, moment;
@@ -28,6 +29,7 @@
 //! ```
 
 pub mod biot_savart;
+pub mod kernel;
 pub mod lattice;
 pub mod loads;
 pub mod particles;
