@@ -23,7 +23,7 @@ fn main() {
         let peak = r.tip.iter().fold(0.0f64, |m, (_, w)| m.max(w.abs()));
         println!(
             "{div:?}: {} free DOFs; set-up {:.2} s; {:.2} s per wingbeat; {:.2} Newton iterations, {:.2} factorizations, \
-             {:.2} element evaluations per step ({:.2} of them without tangents); {} cut-backs; evaluate {:.2} s, \
+             {:.2} element evaluations per step ({:.2} of them without tangents); {:.2} Krylov solves and {:.2} Krylov iterations per step; {} cut-backs; evaluate {:.2} s, \
              factorize {:.2} s, solve {:.2} s; peak |W_tip| {:.3} mm",
             r.n_free,
             r.setup_s,
@@ -32,6 +32,8 @@ fn main() {
             s.factorizations as f64 / n,
             s.evaluations as f64 / n,
             s.force_evaluations as f64 / n,
+            s.krylov_solves as f64 / n,
+            s.krylov_iterations as f64 / n,
             s.cutbacks,
             s.time_evaluate_s,
             s.time_factor_s,

@@ -143,6 +143,43 @@ fn tangent_matches_finite_differences_at_a_strongly_deformed_state() {
     }
 }
 
+/// St. Venant–Kirchhoff without its Lamé constants: forces the element's general `Bᵀ ℂ B` path.
+struct GeneralSvk(StVenantKirchhoff);
+impl flapfsi::fem::material::Material for GeneralSvk {
+    fn stress_tangent(&self, e: &flapfsi::fem::material::Voigt) -> (flapfsi::fem::material::Voigt, flapfsi::fem::material::Tangent) {
+        self.0.stress_tangent(e)
+    }
+    fn energy(&self, e: &flapfsi::fem::material::Voigt) -> f64 {
+        self.0.energy(e)
+    }
+    fn density(&self) -> f64 {
+        self.0.density()
+    }
+}
+
+#[test]
+fn isotropic_fast_path_equals_the_general_material_tangent() {
+    // the closed-form λ/μ blocks are an algebraic rearrangement of Bᵀ ℂ B: equal up to round-off
+    // (1e-12 of max|K|, a few hundred ulps of the sums of ~50 terms) at a large-rotation, 10 %-strain state
+    use flapfsi::fem::material::Material;
+    let x0 = distorted();
+    let mut rng = Lcg(5);
+    let r = *Rotation3::from_axis_angle(&Unit::new_normalize(Vector3::new(0.7, -0.2, 1.0)), 1.1).matrix();
+    let base: [[f64; 3]; 8] = std::array::from_fn(|_| [0.1 * rng.next(), 0.05 * rng.next(), 0.025 * rng.next()]);
+    let u = rotated(&x0, &base, &r);
+    let (svk, general) = (mat(), GeneralSvk(mat()));
+    assert!(svk.lame().is_some() && general.lame().is_none());
+    for form in [Formulation::Enhanced, Formulation::Full] {
+        let (mut a, mut b) = (ElementOutput::default(), ElementOutput::default());
+        let (mut aa, mut ab) = (Enhanced::zeros(), Enhanced::zeros());
+        hex8::internal_force_tangent(&x0, &u, &mut aa, &svk, form, &mut a).unwrap();
+        hex8::internal_force_tangent(&x0, &u, &mut ab, &general, form, &mut b).unwrap();
+        let err = (a.k - b.k).amax() / b.k.amax();
+        assert!(err < 1e-12, "{form:?}: fast-path tangent differs by {err:e}");
+        assert!((a.f - b.f).amax() <= 1e-12 * b.f.amax(), "{form:?}: forces differ");
+    }
+}
+
 #[test]
 fn consistent_mass_sums_to_rho_times_volume() {
     // exact: Σ_ab M_ab = ρ ∫ dV (partition of unity); 3-point Gauss integrates trilinear geometry exactly

@@ -120,7 +120,15 @@ pub fn dynamics_wingbeat(divisions: [usize; 3]) -> Result<DynamicsRun> {
     let root = mesh.node_set("root")?.to_vec();
     let tip_set = mesh.node_set("tip_mid")?.to_vec();
     let t0 = Instant::now();
-    let mut it = Integrator::new(&mesh, &mat, &root, 0.0, &motion, 0.0, Start::RigidMotion, DynamicsOptions::default())?;
+    let mut opts = DynamicsOptions::default();
+    // TEMP experiment knobs
+    if let Ok(v) = std::env::var("XK_TOL") { opts.krylov_tolerance = v.parse()?; }
+    if let Ok(v) = std::env::var("XK_F") { opts.krylov_forcing = v.parse()?; }
+    if let Ok(v) = std::env::var("XK_FM") { opts.krylov_forcing_max = v.parse()?; }
+    if let Ok(v) = std::env::var("XK_REF") { opts.krylov_refactor = v.parse()?; }
+    if let Ok(v) = std::env::var("XK_MAX") { opts.krylov_max_iterations = v.parse()?; }
+    if let Ok(v) = std::env::var("XK_ON") { opts.krylov = v == "1"; }
+    let mut it = Integrator::new(&mesh, &mat, &root, 0.0, &motion, 0.0, Start::RigidMotion, opts)?;
     let setup_s = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
     let mut tip = Vec::with_capacity(100);
@@ -155,6 +163,7 @@ pub fn dynamics(meshes: &[[usize; 3]]) -> Result<Vec<Figure>> {
         out.push(fig("factorizations_per_step", s.factorizations as f64 / n, "1"));
         out.push(fig("element_evaluations_per_step", s.evaluations as f64 / n, "1"));
         out.push(fig("force_only_evaluations_per_step", s.force_evaluations as f64 / n, "1"));
+        out.push(fig("krylov_iterations_per_step", s.krylov_iterations as f64 / n, "1"));
     }
     Ok(out)
 }

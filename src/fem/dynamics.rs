@@ -72,12 +72,13 @@
 
 use super::assembly::{spmv, Assembler, AssemblyError, PRESCRIBED};
 use super::hex8::{self, Enhanced, Formulation};
-use super::linsolve::{SolveError, SparseSolver};
+use super::linsolve::{NodeRotations, SolveError, SparseSolver};
 use super::material::Material;
 use super::mesh::{Mesh, MeshError};
 use crate::kinematics::FlapState;
 use faer::sparse::SparseColMat;
-use nalgebra::SMatrix;
+use nalgebra::{Matrix3, SMatrix, Vector3};
+use rayon::prelude::*;
 use thiserror::Error;
 
 /// Dynamics failures.
@@ -239,6 +240,24 @@ pub struct DynamicsOptions {
     /// Order of the body-frame extrapolation of the predictor: 0 (last deformation), 1 (linear) or 2
     /// (quadratic, default: 3.75 instead of 4.41 Newton iterations per step in the paper case).
     pub predictor_order: usize,
+    /// Newton–Krylov (default, with `reuse_factorization`): every Newton iteration solves with the
+    /// freshly assembled tangent, by conjugate gradients (BiCGSTAB when damped) preconditioned with the
+    /// last factorization, rotated to the current angle; a factorization is made only when that takes
+    /// more than [`Self::krylov_refactor`] iterations. False: modified Newton with the factorization itself.
+    pub krylov: bool,
+    /// Relative residual of the Krylov solves, `|S du + R| ≤ η |R|` with the inexact-Newton forcing
+    /// term `η = min(krylov_forcing_max, krylov_forcing · r)` (r the relative residual of the iteration:
+    /// loose far from the solution, tight close to it, which keeps Newton's quadratic convergence),
+    /// never below `krylov_tolerance`.
+    pub krylov_tolerance: f64,
+    /// See [`Self::krylov_tolerance`].
+    pub krylov_forcing: f64,
+    /// See [`Self::krylov_tolerance`].
+    pub krylov_forcing_max: f64,
+    /// A Krylov solve that needs more iterations than this makes the next iteration refactorize.
+    pub krylov_refactor: usize,
+    /// A Krylov solve not converged after this many iterations is abandoned for a fresh factorization.
+    pub krylov_max_iterations: usize,
 }
 
 impl Default for DynamicsOptions {
@@ -258,6 +277,12 @@ impl Default for DynamicsOptions {
             reuse_across_steps: false,
             reuse_below: 1e-3,
             predictor_order: 2,
+            krylov: false,
+            krylov_tolerance: 1e-10,
+            krylov_forcing: 0.1,
+            krylov_forcing_max: 1e-2,
+            krylov_refactor: 10,
+            krylov_max_iterations: 40,
         }
     }
 }
@@ -295,6 +320,11 @@ pub struct Stats {
     pub time_solve_s: f64,
     /// Factorizations that fell back from Cholesky to LU (S not positive definite).
     pub lu_factorizations: usize,
+    /// Krylov iterations (each one preconditioner solve and one product with S) of the Newton–Krylov
+    /// solves.
+    pub krylov_iterations: usize,
+    /// Newton iterations solved by a Krylov iteration instead of a fresh factorization.
+    pub krylov_solves: usize,
 }
 
 /// Everything needed to continue a run exactly (a checkpoint).
@@ -396,6 +426,14 @@ pub struct Integrator<'a> {
     c_vals: Vec<f64>,
     c_rot: Vec<f64>,
     block_pattern: bool,
+    /// Equation numbers of every node whose three DOFs are free (the blocks the Newton–Krylov
+    /// preconditioner rotates), the node, and its neighbours (nodes sharing an element).
+    free_blocks: Vec<[usize; 3]>,
+    block_nodes: Vec<usize>,
+    neighbours: Vec<Vec<usize>>,
+    /// Displacement at the stored factorization, and the node rotations from it to the current iterate.
+    u_factor: Vec<f64>,
+    node_rot: Vec<Matrix3<f64>>,
     damped: bool,
     /// Current state.
     pub state: State,
@@ -548,6 +586,26 @@ impl<'a> Integrator<'a> {
         let solver = SparseSolver::new(asm.pattern());
         let nf = asm.dofs.n_free();
         let block_pattern = node_block_pattern(&asm);
+        let block_nodes: Vec<usize> = (0..mesh.n_nodes()).filter(|&nd| (0..3).all(|i| asm.dofs.eq[3 * nd + i] != PRESCRIBED)).collect();
+        let free_blocks: Vec<[usize; 3]> = block_nodes.iter().map(|&nd| std::array::from_fn(|i| asm.dofs.eq[3 * nd + i])).collect();
+        let neighbours = {
+            let mut nb: Vec<Vec<usize>> = vec![Vec::new(); mesh.n_nodes()];
+            for c in &mesh.elements {
+                for &a in c {
+                    nb[a].extend(c.iter().copied().filter(|&b| b != a));
+                }
+            }
+            block_nodes
+                .iter()
+                .map(|&nd| {
+                    let mut v = std::mem::take(&mut nb[nd]);
+                    v.sort_unstable();
+                    v.dedup();
+                    v
+                })
+                .collect()
+        };
+        let node_rot = vec![Matrix3::identity(); block_nodes.len()];
         let state = State {
             t: t0,
             u: vec![0.0; n_dofs],
@@ -572,6 +630,11 @@ impl<'a> Integrator<'a> {
             c_rot: c_vals.clone(),
             c_vals,
             block_pattern,
+            free_blocks,
+            block_nodes,
+            neighbours,
+            u_factor: Vec::new(),
+            node_rot,
             damped,
             state,
             factor: None,
@@ -772,6 +835,31 @@ impl<'a> Integrator<'a> {
             stats.force_evaluations += 1;
         }
         r
+    }
+
+    /// The rotation of every fully free node from the state of the stored factorization to `u`: the
+    /// least-squares rotation (Kabsch) of the vectors to its neighbours, `R (x_F,m − x_F,n) ≈ x_m − x_n`.
+    /// Turning the stored factorization node by node with these makes it a preconditioner for the
+    /// current tangent that follows the local fibre rotations of the bending wing (a rigid rotation of
+    /// the whole wing is matched exactly).
+    fn node_rotations(mesh: &Mesh, block_nodes: &[usize], neighbours: &[Vec<usize>], uf: &[f64], u: &[f64], out: &mut [Matrix3<f64>]) {
+        let x0 = &mesh.nodes;
+        let pos = |w: &[f64], m: usize| Vector3::new(x0[m][0] + w[3 * m], x0[m][1] + w[3 * m + 1], x0[m][2] + w[3 * m + 2]);
+        out.par_iter_mut().zip(block_nodes).zip(neighbours).for_each(|((r, &nd), nb)| {
+            let (pf, pc) = (pos(uf, nd), pos(u, nd));
+            let mut h = Matrix3::zeros();
+            for &m in nb {
+                h += (pos(uf, m) - pf) * (pos(u, m) - pc).transpose();
+            }
+            // H = U Σ Vᵀ → R = V diag(1, 1, det(V Uᵀ)) Uᵀ
+            let svd = h.svd(true, true);
+            let (uu, vt) = (svd.u.unwrap(), svd.v_t.unwrap());
+            let mut v = vt.transpose();
+            if (v * uu.transpose()).determinant() < 0.0 {
+                v.column_mut(2).neg_mut();
+            }
+            *r = v * uu.transpose();
+        });
     }
 
     /// Requests a fresh factorization at the next iteration (used at beat boundaries so that a
@@ -989,7 +1077,8 @@ impl<'a> Integrator<'a> {
         let t1 = self.state.t + dt;
         let fs1 = (self.motion)(t1);
         self.t_target = t1;
-        if !self.options.reuse_across_steps {
+        let nk = self.options.krylov && self.options.reuse_factorization;
+        if !self.options.reuse_across_steps && !nk {
             self.refactor_next = true;
         }
         let n = self.mesh.n_dofs();
@@ -1071,11 +1160,14 @@ impl<'a> Integrator<'a> {
                 return Err(("too many Newton iterations".into(), rn, it));
             }
             // modified Newton: drop the reused factor if it contracted too slowly
-            let need_new = !self.options.reuse_factorization
+            // (Newton–Krylov: always the fresh tangent)
+            let need_new = nk
+                || !self.options.reuse_factorization
                 || self.refactor_next
                 || self.factor.is_none_or(|(_, fdt)| fdt != dt)
                 || rn > self.options.reuse_below
                 || (last_reused && rn > self.options.reuse_rate * prev_rn);
+            let mut krylov_du: Option<Vec<f64>> = None;
             if need_new && !self.asm.has_tangent() {
                 // the last evaluation skipped the tangents expecting reuse: evaluate again at the same u
                 // (the enhanced parameters take one more local Newton step, so the residual is recomputed)
@@ -1116,39 +1208,79 @@ impl<'a> Integrator<'a> {
                     sv.push(v);
                 }
                 let s = SparseColMat::new(self.asm.pattern().clone(), sv);
-                let tf = std::time::Instant::now();
-                let res = self.solver.factor(&s, symmetric);
-                self.stats.time_factor_s += tf.elapsed().as_secs_f64();
-                if !self.solver.is_cholesky() { self.stats.lu_factorizations += 1; }
-                if let Err(e) = res {
-                    self.factor = None;
-                    return Err((format!("the iteration matrix could not be factorized: {e}"), rn, it));
+                let stale_ok = nk && !self.refactor_next && self.factor.is_some_and(|(_, fdt)| fdt == dt);
+                if stale_ok {
+                    // Newton–Krylov: the exact Newton correction, preconditioned by the stored factor
+                    let (fa, _) = self.factor.unwrap();
+                    Self::node_rotations(self.mesh, &self.block_nodes, &self.neighbours, &self.u_factor, &u1, &mut self.node_rot);
+                    let rot = NodeRotations { blocks: &self.free_blocks, rotations: &self.node_rot };
+                    let b: Vec<f64> = r.iter().map(|x| -x).collect();
+                    let mut x = vec![0.0; b.len()];
+                    let ts = std::time::Instant::now();
+                    let cg = symmetric && self.solver.is_cholesky();
+                    let eta = (self.options.krylov_forcing * rn).min(self.options.krylov_forcing_max).max(self.options.krylov_tolerance);
+                    let res = self.solver.krylov_solve(&s, &b, &mut x, rot, cg, eta, self.options.krylov_max_iterations);
+                    self.stats.time_solve_s += ts.elapsed().as_secs_f64();
+                    match res {
+                        Ok(k) => {
+                            if debug() {
+                                eprintln!("  Krylov: {k} iterations (factor from angle {fa:.5}, now {:.5})", fs1.alpha);
+                            }
+                            self.stats.krylov_iterations += k;
+                            self.stats.krylov_solves += 1;
+                            if k > self.options.krylov_refactor {
+                                self.refactor_next = true;
+                            }
+                            krylov_du = Some(x);
+                        }
+                        Err(e) => {
+                            self.stats.krylov_iterations += self.options.krylov_max_iterations;
+                            if debug() {
+                                eprintln!("  Krylov solve abandoned: {e}");
+                            }
+                        }
+                    }
                 }
-                self.stats.factorizations += 1;
-                self.factor = Some((fs1.alpha, dt));
-                self.refactor_next = false;
+                if krylov_du.is_none() {
+                    let tf = std::time::Instant::now();
+                    let res = self.solver.factor(&s, symmetric);
+                    self.stats.time_factor_s += tf.elapsed().as_secs_f64();
+                    if !self.solver.is_cholesky() { self.stats.lu_factorizations += 1; }
+                    if let Err(e) = res {
+                        self.factor = None;
+                        return Err((format!("the iteration matrix could not be factorized: {e}"), rn, it));
+                    }
+                    self.stats.factorizations += 1;
+                    self.factor = Some((fs1.alpha, dt));
+                    self.u_factor.clone_from(&u1);
+                    self.refactor_next = false;
+                }
             }
             last_reused = !need_new;
             it += 1;
             self.stats.iterations += 1;
-            // correction, rotated into the frame of the stored factorization
-            let (fa, _) = self.factor.unwrap();
-            let (cd, sd) = ((fs1.alpha - fa).cos(), (fs1.alpha - fa).sin());
             let mut full = vec![0.0; n];
-            for (i, &d) in self.asm.dofs.free.iter().enumerate() {
-                full[d] = -r[i];
+            if let Some(du) = krylov_du.take() {
+                self.asm.dofs.scatter_add(&du, &mut full);
+            } else {
+                // correction, rotated into the frame of the stored factorization
+                let (fa, _) = self.factor.unwrap();
+                let (cd, sd) = ((fs1.alpha - fa).cos(), (fs1.alpha - fa).sin());
+                for (i, &d) in self.asm.dofs.free.iter().enumerate() {
+                    full[d] = -r[i];
+                }
+                rot_block(&mut full, cd, sd, true);
+                let mut du = self.asm.dofs.gather(&full);
+                let ts = std::time::Instant::now();
+                let res = self.solver.solve_in_place(&mut du);
+                self.stats.time_solve_s += ts.elapsed().as_secs_f64();
+                if let Err(e) = res {
+                    return Err((format!("linear solve failed: {e}"), rn, it));
+                }
+                full.iter_mut().for_each(|x| *x = 0.0);
+                self.asm.dofs.scatter_add(&du, &mut full);
+                rot_block(&mut full, cd, sd, false);
             }
-            rot_block(&mut full, cd, sd, true);
-            let mut du = self.asm.dofs.gather(&full);
-            let ts = std::time::Instant::now();
-            let res = self.solver.solve_in_place(&mut du);
-            self.stats.time_solve_s += ts.elapsed().as_secs_f64();
-            if let Err(e) = res {
-                return Err((format!("linear solve failed: {e}"), rn, it));
-            }
-            full.iter_mut().for_each(|x| *x = 0.0);
-            self.asm.dofs.scatter_add(&du, &mut full);
-            rot_block(&mut full, cd, sd, false);
             // the next iteration will most likely reuse this factorization (modified Newton) if it already
             // does or the residual is already small: its evaluation can skip the element tangents
             // — and so can the evaluation after a correction that will pass the displacement test (the step
@@ -1157,6 +1289,7 @@ impl<'a> Integrator<'a> {
             // (Newton in its quadratic phase: the next residual is small enough for reuse)
             let full_step = full.iter().fold(0.0f64, |m, x| m.max(x.abs()));
             let likely_reuse = (self.options.reuse_factorization
+                && !nk
                 && (!need_new || rn <= self.options.reuse_below || full_step <= QUADRATIC_PHASE * prev_step))
                 || full_step <= self.options.displacement_tolerance * u_scale;
             prev_step = full_step;

@@ -309,6 +309,9 @@ fn integrate(
         energy: 0.0,
         fa_scale: 0.0,
     };
+    // isotropic fast path of the tangent (module notes): B(g)ᵀ ℂ B(ĝ) = λ (F g)(F ĝ)ᵀ + μ (F ĝ)(F g)ᵀ
+    // + μ (g·ĝ) F Fᵀ for δF = e_i ⊗ g, e_j ⊗ ĝ
+    let lame = mat.lame();
     for gp in geo.iter() {
         let mut hgrad = Matrix3::zeros();
         for a in 0..8 {
@@ -340,8 +343,18 @@ fn integrate(
             // the stress round-off when large rotations cancel in E (a rigid rotation has S = 0 exactly)
             let hm = hgrad.amax();
             s.fa_scale += ba.amax() * (stdv.amax() + cdv.amax() * hm * (1.0 + hm));
-            let cba = cdv * ba;
-            s.kaa += ba.transpose() * cba;
+            if let Some((lam, mu)) = lame {
+                let p: [Vector3<f64>; 3] = std::array::from_fn(|k| f * gp.gt[k]);
+                let ffdv = f * f.transpose() * (mu * gp.dv);
+                for k in 0..3 {
+                    for l in 0..3 {
+                        iso_block(&mut s.kaa, 3 * k, 3 * l, &p[k], &p[l], lam * gp.dv, mu * gp.dv, gp.gt[k].dot(&gp.gt[l]), &ffdv);
+                    }
+                }
+            } else {
+                let cba = cdv * ba;
+                s.kaa += ba.transpose() * cba;
+            }
             for k in 0..3 {
                 let sg = smat * gp.gt[k];
                 for l in 0..3 {
@@ -360,8 +373,38 @@ fn integrate(
                 }
             }
             s.fd += bd.transpose() * stdv;
-            let cbd = cdv * bd;
             let sg: [Vector3<f64>; 8] = std::array::from_fn(|a| smat * gp.g[a]);
+            if let Some((lam, mu)) = lame {
+                let (ldv, mdv) = (lam * gp.dv, mu * gp.dv);
+                let p: [Vector3<f64>; 8] = std::array::from_fn(|a| f * gp.g[a]);
+                let ffdv = f * f.transpose() * mdv;
+                if want_kdd {
+                    // upper triangle of node blocks, as below
+                    for b in 0..8 {
+                        for a in 0..=b {
+                            iso_block(&mut s.kdd, 3 * a, 3 * b, &p[a], &p[b], ldv, mdv, gp.g[a].dot(&gp.g[b]), &ffdv);
+                            let geo_ab = gp.g[b].dot(&sg[a]) * gp.dv;
+                            for j in 0..3 {
+                                s.kdd[(3 * a + j, 3 * b + j)] += geo_ab;
+                            }
+                        }
+                    }
+                }
+                if enhanced {
+                    let pt: [Vector3<f64>; 3] = std::array::from_fn(|k| f * gp.gt[k]);
+                    for a in 0..8 {
+                        for k in 0..3 {
+                            iso_block(&mut s.kda, 3 * a, 3 * k, &p[a], &pt[k], ldv, mdv, gp.g[a].dot(&gp.gt[k]), &ffdv);
+                            let geo_ak = gp.gt[k].dot(&sg[a]) * gp.dv;
+                            for i in 0..3 {
+                                s.kda[(3 * a + i, 3 * k + i)] += geo_ak;
+                            }
+                        }
+                    }
+                }
+                continue;
+            }
+            let cbd = cdv * bd;
             if want_kdd {
                 // upper triangle of node blocks only (K_dd is symmetric; the lower one is filled by
                 // `condensed`): material part B_aᵀ ℂ B_b plus geometric part (∇N_a·S∇N_b) I
@@ -393,6 +436,29 @@ fn integrate(
         }
     }
     s
+}
+
+/// Adds the isotropic material block `λ p q̂ᵀ + μ q̂ pᵀ + (g·ĝ) μF Fᵀ` at rows `r0..r0+3`, columns
+/// `c0..c0+3` (`p = F g`, `q̂ = F ĝ`, `ffdv = μ dV F Fᵀ`, `ldv = λ dV`, `mdv = μ dV`).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn iso_block<const R: usize, const C: usize>(
+    k: &mut SMatrix<f64, R, C>,
+    r0: usize,
+    c0: usize,
+    p: &Vector3<f64>,
+    q: &Vector3<f64>,
+    ldv: f64,
+    mdv: f64,
+    gg: f64,
+    ffdv: &Matrix3<f64>,
+) {
+    for j in 0..3 {
+        let (lq, mp) = (ldv * q[j], mdv * p[j]);
+        for i in 0..3 {
+            k[(r0 + i, c0 + j)] += p[i] * lq + q[i] * mp + gg * ffdv[(i, j)];
+        }
+    }
 }
 
 /// Condensed internal force and consistent tangent of one element at displacement `u`.

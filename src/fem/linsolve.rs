@@ -7,17 +7,27 @@
 //! Matrices that are not SPD (a shift inside the spectrum, a tangent past a limit point, the unsymmetric
 //! follower load stiffness) use LU; its symbolic analysis is likewise created on first use and kept.
 //!
+//! [`SparseSolver::krylov_solve`] solves a system with a *different* matrix of the same pattern by
+//! preconditioned conjugate gradients (symmetric) or BiCGSTAB (unsymmetric), faer's
+//! `matrix_free` solvers, with the stored factorization as the preconditioner (seen through node-wise
+//! rotations, see [`NodeRotations`]): a Newton–Krylov iteration on a freshly assembled
+//! tangent costs a few triangular solves and matrix–vector products instead of a factorization.
+//!
 //! Parallelism: the Cholesky factorization and solves run sequentially by default. On the matrices of
 //! this project (≤ 10⁴–10⁵ DOFs, thin wings with small fronts) faer's rayon splitting costs more in
 //! thread wake-ups than it gains on a 2-core machine (measured in validation/dynamics.md), and the
 //! element assembly around it is already parallel.
 
-use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::matrix_free::bicgstab::{bicgstab, bicgstab_scratch, BicgParams};
+use faer::matrix_free::conjugate_gradient::{conjugate_gradient, conjugate_gradient_scratch, CgParams};
+use faer::matrix_free::{InitialGuessStatus, LinOp, Precond};
 use faer::linalg::solvers::Solve;
 use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, LltRef, SymbolicCholesky};
 use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
-use faer::{Conj, MatMut, Par, Side};
+use faer::{Conj, MatMut, MatRef, Par, Side};
+use nalgebra::{Matrix3, Vector3};
 use thiserror::Error;
 
 /// Linear-solver failures.
@@ -35,7 +45,79 @@ pub enum SolveError {
     /// No factorization is available.
     #[error("solve called before a successful factorization")]
     NotFactored,
+    /// The preconditioned Krylov iteration did not reach its tolerance.
+    #[error("Krylov iteration did not converge: {0}")]
+    KrylovNoConvergence(String),
 }
+
+/// A block-diagonal orthogonal change of coordinates `Q = diag(R_k)`: the 3 × 3 rotation `R_k` acts on
+/// the unknowns `blocks[k]` (the three displacement components of a node), the other unknowns are left
+/// alone. [`SparseSolver::krylov_solve`] preconditions with `Q A_F⁻¹ Qᵀ`, `A_F` the factorized matrix:
+/// for a total-Lagrangian tangent, the factorization of an earlier state turned node by node to the
+/// current one (exact for a rigid rotation, by objectivity).
+#[derive(Debug, Clone, Copy)]
+pub struct NodeRotations<'a> {
+    /// The unknowns of each block.
+    pub blocks: &'a [[usize; 3]],
+    /// The rotation of each block.
+    pub rotations: &'a [Matrix3<f64>],
+}
+
+impl NodeRotations<'_> {
+    fn apply(&self, x: &mut [f64], transpose: bool) {
+        for (b, r) in self.blocks.iter().zip(self.rotations) {
+            let v = Vector3::new(x[b[0]], x[b[1]], x[b[2]]);
+            let w = if transpose { r.tr_mul(&v) } else { r * v };
+            (0..3).for_each(|i| x[b[i]] = w[i]);
+        }
+    }
+}
+
+/// The stored factorization (seen through a rotation) as a faer preconditioner.
+struct FactorPrecond<'a> {
+    solver: &'a SparseSolver,
+    rotation: NodeRotations<'a>,
+}
+
+impl std::fmt::Debug for FactorPrecond<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "FactorPrecond(n = {})", self.solver.pattern.ncols())
+    }
+}
+
+impl FactorPrecond<'_> {
+    fn apply_col(&self, x: &mut [f64]) {
+        self.rotation.apply(x, true);
+        // the factorization exists (checked by the caller)
+        let _ = self.solver.solve_in_place(x);
+        self.rotation.apply(x, false);
+    }
+}
+
+impl LinOp<f64> for FactorPrecond<'_> {
+    fn apply_scratch(&self, _rhs_ncols: usize, _par: Par) -> StackReq {
+        StackReq::EMPTY
+    }
+    fn nrows(&self) -> usize {
+        self.solver.pattern.nrows()
+    }
+    fn ncols(&self) -> usize {
+        self.solver.pattern.ncols()
+    }
+    fn apply(&self, mut out: MatMut<'_, f64>, rhs: MatRef<'_, f64>, _par: Par, _stack: &mut MemStack) {
+        out.copy_from(rhs);
+        for j in 0..out.ncols() {
+            let mut col: Vec<f64> = (0..out.nrows()).map(|i| out[(i, j)]).collect();
+            self.apply_col(&mut col);
+            col.iter().enumerate().for_each(|(i, v)| out[(i, j)] = *v);
+        }
+    }
+    fn conj_apply(&self, out: MatMut<'_, f64>, rhs: MatRef<'_, f64>, par: Par, stack: &mut MemStack) {
+        self.apply(out, rhs, par, stack) // real
+    }
+}
+
+impl Precond<f64> for FactorPrecond<'_> {}
 
 enum Factor {
     None,
@@ -141,6 +223,48 @@ impl SparseSolver {
     /// Whether the current factorization is a Cholesky one.
     pub fn is_cholesky(&self) -> bool {
         matches!(self.factor, Factor::Llt)
+    }
+
+    /// Solves `A x = b` (`A` of this solver's pattern, not the factorized matrix) by conjugate gradients
+    /// (`symmetric`: `A` and the factorized matrix SPD) or BiCGSTAB, preconditioned with the current
+    /// factorization seen through `rotation` (module notes); `x` is the initial guess on entry and the
+    /// solution on return. Converged when `|b − A x| ≤ tolerance |b|`; returns the number of iterations,
+    /// or [`SolveError::KrylovNoConvergence`] after `max_iterations` (or a breakdown). Sequential and
+    /// deterministic.
+    #[allow(clippy::too_many_arguments)]
+    pub fn krylov_solve(
+        &self,
+        a: &SparseColMat<usize, f64>,
+        b: &[f64],
+        x: &mut [f64],
+        rotation: NodeRotations<'_>,
+        symmetric: bool,
+        tolerance: f64,
+        max_iterations: usize,
+    ) -> Result<usize, SolveError> {
+        if matches!(self.factor, Factor::None) {
+            return Err(SolveError::NotFactored);
+        }
+        let n = b.len();
+        let precond = FactorPrecond { solver: self, rotation };
+        let op = a.as_ref();
+        let rhs = MatRef::from_column_major_slice(b, n, 1);
+        let out = MatMut::from_column_major_slice_mut(x, n, 1);
+        let par = Par::Seq;
+        if symmetric {
+            let params = CgParams { initial_guess: InitialGuessStatus::MaybeNonZero, abs_tolerance: 0.0, rel_tolerance: tolerance, max_iters: max_iterations, ..Default::default() };
+            let mut buf = MemBuffer::new(conjugate_gradient_scratch(&precond, op, 1, par));
+            conjugate_gradient(out, &precond, op, rhs, params, |_| {}, par, MemStack::new(&mut buf))
+                .map(|info| info.iter_count)
+                .map_err(|e| SolveError::KrylovNoConvergence(format!("conjugate gradients: {e:?}")))
+        } else {
+            let params = BicgParams { initial_guess: InitialGuessStatus::MaybeNonZero, abs_tolerance: 0.0, rel_tolerance: tolerance, max_iters: max_iterations, ..Default::default() };
+            let ident = faer::matrix_free::IdentityPrecond { dim: n };
+            let mut buf = MemBuffer::new(bicgstab_scratch(ident, &precond, op, 1, par));
+            bicgstab(out, ident, &precond, op, rhs, params, |_| {}, par, MemStack::new(&mut buf))
+                .map(|info| info.iter_count)
+                .map_err(|e| SolveError::KrylovNoConvergence(format!("BiCGSTAB: {e:?}")))
+        }
     }
 
     /// Solves `A x = b` in place with the current factorization.

@@ -26,6 +26,11 @@ pub trait Material: Sync + Send {
     fn energy(&self, e: &Voigt) -> f64;
     /// Reference mass density (kg/m³).
     fn density(&self) -> f64;
+    /// The Lamé constants `(λ, μ)` (Pa) when the law is St. Venant–Kirchhoff (`ℂ` isotropic and
+    /// constant): the element then forms `Bᵀ ℂ B` in closed form instead of through the 6 × 6 product.
+    fn lame(&self) -> Option<(f64, f64)> {
+        None
+    }
 }
 
 /// Invalid material parameter (value named).
@@ -90,6 +95,10 @@ impl Material for StVenantKirchhoff {
     }
     fn density(&self) -> f64 {
         self.density
+    }
+    fn lame(&self) -> Option<(f64, f64)> {
+        let (e, nu) = (self.youngs_modulus, self.poisson_ratio);
+        Some((e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu)), e / (2.0 * (1.0 + nu))))
     }
 }
 
