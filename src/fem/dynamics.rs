@@ -318,7 +318,9 @@ pub struct Stats {
     pub time_factor_s: f64,
     /// Wall time in triangular solves (s).
     pub time_solve_s: f64,
-    /// Factorizations that fell back from Cholesky to LU (S not positive definite).
+    /// Factorizations that fell back from Cholesky: to the symmetric indefinite `L B Lᵀ` (S symmetric
+    /// but not positive definite, e.g. at predictors with spurious compressive membrane stress) or to LU
+    /// (S unsymmetric: damping in the rotating wing).
     pub lu_factorizations: usize,
     /// Krylov iterations (each one preconditioner solve and one product with S) of the Newton–Krylov
     /// solves.

@@ -4,8 +4,11 @@
 //! Symmetric positive definite matrices use a supernodal Cholesky `LLᵀ` (lower triangle read) through
 //! faer's low-level interface: the factor values and the workspace are allocated once and overwritten by
 //! every numeric factorization (a time integration factorizes hundreds of times with one pattern).
-//! Matrices that are not SPD (a shift inside the spectrum, a tangent past a limit point, the unsymmetric
-//! follower load stiffness) use LU; its symbolic analysis is likewise created on first use and kept.
+//! Symmetric matrices that are not SPD (a shift inside the spectrum, a tangent past a limit point, a
+//! predictor with compressive membrane stress) use faer's symmetric indefinite `L B Lᵀ` on the same
+//! symbolic structure (the cost of a Cholesky; LU cost about 3 × more on the wing); unsymmetric ones (the
+//! follower load stiffness, damping in the rotating wing) use LU, whose symbolic analysis is likewise
+//! created on first use and kept.
 //!
 //! [`SparseSolver::krylov_solve`] solves a system with a *different* matrix of the same pattern by
 //! preconditioned conjugate gradients (symmetric) or BiCGSTAB (unsymmetric), faer's
@@ -23,7 +26,7 @@ use faer::matrix_free::bicgstab::{bicgstab, bicgstab_scratch, BicgParams};
 use faer::matrix_free::conjugate_gradient::{conjugate_gradient, conjugate_gradient_scratch, CgParams};
 use faer::matrix_free::{InitialGuessStatus, LinOp, Precond};
 use faer::linalg::solvers::Solve;
-use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, LltRef, SymbolicCholesky};
+use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, IntranodeLbltRef, LltRef, SymbolicCholesky};
 use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 use faer::{Conj, MatMut, MatRef, Par, Side};
@@ -122,6 +125,8 @@ impl Precond<f64> for FactorPrecond<'_> {}
 enum Factor {
     None,
     Llt,
+    /// Symmetric indefinite `L B Lᵀ` (Bunch–Kaufman pivoting within the supernodes) in the Cholesky storage.
+    Lblt,
     Lu(Box<Lu<usize, f64>>),
 }
 
@@ -130,6 +135,8 @@ struct CholeskyStore {
     symbolic: SymbolicCholesky<usize>,
     values: Vec<f64>,
     factor_work: MemBuffer,
+    /// `L B Lᵀ` extras: the subdiagonal of B, the pivoting permutation and its workspace (on first use).
+    lblt: Option<(Vec<f64>, Vec<usize>, Vec<usize>, MemBuffer)>,
 }
 
 /// A reusable sparse direct solver for one sparsity pattern.
@@ -166,7 +173,7 @@ impl SparseSolver {
                 .map_err(|e| SolveError::Symbolic(format!("{e:?}")))?;
             let values = vec![0.0; symbolic.len_val()];
             let factor_work = MemBuffer::new(symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default()));
-            self.llt = Some(CholeskyStore { symbolic, values, factor_work });
+            self.llt = Some(CholeskyStore { symbolic, values, factor_work, lblt: None });
         }
         let st = self.llt.as_mut().unwrap();
         self.n_factorizations += 1;
@@ -212,9 +219,48 @@ impl SparseSolver {
         }
     }
 
-    /// Cholesky if the matrix is symmetric and positive definite, LU otherwise.
+    /// Symmetric indefinite factorization `P A Pᵀ = L B Lᵀ` (faer's supernodal Bunch–Kaufman pivoting
+    /// within the supernodes) on the symbolic structure of the Cholesky factorization: the cost of a
+    /// Cholesky, several times less than LU, for a symmetric matrix that is not positive definite.
+    pub fn factor_symmetric_indefinite(&mut self, a: &SparseColMat<usize, f64>) -> Result<(), SolveError> {
+        if self.llt.is_none() {
+            // the symbolic analysis is shared with the Cholesky one
+            let _ = self.factor_spd(a);
+            self.n_factorizations -= 1;
+        }
+        let par = self.par;
+        let st = self.llt.as_mut().ok_or(SolveError::NotFactored)?;
+        let n = a.nrows();
+        if st.lblt.is_none() {
+            let work = MemBuffer::new(st.symbolic.factorize_numeric_intranode_lblt_scratch::<f64>(par, Default::default()));
+            st.lblt = Some((vec![0.0; n], vec![0; n], vec![0; n], work));
+        }
+        let (subdiag, fwd, inv, work) = st.lblt.as_mut().unwrap();
+        self.n_factorizations += 1;
+        st.symbolic.factorize_numeric_intranode_lblt::<f64>(
+            &mut st.values,
+            subdiag,
+            fwd,
+            inv,
+            a.as_ref(),
+            Side::Lower,
+            par,
+            MemStack::new(work),
+            Default::default(),
+        );
+        if st.values.iter().chain(subdiag.iter()).all(|v| v.is_finite()) {
+            self.factor = Factor::Lblt;
+            Ok(())
+        } else {
+            self.factor = Factor::None;
+            Err(SolveError::Singular("symmetric indefinite factorization produced non-finite values".into()))
+        }
+    }
+
+    /// Cholesky if the matrix is symmetric and positive definite, the symmetric indefinite `L B Lᵀ` if
+    /// it is symmetric but not positive definite (LU if that fails), LU if it is unsymmetric.
     pub fn factor(&mut self, a: &SparseColMat<usize, f64>, symmetric: bool) -> Result<(), SolveError> {
-        if symmetric && self.factor_spd(a).is_ok() {
+        if symmetric && (self.factor_spd(a).is_ok() || self.factor_symmetric_indefinite(a).is_ok()) {
             return Ok(());
         }
         self.factor_general(a)
@@ -278,9 +324,107 @@ impl SparseSolver {
                 let mut work = MemBuffer::new(st.symbolic.solve_in_place_scratch::<f64>(1, self.par));
                 LltRef::new(&st.symbolic, &st.values).solve_in_place_with_conj(Conj::No, rhs, self.par, MemStack::new(&mut work));
             }
+            Factor::Lblt => {
+                let st = self.llt.as_ref().ok_or(SolveError::NotFactored)?;
+                let (subdiag, fwd, inv, _) = st.lblt.as_ref().ok_or(SolveError::NotFactored)?;
+                let n = fwd.len();
+                let perm = faer::perm::PermRef::new_checked(fwd, inv, n);
+                let mut work = MemBuffer::new(st.symbolic.solve_in_place_scratch::<f64>(1, self.par));
+                IntranodeLbltRef::new(&st.symbolic, &st.values, subdiag, perm).solve_in_place_with_conj(
+                    Conj::No,
+                    rhs,
+                    self.par,
+                    MemStack::new(&mut work),
+                );
+            }
             Factor::Lu(f) => f.solve_in_place(rhs),
             Factor::None => return Err(SolveError::NotFactored),
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use faer::sparse::Triplet;
+    use nalgebra::Rotation3;
+
+    /// A symmetric block-tridiagonal matrix of `nodes` 3 × 3 blocks (a chain of springs between nodes
+    /// plus `shift` on the diagonal): SPD for shift > 0, indefinite for a shift inside −spectrum.
+    fn chain(nodes: usize, shift: f64) -> SparseColMat<usize, f64> {
+        let mut t = Vec::new();
+        let blk = |a: usize, i: usize| 3 * a + i;
+        for a in 0..nodes {
+            for i in 0..3 {
+                for j in 0..3 {
+                    let k = if i == j { 4.0 + i as f64 } else { 0.5 };
+                    t.push(Triplet::new(blk(a, i), blk(a, j), k + if i == j { shift } else { 0.0 }));
+                    if a + 1 < nodes {
+                        let c = if i == j { -1.5 } else { 0.2 };
+                        t.push(Triplet::new(blk(a, i), blk(a + 1, j), c));
+                        t.push(Triplet::new(blk(a + 1, j), blk(a, i), c));
+                    }
+                }
+            }
+        }
+        SparseColMat::try_new_from_triplets(3 * nodes, 3 * nodes, &t).unwrap()
+    }
+
+    fn residual(a: &SparseColMat<usize, f64>, x: &[f64], b: &[f64]) -> f64 {
+        let mut y = vec![0.0; b.len()];
+        crate::fem::assembly::spmv(a, x, &mut y);
+        y.iter().zip(b).map(|(y, b)| (y - b).powi(2)).sum::<f64>().sqrt() / b.iter().map(|b| b * b).sum::<f64>().sqrt()
+    }
+
+    #[test]
+    fn indefinite_symmetric_matrix_is_factorized_by_lblt() {
+        // shift −5 puts the diagonal inside the spectrum: Cholesky must fail, L B Lᵀ must solve to
+        // round-off (relative residual 1e-10 allows a condition number of ~1e5)
+        let a = chain(20, -5.0);
+        let mut s = SparseSolver::new(&a.symbolic().to_owned().unwrap());
+        assert_eq!(s.factor_spd(&a), Err(SolveError::NotPositiveDefinite));
+        s.factor(&a, true).unwrap();
+        assert!(matches!(s.factor, Factor::Lblt));
+        let b: Vec<f64> = (0..60).map(|i| (i as f64 * 0.37).sin()).collect();
+        let mut x = b.clone();
+        s.solve_in_place(&mut x).unwrap();
+        assert!(residual(&a, &x, &b) < 1e-10, "residual {}", residual(&a, &x, &b));
+    }
+
+    #[test]
+    fn krylov_with_the_rotated_factor_of_a_rotated_matrix_converges_at_once() {
+        // B = Q A Qᵀ (Q node-wise rotations): the factor of A seen through Q is the exact inverse of B,
+        // so CG converges in one iteration; with no rotation it needs many more. A wrong rotation
+        // direction (Qᵀ A Q) would not converge at once.
+        let a = chain(20, 1.0);
+        let blocks: Vec<[usize; 3]> = (0..20).map(|k| [3 * k, 3 * k + 1, 3 * k + 2]).collect();
+        let rots: Vec<Matrix3<f64>> =
+            (0..20).map(|k| *Rotation3::from_euler_angles(0.1 * k as f64, 0.3, -0.2 * k as f64).matrix()).collect();
+        let mut q = Vec::new();
+        for (k, r) in rots.iter().enumerate() {
+            for i in 0..3 {
+                for j in 0..3 {
+                    q.push(Triplet::new(3 * k + i, 3 * k + j, r[(i, j)]));
+                }
+            }
+        }
+        let q = SparseColMat::<usize, f64>::try_new_from_triplets(60, 60, &q).unwrap();
+        let b_mat = (&q * &a) * q.transpose().to_col_major().unwrap();
+        let mut s = SparseSolver::new(&a.symbolic().to_owned().unwrap());
+        s.factor_spd(&a).unwrap();
+        let rhs: Vec<f64> = (0..60).map(|i| (i as f64 * 0.61).cos()).collect();
+        let rot = NodeRotations { blocks: &blocks, rotations: &rots };
+        let ident = vec![Matrix3::identity(); 20];
+        let none = NodeRotations { blocks: &blocks, rotations: &ident };
+        for symmetric in [true, false] {
+            let mut x = vec![0.0; 60];
+            let k = s.krylov_solve(&b_mat, &rhs, &mut x, rot, symmetric, 1e-12, 50).unwrap();
+            assert!(k <= 1, "{k} iterations with the rotated factor (symmetric {symmetric})");
+            assert!(residual(&b_mat, &x, &rhs) < 1e-11);
+            let mut y = vec![0.0; 60];
+            let k0 = s.krylov_solve(&b_mat, &rhs, &mut y, none, symmetric, 1e-12, 200).unwrap();
+            assert!(k0 > 5, "{k0} iterations without the rotation");
+        }
     }
 }
