@@ -99,6 +99,8 @@ pub struct DynamicsRun {
     pub divisions: [usize; 3],
     /// Free DOFs.
     pub n_free: usize,
+    /// Entries of the Cholesky factor.
+    pub factor_nnz: usize,
     /// Set-up wall time (s): pattern, mass, initial acceleration.
     pub setup_s: f64,
     /// Wall time of the 100 steps (s).
@@ -137,7 +139,7 @@ pub fn dynamics_wingbeat(divisions: [usize; 3]) -> Result<DynamicsRun> {
         tip.push((it.state.t, it.tip_deflection(&tip_set)));
     }
     let beat_s = t1.elapsed().as_secs_f64();
-    Ok(DynamicsRun { divisions, n_free: it.n_free(), setup_s, beat_s, stats: it.stats, tip })
+    Ok(DynamicsRun { divisions, n_free: it.n_free(), factor_nnz: it.factor_nnz().unwrap_or(0), setup_s, beat_s, stats: it.stats, tip })
 }
 
 /// The figures of [`dynamics_wingbeat`] on each mesh: s per wingbeat, and Newton iterations,

@@ -585,7 +585,8 @@ impl<'a> Integrator<'a> {
         } else {
             Vec::new()
         };
-        let solver = SparseSolver::new(asm.pattern());
+        let mut solver = SparseSolver::new(asm.pattern());
+        solver.set_ordering(super::ordering::nested_dissection(mesh, &asm.dofs.eq));
         let nf = asm.dofs.n_free();
         let block_pattern = node_block_pattern(&asm);
         let block_nodes: Vec<usize> = (0..mesh.n_nodes()).filter(|&nd| (0..3).all(|i| asm.dofs.eq[3 * nd + i] != PRESCRIBED)).collect();
@@ -895,6 +896,11 @@ impl<'a> Integrator<'a> {
     /// Number of free DOFs.
     pub fn n_free(&self) -> usize {
         self.asm.dofs.n_free()
+    }
+
+    /// Entries of the Cholesky factor of the iteration matrix (once factorized), for cost reports.
+    pub fn factor_nnz(&self) -> Option<usize> {
+        self.solver.factor_nnz()
     }
 
     /// Flap state at the current time.

@@ -146,6 +146,8 @@ pub struct SparseSolver {
     sym_lu: Option<SymbolicLu<usize>>,
     factor: Factor,
     par: Par,
+    /// A fill-reducing ordering to compare with AMD (`order[new] = old`), see [`Self::set_ordering`].
+    ordering: Option<Vec<usize>>,
     /// Number of numeric factorizations done (a work counter for tests).
     pub n_factorizations: usize,
 }
@@ -153,7 +155,7 @@ pub struct SparseSolver {
 impl SparseSolver {
     /// A solver for matrices with this pattern (the symbolic analyses are made lazily, once).
     pub fn new(pattern: &SymbolicSparseColMat<usize>) -> Self {
-        Self { pattern: pattern.clone(), llt: None, sym_lu: None, factor: Factor::None, par: Par::Seq, n_factorizations: 0 }
+        Self { pattern: pattern.clone(), llt: None, sym_lu: None, factor: Factor::None, par: Par::Seq, ordering: None, n_factorizations: 0 }
     }
 
     /// Sets the parallelism of the Cholesky factorization and solves (default sequential, module notes).
@@ -165,12 +167,41 @@ impl SparseSolver {
         }
     }
 
+    /// Offers a fill-reducing ordering (`order[new] = old`, e.g. [`super::ordering::nested_dissection`]):
+    /// the Cholesky symbolic analysis then uses it instead of faer's AMD if its factor has fewer entries.
+    /// Ignored if it is not a permutation of the unknowns.
+    pub fn set_ordering(&mut self, order: Vec<usize>) {
+        let n = self.pattern.ncols();
+        let mut seen = vec![false; n];
+        if order.len() == n && order.iter().all(|&i| i < n && !std::mem::replace(&mut seen[i], true)) {
+            self.ordering = Some(order);
+            self.llt = None;
+            self.factor = Factor::None;
+        }
+    }
+
+    /// Number of entries of the Cholesky factor (after the first symbolic analysis), for reports.
+    pub fn factor_nnz(&self) -> Option<usize> {
+        self.llt.as_ref().map(|st| st.symbolic.len_val())
+    }
+
     /// Cholesky factorization of an SPD matrix.
     pub fn factor_spd(&mut self, a: &SparseColMat<usize, f64>) -> Result<(), SolveError> {
         let par = self.par;
         if self.llt.is_none() {
-            let symbolic = factorize_symbolic_cholesky(self.pattern.as_ref(), Side::Lower, Default::default(), Default::default())
+            let mut symbolic = factorize_symbolic_cholesky(self.pattern.as_ref(), Side::Lower, Default::default(), Default::default())
                 .map_err(|e| SolveError::Symbolic(format!("{e:?}")))?;
+            if let Some(order) = &self.ordering {
+                let mut inv = vec![0; order.len()];
+                order.iter().enumerate().for_each(|(new, &old)| inv[old] = new);
+                let perm = faer::perm::Perm::new_checked(order.clone().into_boxed_slice(), inv.into_boxed_slice(), order.len());
+                let ord = faer::sparse::linalg::cholesky::SymmetricOrdering::Custom(perm.as_ref());
+                if let Ok(custom) = factorize_symbolic_cholesky(self.pattern.as_ref(), Side::Lower, ord, Default::default()) {
+                    if custom.len_val() < symbolic.len_val() {
+                        symbolic = custom;
+                    }
+                }
+            }
             let values = vec![0.0; symbolic.len_val()];
             let factor_work = MemBuffer::new(symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default()));
             self.llt = Some(CholeskyStore { symbolic, values, factor_work, lblt: None });

@@ -32,6 +32,7 @@ pub mod material;
 pub mod mesh;
 pub mod dynamics;
 pub mod modal;
+pub mod ordering;
 pub mod statics;
 pub mod import;
 pub mod vtk;
