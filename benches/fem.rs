@@ -2,7 +2,8 @@
 //!
 //! For the paper's mesh [40, 16, 4] (2560 bricks, ~10k DOFs) and the one-layer mesh [40, 16, 1]:
 //! element tangent (per element, serial kernel, and the parallel assembly of the whole mesh), numeric
-//! Cholesky factorization (symbolic analysis reused), and the full modal solve of the first 6 modes.
+//! Cholesky factorization (symbolic analysis reused) with faer's AMD and with the nested-dissection
+//! ordering offered, the symmetric indefinite L B Lᵀ, and the full modal solve of the first 6 modes.
 //! Each figure is the median of several repetitions; the target is the paper mesh's 6 modes in < 1 s.
 
 use flapfsi::fem::assembly::Assembler;
@@ -74,6 +75,22 @@ fn main() {
         let t_fact = time(5, || solver.factor_spd(&k).unwrap());
         let mut b = vec![1.0; asm.dofs.n_free()];
         let t_solve = time(10, || solver.solve_in_place(&mut b).unwrap());
+        // the same with the nested-dissection ordering offered (kept if its factor is smaller), and the
+        // symmetric indefinite L B Lᵀ (the fallback for a symmetric S that is not SPD)
+        let mut nd = SparseSolver::new(asm.pattern());
+        nd.set_ordering(flapfsi::fem::ordering::nested_dissection(&mesh, &asm.dofs.eq));
+        nd.factor_spd(&k).unwrap();
+        let t_fact_nd = time(5, || nd.factor_spd(&k).unwrap());
+        let t_solve_nd = time(10, || nd.solve_in_place(&mut b).unwrap());
+        let t_lblt = time(5, || nd.factor_symmetric_indefinite(&k).unwrap());
+        println!(
+            "mesh {div:?}: Cholesky factor entries AMD {} / with nested dissection offered {}; numeric Cholesky {:.1} ms, solve {:.2} ms; L B Lᵀ {:.1} ms",
+            solver.factor_nnz().unwrap(),
+            nd.factor_nnz().unwrap(),
+            1e3 * t_fact_nd,
+            1e3 * t_solve_nd,
+            1e3 * t_lblt
+        );
         let mut steps = 0;
         let t_modal = time(3, || {
             let r = modal::solve(&mesh, &mat, &root, 6).unwrap();

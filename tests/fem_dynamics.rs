@@ -391,3 +391,27 @@ fn flapping_is_bitwise_deterministic_across_thread_counts() {
     assert_eq!(w1, w2);
     assert_eq!((s1.iterations, s1.factorizations, s1.evaluations), (s2.iterations, s2.factorizations, s2.evaluations));
 }
+
+/// The Newton–Krylov option (`DynamicsOptions::krylov`: conjugate gradients / BiCGSTAB on the fresh
+/// tangent, preconditioned by the stored factorization rotated node by node) solves the same equations
+/// as the direct solves: 40 steps of the paper flapping on a [10, 4, 1] wing (through the first
+/// build-up of the deformation), with the factorization reused across steps. Reference: the default
+/// (direct) run. Tolerance 2e-5 of the peak W_tip: both runs stop Newton by the displacement test at 1e-6
+/// of the step's displacement scale, and an inexact Krylov correction (forcing 0.1 r) moves the stopping
+/// point by a few such units (validation/dynamics.md: 1.2e-5 over the [40, 16, 1] bench beat). It must
+/// also do what it is for — fewer factorizations than the direct run, with Krylov iterations instead —
+/// and stay bitwise deterministic across thread counts.
+#[test]
+fn newton_krylov_matches_the_direct_solves() {
+    let nk = DynamicsOptions { krylov: true, reuse_across_steps: true, ..Default::default() };
+    let (wd, sd, _) = flap([10, 4, 1], 0.96, 10.0, 1e-3, 0.04, DynamicsOptions::default());
+    let run = |threads: usize| rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(|| flap([10, 4, 1], 0.96, 10.0, 1e-3, 0.04, nk));
+    let ((wk, sk, _), (wk2, _, _)) = (run(2), run(1));
+    let peak = wd.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let diff = wd.iter().zip(&wk).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+    println!("NK: diff/peak {:.3e}, factorizations {} vs {}, Krylov {} / {}", diff / peak, sk.factorizations, sd.factorizations, sk.krylov_solves, sk.krylov_iterations);
+    assert!(diff <= 2e-5 * peak, "Newton–Krylov differs by {:.3e} of the peak", diff / peak);
+    assert!(sk.krylov_solves > 0 && sk.krylov_iterations >= sk.krylov_solves);
+    assert!(sk.factorizations * 2 < sd.factorizations, "{} factorizations with Krylov, {} direct", sk.factorizations, sd.factorizations);
+    assert_eq!(wk, wk2);
+}

@@ -122,15 +122,7 @@ pub fn dynamics_wingbeat(divisions: [usize; 3]) -> Result<DynamicsRun> {
     let root = mesh.node_set("root")?.to_vec();
     let tip_set = mesh.node_set("tip_mid")?.to_vec();
     let t0 = Instant::now();
-    let mut opts = DynamicsOptions::default();
-    // TEMP experiment knobs
-    if let Ok(v) = std::env::var("XK_TOL") { opts.krylov_tolerance = v.parse()?; }
-    if let Ok(v) = std::env::var("XK_F") { opts.krylov_forcing = v.parse()?; }
-    if let Ok(v) = std::env::var("XK_FM") { opts.krylov_forcing_max = v.parse()?; }
-    if let Ok(v) = std::env::var("XK_REF") { opts.krylov_refactor = v.parse()?; }
-    if let Ok(v) = std::env::var("XK_MAX") { opts.krylov_max_iterations = v.parse()?; }
-    if let Ok(v) = std::env::var("XK_ON") { opts.krylov = v == "1"; }
-    let mut it = Integrator::new(&mesh, &mat, &root, 0.0, &motion, 0.0, Start::RigidMotion, opts)?;
+    let mut it = Integrator::new(&mesh, &mat, &root, 0.0, &motion, 0.0, Start::RigidMotion, DynamicsOptions::default())?;
     let setup_s = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
     let mut tip = Vec::with_capacity(100);

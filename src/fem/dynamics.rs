@@ -1086,7 +1086,7 @@ impl<'a> Integrator<'a> {
         let fs1 = (self.motion)(t1);
         self.t_target = t1;
         let nk = self.options.krylov && self.options.reuse_factorization;
-        if !self.options.reuse_across_steps && !nk {
+        if !self.options.reuse_across_steps {
             self.refactor_next = true;
         }
         let n = self.mesh.n_dofs();
