@@ -53,6 +53,10 @@ pub enum SolveError {
     KrylovNoConvergence(String),
 }
 
+/// Largest relative residual of the check solve accepted from the symmetric indefinite factorization
+/// (a backward-stable solve gives ~1e-14 on these matrices; an unstable pivot sequence gives ≥ 1e-6).
+const LBLT_RESIDUAL: f64 = 1e-10;
+
 /// A block-diagonal orthogonal change of coordinates `Q = diag(R_k)`: the 3 × 3 rotation `R_k` acts on
 /// the unknowns `blocks[k]` (the three displacement components of a node), the other unknowns are left
 /// alone. [`SparseSolver::krylov_solve`] preconditions with `Q A_F⁻¹ Qᵀ`, `A_F` the factorized matrix:
@@ -291,10 +295,27 @@ impl SparseSolver {
     /// Cholesky if the matrix is symmetric and positive definite, the symmetric indefinite `L B Lᵀ` if
     /// it is symmetric but not positive definite (LU if that fails), LU if it is unsymmetric.
     pub fn factor(&mut self, a: &SparseColMat<usize, f64>, symmetric: bool) -> Result<(), SolveError> {
-        if symmetric && (self.factor_spd(a).is_ok() || self.factor_symmetric_indefinite(a).is_ok()) {
+        if symmetric && (self.factor_spd(a).is_ok() || (self.factor_symmetric_indefinite(a).is_ok() && self.backward_stable(a))) {
             return Ok(());
         }
         self.factor_general(a)
+    }
+
+    /// Whether the current factorization solves `A x = A·1` to a relative residual of
+    /// [`LBLT_RESIDUAL`]: the check of the symmetric indefinite factorization, whose pivoting stays
+    /// within the supernodes and can be unstable on strongly indefinite matrices (then LU is used).
+    fn backward_stable(&self, a: &SparseColMat<usize, f64>) -> bool {
+        let n = a.nrows();
+        let mut b = vec![0.0; n];
+        super::assembly::spmv(a, &vec![1.0; n], &mut b);
+        let mut x = b.clone();
+        if self.solve_in_place(&mut x).is_err() {
+            return false;
+        }
+        let mut r = vec![0.0; n];
+        super::assembly::spmv(a, &x, &mut r);
+        let (rn, bn) = r.iter().zip(&b).fold((0.0, 0.0), |(rn, bn), (r, b)| (rn + (r - b) * (r - b), bn + b * b));
+        rn.sqrt() <= LBLT_RESIDUAL * bn.sqrt()
     }
 
     /// Whether the current factorization is a Cholesky one.
