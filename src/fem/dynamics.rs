@@ -57,6 +57,14 @@
 //!   every evaluation; their residual `f_α` is part of the convergence test (`|(R, f_α)|`). The element
 //!   linearisations are dropped on cut-backs, restarts and [`Integrator::force_refactor`], so a restarted
 //!   run repeats the uninterrupted one.
+//! * The iteration matrix is factorized by Cholesky with a nested-dissection ordering when its factor is
+//!   smaller than with AMD ([`super::ordering`]; the paper mesh), and by the symmetric indefinite
+//!   `L B Lᵀ` when a symmetric `S` is not positive definite (predictors near the stroke reversals).
+//! * Option ([`DynamicsOptions::krylov`], off by default): Newton–Krylov — every iteration with the
+//!   fresh tangent, solved by conjugate gradients (BiCGSTAB if unsymmetric or indefinite) preconditioned
+//!   with the stored factorization turned node by node (least-squares rotation of each node's
+//!   neighbourhood since the factorization). It needs ~7× fewer factorizations but ~7 Krylov iterations
+//!   per Newton iteration, which on these meshes costs as much as it saves (validation/dynamics.md).
 //! * An evaluation whose result will most likely be used with the current factorization (it is already
 //!   being reused, or the residual is below [`DynamicsOptions::reuse_below`]) skips the element tangents;
 //!   if a new factorization turns out to be needed, the elements are evaluated again with them.

@@ -44,6 +44,11 @@
 //! which keeps ~1e-6 strains in a thin wing accurate. The consistent mass uses the compatible shape
 //! functions: `M_ab = ∫ ρ N_a N_b dV I` (3×3×3 Gauss, exact).
 //!
+//! For St. Venant–Kirchhoff ([`Material::lame`]) the material blocks are formed in closed form,
+//! `B(g)ᵀ ℂ B(ĝ) = λ (F g)(F ĝ)ᵀ + μ (F ĝ)(F g)ᵀ + μ (g·ĝ) F Fᵀ` for `δF = e_i ⊗ g, e_j ⊗ ĝ`, and the force
+//! as `f_a = F S ∇N_a dV`, instead of through the 6 × 24 `B` and the 6 × 6 `ℂ` (about half the cost of
+//! an evaluation with tangent; equal to round-off, `tests/fem_element.rs`).
+//!
 //! Known limits: the 9-mode element is stiff on coarse meshes of very thin curved or tapered plates
 //! (the Sze–Liu–Lo slit annular plate is 4 % stiff on the published 10 × 80 mesh, < 1 % on 20 × 160);
 //! St. Venant–Kirchhoff is unsuitable for large compressive strains; no hourglass control is needed at
@@ -327,10 +332,12 @@ fn integrate(
         let e = green_strain(&hgrad);
         let f = hgrad + Matrix3::identity();
         let (st, c): (Voigt, Tangent) = mat.stress_tangent(&e);
-        s.energy += mat.energy(&e) * gp.dv;
+        // St. Venant–Kirchhoff: W = ½ S·E
+        s.energy += if lame.is_some() { 0.5 * st.dot(&e) } else { mat.energy(&e) } * gp.dv;
         let smat = voigt_to_mat(&st);
         let stdv = st * gp.dv;
-        let cdv = c * gp.dv;
+        let cdv = if lame.is_some() { Tangent::zeros() } else { c * gp.dv };
+        let cmax = c.amax() * gp.dv;
         let mut ba = SMatrix::<f64, 6, 9>::zeros();
         if enhanced {
             for k in 0..3 {
@@ -342,7 +349,7 @@ fn integrate(
             // round-off scale of f_α: |B_α| (|S| + |ℂ| |H| (1 + |H|)) dV — the second term is the size of
             // the stress round-off when large rotations cancel in E (a rigid rotation has S = 0 exactly)
             let hm = hgrad.amax();
-            s.fa_scale += ba.amax() * (stdv.amax() + cdv.amax() * hm * (1.0 + hm));
+            s.fa_scale += ba.amax() * (stdv.amax() + cmax * hm * (1.0 + hm));
             if let Some((lam, mu)) = lame {
                 let p: [Vector3<f64>; 3] = std::array::from_fn(|k| f * gp.gt[k]);
                 let ffdv = f * f.transpose() * (mu * gp.dv);
@@ -365,16 +372,17 @@ fn integrate(
                 }
             }
         }
-        if want_d {
-            let mut bd = SMatrix::<f64, 6, 24>::zeros();
+        if want_d && lame.is_some() {
+            // fast path: f_a = F (S ∇N_a) dV (= B_aᵀ S dV) without forming B
+            let sg: [Vector3<f64>; 8] = std::array::from_fn(|a| smat * gp.g[a]);
             for a in 0..8 {
+                let fa = f * sg[a] * gp.dv;
                 for i in 0..3 {
-                    bd.set_column(3 * a + i, &b_col(&f, i, &gp.g[a]));
+                    s.fd[3 * a + i] += fa[i];
                 }
             }
-            s.fd += bd.transpose() * stdv;
-            let sg: [Vector3<f64>; 8] = std::array::from_fn(|a| smat * gp.g[a]);
-            if let Some((lam, mu)) = lame {
+            let (lam, mu) = lame.unwrap();
+            {
                 let (ldv, mdv) = (lam * gp.dv, mu * gp.dv);
                 let p: [Vector3<f64>; 8] = std::array::from_fn(|a| f * gp.g[a]);
                 let ffdv = f * f.transpose() * mdv;
@@ -402,8 +410,16 @@ fn integrate(
                         }
                     }
                 }
-                continue;
             }
+        } else if want_d {
+            let mut bd = SMatrix::<f64, 6, 24>::zeros();
+            for a in 0..8 {
+                for i in 0..3 {
+                    bd.set_column(3 * a + i, &b_col(&f, i, &gp.g[a]));
+                }
+            }
+            s.fd += bd.transpose() * stdv;
+            let sg: [Vector3<f64>; 8] = std::array::from_fn(|a| smat * gp.g[a]);
             let cbd = cdv * bd;
             if want_kdd {
                 // upper triangle of node blocks only (K_dd is symmetric; the lower one is filled by

@@ -6,7 +6,8 @@
 //! every numeric factorization (a time integration factorizes hundreds of times with one pattern).
 //! Symmetric matrices that are not SPD (a shift inside the spectrum, a tangent past a limit point, a
 //! predictor with compressive membrane stress) use faer's symmetric indefinite `L B Lᵀ` on the same
-//! symbolic structure (the cost of a Cholesky; LU cost about 3 × more on the wing); unsymmetric ones (the
+//! symbolic structure (≈ 1.3 × a Cholesky; LU costs several times more on the wing, validation/dynamics.md),
+//! checked by a test solve; unsymmetric ones (the
 //! follower load stiffness, damping in the rotating wing) use LU, whose symbolic analysis is likewise
 //! created on first use and kept.
 //!
