@@ -372,7 +372,7 @@ fn integrate(
                 }
             }
         }
-        if want_d && lame.is_some() {
+        if let (true, Some((lam, mu))) = (want_d, lame) {
             // fast path: f_a = F (S ∇N_a) dV (= B_aᵀ S dV) without forming B
             let sg: [Vector3<f64>; 8] = std::array::from_fn(|a| smat * gp.g[a]);
             for a in 0..8 {
@@ -381,7 +381,6 @@ fn integrate(
                     s.fd[3 * a + i] += fa[i];
                 }
             }
-            let (lam, mu) = lame.unwrap();
             {
                 let (ldv, mdv) = (lam * gp.dv, mu * gp.dv);
                 let p: [Vector3<f64>; 8] = std::array::from_fn(|a| f * gp.g[a]);

@@ -135,13 +135,16 @@ enum Factor {
     Lu(Box<Lu<usize, f64>>),
 }
 
+/// The `L B Lᵀ` extras: the subdiagonal of B, the pivoting permutation (forward, inverse), the workspace.
+type LbltStore = (Vec<f64>, Vec<usize>, Vec<usize>, MemBuffer);
+
 /// Symbolic Cholesky with its reusable numeric storage.
 struct CholeskyStore {
     symbolic: SymbolicCholesky<usize>,
     values: Vec<f64>,
     factor_work: MemBuffer,
-    /// `L B Lᵀ` extras: the subdiagonal of B, the pivoting permutation and its workspace (on first use).
-    lblt: Option<(Vec<f64>, Vec<usize>, Vec<usize>, MemBuffer)>,
+    /// `L B Lᵀ` extras (on first use).
+    lblt: Option<LbltStore>,
 }
 
 /// A reusable sparse direct solver for one sparsity pattern.
