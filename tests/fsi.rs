@@ -150,10 +150,16 @@ fn tmp_out(name: &str) -> OutputDir {
 }
 
 /// Coarse coupled run with the quasi-steady fluid (3-D added mass): returns the tip history or the error.
+/// Without the partitioned added mass (which would keep the weak scheme stable, see below).
 fn coarse(density: f64, scheme: &str) -> Result<flapfsi::app::hf_cmd::HfRun, String> {
+    coarse_with(density, scheme, &["fsi.added_mass_partitioned=false"])
+}
+
+/// [`coarse`] with more case overrides.
+fn coarse_with(density: f64, scheme: &str, extra: &[&str]) -> Result<flapfsi::app::hf_cmd::HfRun, String> {
     let d = format!("wing.density={density}");
     let s = format!("fsi.scheme=\"{scheme}\"");
-    let c = paper_case(&[
+    let mut sets = vec![
         "fluid.model=\"quasi-steady\"",
         "hf.elements=[4, 2, 1]",
         "fluid.panels=[4, 2]",
@@ -163,8 +169,11 @@ fn coarse(density: f64, scheme: &str) -> Result<flapfsi::app::hf_cmd::HfRun, Str
         "hf.output_interval=1.0",
         &d,
         &s,
-    ]);
-    flapfsi::app::hf_cmd::run(&c, &tmp_out(&format!("{density}_{scheme}")), None).map_err(|e| format!("{e:#}"))
+    ];
+    sets.extend_from_slice(extra);
+    let c = paper_case(&sets);
+    let tag: String = extra.iter().flat_map(|e| e.chars().filter(|c| c.is_alphanumeric())).collect();
+    flapfsi::app::hf_cmd::run(&c, &tmp_out(&format!("{density}_{scheme}{tag}")), None).map_err(|e| format!("{e:#}"))
 }
 
 /// The added-mass instability of the weak (explicit) scheme and its cure by strong coupling (Causin,
@@ -198,6 +207,32 @@ fn weak_coupling_fails_for_a_light_wing_where_strong_coupling_converges() {
         println!("density {density}: max |W_tip| weak {:.5e}, aitken {:.5e}, iqn-ils {:.5e}", peaks[0], peaks[1], peaks[2]);
         assert!((peaks[1] - peaks[2]).abs() <= 1e-3 * peaks[1]);
     }
+}
+
+/// The added-mass-partitioned scheme (`fsi.added_mass_partitioned`: the lumped 3-D added mass in the
+/// structural operator, compensated in the fluid image) converges to the same answer as plain IQN-ILS
+/// and needs fewer coupling iterations on a light wing; the weak scheme, which diverges at 5 % of the
+/// paper's density without it (test above), runs to the end with it. Coarse quasi-steady case as above
+/// at 60 kg/m³. Reference: plain IQN-ILS. Tolerances: max |W_tip| within 1e-3 (the coupling tolerance
+/// is 1e-4 in load; measured 2e-5); iterations strictly fewer (measured 4.90 -> 3.74 per step).
+#[test]
+fn added_mass_partitioning_keeps_the_answer_and_stabilises_light_wings() {
+    let run = |scheme: &str, amp: bool| coarse_with(60.0, scheme, &[if amp { "fsi.added_mass_partitioned=true" } else { "fsi.added_mass_partitioned=false" }]);
+    let peak = |r: &flapfsi::app::hf_cmd::HfRun| r.history.w_tip.iter().fold(0.0f64, |m, w| m.max(w.abs()));
+    let plain = run("iqn-ils", false).unwrap();
+    let amp = run("iqn-ils", true).unwrap();
+    let weak = run("weak", true).unwrap();
+    let (ip, ia) = (plain.fluid.as_ref().unwrap().iterations_per_step, amp.fluid.as_ref().unwrap().iterations_per_step);
+    println!(
+        "5% density: IQN-ILS max|W| {:.6e} ({ip:.2} it/step), with AMP {:.6e} ({ia:.2} it/step), weak with AMP {:.6e} ({} steps)",
+        peak(&plain),
+        peak(&amp),
+        peak(&weak),
+        weak.history.t.len() - 1
+    );
+    assert!((peak(&amp) - peak(&plain)).abs() <= 1e-3 * peak(&plain));
+    assert!(ia < ip, "{ia} vs {ip}");
+    assert_eq!(weak.history.t.len(), 51);
 }
 
 /// IQN-ILS with reuse of past steps needs fewer iterations than without (Degroote et al. 2009, Table 3:

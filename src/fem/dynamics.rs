@@ -34,12 +34,11 @@
 //! exactly (not through the Newmark formulas).
 //!
 //! # Damping
-//! Rayleigh damping acts on the deformation velocity seen in the body frame, so that the rigid flapping
-//! itself is not damped: `f_d = R (a₀ M + a₁ K₀) Rᵀ (v − α̇ e_x × (x − p))` with K₀ the tangent of the
-//! undeformed wing (M is rotation invariant). Its tangent is `(1 − α_f) R C Rᵀ (γ/(β Δt) I − α̇ [e_x]×)`
-//! (node-block rotation of the stored C; unsymmetric while the wing rotates, so LU is used then). Leaving the
-//! rotation out is not an option even at small angles: K₀ holds the thickness stiffness, and a rotation of
-//! 0.01 rad already mixes it into the soft bending directions.
+//! Rayleigh damping `C = a₀ M + a₁ K₀`, objective ([`super::damping`]): the mass part acts on the velocity
+//! relative to the flapping root frame, the stiffness part element by element in each element's own
+//! rotating frame, so that rigid motions — the flapping, and the rotation of the parts of a bent wing —
+//! are not damped. Its tangent `(1 − α_f) γ/(β Δt) C(u)` is symmetric (Cholesky), reassembled with every
+//! factorization.
 //!
 //! # Solution strategy (cost)
 //! * The sparsity pattern and the symbolic factorization are made once.
@@ -78,7 +77,8 @@
 //!
 //! Setting the environment variable `FLAPFSI_DEBUG_NEWTON` prints every Newton iteration's residual.
 
-use super::assembly::{spmv, Assembler, AssemblyError, PRESCRIBED};
+use super::assembly::{Assembler, AssemblyError, PRESCRIBED};
+use super::damping::Damping;
 use super::hex8::{self, Enhanced, Formulation};
 use super::linsolve::{NodeRotations, SolveError, SparseSolver};
 use super::material::Material;
@@ -433,9 +433,9 @@ pub struct Integrator<'a> {
     solver: SparseSolver,
     mass_blocks: Vec<SMatrix<f64, 8, 8>>,
     m_vals: Vec<f64>,
+    damping: Damping,
+    /// The damping tangent of the last factorization (pattern values).
     c_vals: Vec<f64>,
-    c_rot: Vec<f64>,
-    block_pattern: bool,
     /// Equation numbers of every node whose three DOFs are free (the blocks the Newton–Krylov
     /// preconditioner rotates), the node, and its neighbours (nodes sharing an element).
     free_blocks: Vec<[usize; 3]>,
@@ -462,6 +462,10 @@ pub struct Integrator<'a> {
     t_target: f64,
     /// Starting displacement of the next attempt's Newton iterations ([`Integrator::set_warm_start`]).
     warm_start: Option<Vec<f64>>,
+    /// Interface mass ([`Integrator::set_interface_mass`]): per node (first free equation, mass in kg)
+    /// along the body-frame direction `iface_dir`, with the pattern positions of its 3 × 3 node block.
+    iface_mass: Vec<(usize, f64, [usize; 9])>,
+    iface_dir: [f64; 3],
 }
 
 #[inline]
@@ -488,57 +492,6 @@ const QUADRATIC_PHASE: f64 = 0.02;
 fn debug() -> bool {
     static D: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
     *D.get_or_init(|| std::env::var_os("FLAPFSI_DEBUG_NEWTON").is_some())
-}
-
-/// Whether the free-DOF pattern is made of complete 3 × 3 node blocks with equation numbers
-/// `3k, 3k+1, 3k+2` per free node (true when every node is either fully free or fully prescribed): the
-/// condition for rotating a matrix node-block-wise in place.
-fn node_block_pattern(asm: &Assembler) -> bool {
-    let sym = asm.pattern();
-    let (cp, ri) = (sym.col_ptr(), sym.row_idx());
-    let n = sym.ncols();
-    if n % 3 != 0 || asm.dofs.free.iter().enumerate().any(|(i, &d)| d % 3 != i % 3) {
-        return false;
-    }
-    for jb in (0..n).step_by(3) {
-        let len = cp[jb + 1] - cp[jb];
-        if len % 3 != 0 || (1..3).any(|l| cp[jb + l + 1] - cp[jb + l] != len) {
-            return false;
-        }
-        for o in (0..len).step_by(3) {
-            let r = ri[cp[jb] + o];
-            if r % 3 != 0 || (0..3).any(|l| (0..3).any(|k| ri[cp[jb + l] + o + k] != r + k)) {
-                return false;
-            }
-        }
-    }
-    true
-}
-
-/// `R C Rᵀ` for node-block rotations `R = R_x(α)` of a matrix with [`node_block_pattern`].
-fn rotate_blocks(asm: &Assembler, vals: &[f64], out: &mut [f64], c: f64, s: f64) {
-    let sym = asm.pattern();
-    let cp = sym.col_ptr();
-    out.copy_from_slice(vals);
-    for jb in (0..sym.ncols()).step_by(3) {
-        let len = cp[jb + 1] - cp[jb];
-        let (p1, p2) = (cp[jb + 1], cp[jb + 2]);
-        // columns: C Rᵀ → column y' = c·y − s·z, z' = s·y + c·z
-        for o in 0..len {
-            let (y, z) = (out[p1 + o], out[p2 + o]);
-            out[p1 + o] = c * y - s * z;
-            out[p2 + o] = s * y + c * z;
-        }
-        // rows: R (C Rᵀ)
-        for l in 0..3 {
-            let p = cp[jb + l];
-            for o in (0..len).step_by(3) {
-                let (y, z) = (out[p + o + 1], out[p + o + 2]);
-                out[p + o + 1] = c * y - s * z;
-                out[p + o + 2] = s * y + c * z;
-            }
-        }
-    }
 }
 
 fn norm(v: &[f64]) -> f64 {
@@ -585,18 +538,10 @@ impl<'a> Integrator<'a> {
             .collect::<Result<Vec<_>, _>>()?;
         let m_vals = asm.mass(mesh, density)?.val().to_vec();
         let damped = a0 > 0.0 || a1 > 0.0;
-        let c_vals = if damped {
-            asm.evaluate(mesh, material, &vec![0.0; n_dofs])?;
-            let k0 = asm.tangent_values();
-            asm.reset_state();
-            m_vals.iter().zip(&k0).map(|(m, k)| a0 * m + a1 * k).collect()
-        } else {
-            Vec::new()
-        };
+        let damping = Damping::new(mesh, material, options.formulation, &m_vals, [0.0, -root_offset, 0.0], a0, a1)?;
         let mut solver = SparseSolver::new(asm.pattern());
         solver.set_ordering(super::ordering::nested_dissection(mesh, &asm.dofs.eq));
         let nf = asm.dofs.n_free();
-        let block_pattern = node_block_pattern(&asm);
         let block_nodes: Vec<usize> = (0..mesh.n_nodes()).filter(|&nd| (0..3).all(|i| asm.dofs.eq[3 * nd + i] != PRESCRIBED)).collect();
         let free_blocks: Vec<[usize; 3]> = block_nodes.iter().map(|&nd| std::array::from_fn(|i| asm.dofs.eq[3 * nd + i])).collect();
         let neighbours = {
@@ -638,9 +583,8 @@ impl<'a> Integrator<'a> {
             solver,
             mass_blocks,
             m_vals,
-            c_rot: c_vals.clone(),
-            c_vals,
-            block_pattern,
+            damping,
+            c_vals: Vec::new(),
             free_blocks,
             block_nodes,
             neighbours,
@@ -656,6 +600,8 @@ impl<'a> Integrator<'a> {
             ext_span: (t0, t0),
             t_target: t0,
             warm_start: None,
+            iface_mass: Vec::new(),
+            iface_dir: [0.0, 0.0, 1.0],
         };
         me.initialise(start)?;
         Ok(me)
@@ -725,30 +671,7 @@ impl<'a> Integrator<'a> {
 
     /// Damping force on the free DOFs at (u, v) and flap state `fs` (module notes).
     fn damping_force(&self, u: &[f64], v: &[f64], fs: &FlapState) -> Vec<f64> {
-        let nf = self.asm.dofs.n_free();
-        if !self.damped {
-            return vec![0.0; nf];
-        }
-        let p = self.axis;
-        let (c, s) = (fs.alpha.cos(), fs.alpha.sin());
-        // body-frame deformation velocity on the free DOFs, node blocks in order
-        let mut vb = vec![0.0; self.mesh.n_dofs()];
-        for (n, x0) in self.mesh.nodes.iter().enumerate() {
-            let k = 3 * n;
-            let (y, z) = (x0[1] + u[k + 1] - p[1], x0[2] + u[k + 2] - p[2]);
-            vb[k] = v[k];
-            vb[k + 1] = v[k + 1] + fs.alpha_dot * z;
-            vb[k + 2] = v[k + 2] - fs.alpha_dot * y;
-        }
-        rot_block(&mut vb, c, s, true);
-        let vf = self.asm.dofs.gather(&vb);
-        let cm = SparseColMat::new(self.asm.pattern().clone(), self.c_vals.clone());
-        let mut yf = vec![0.0; nf];
-        spmv(&cm, &vf, &mut yf);
-        let mut full = vec![0.0; self.mesh.n_dofs()];
-        self.asm.dofs.scatter_add(&yf, &mut full);
-        rot_block(&mut full, c, s, false);
-        self.asm.dofs.gather(&full)
+        self.damping.force(self.mesh, &self.asm, u, v, fs)
     }
 
     fn initialise(&mut self, start: Start) -> Result<(), DynamicsError> {
@@ -993,6 +916,51 @@ impl<'a> Integrator<'a> {
         self.warm_start = Some(u);
     }
 
+    /// Adds an *interface mass*: node `n` gets the mass `m` (kg) along the direction `dir` fixed in the
+    /// flapping body frame (rotated with α: `M_f = m R n nᵀ Rᵀ`). It is applied with the weighting of the
+    /// external load, `(1 − α_f) M_f(t₁) a₁ + α_f M_f(t₀) a₀`, not with the inertia's α_m weighting, so that
+    /// an external load `M_f a` set by the caller cancels it exactly. For the added-mass-partitioned
+    /// coupling ([`crate::fsi`]): the fluid's added mass, lumped, moves into the structural operator,
+    /// and the coupling iterates only on the remainder. Nodes with a driven DOF are skipped; an empty list
+    /// removes it. The next step refactorizes.
+    pub fn set_interface_mass(&mut self, masses: &[(usize, f64)], dir: [f64; 3]) -> Result<(), DynamicsError> {
+        let len = (dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]).sqrt();
+        if !(len > 0.0) || !len.is_finite() {
+            return Err(DynamicsError::Input(format!("interface mass direction {dir:?} is not a finite non-zero vector")));
+        }
+        self.iface_dir = dir.map(|c| c / len);
+        self.iface_mass.clear();
+        let sym = self.asm.pattern();
+        let (cp, ri) = (sym.col_ptr(), sym.row_idx());
+        for &(n, m) in masses {
+            if n >= self.mesh.n_nodes() || !(m >= 0.0) || !m.is_finite() {
+                return Err(DynamicsError::Input(format!("interface mass {m} at node {n} is invalid ({} nodes)", self.mesh.n_nodes())));
+            }
+            let q: Vec<usize> = (0..3).map(|k| self.asm.dofs.eq[3 * n + k]).collect();
+            if q.iter().any(|&e| e == PRESCRIBED) || m == 0.0 {
+                continue;
+            }
+            let mut pos = [0usize; 9];
+            for j in 0..3 {
+                let rows = &ri[cp[q[j]]..cp[q[j] + 1]];
+                for i in 0..3 {
+                    let at = rows.binary_search(&q[i]).expect("the pattern holds every node's diagonal block");
+                    pos[3 * j + i] = cp[q[j]] + at;
+                }
+            }
+            self.iface_mass.push((q[0], m, pos));
+        }
+        self.refactor_next = true;
+        Ok(())
+    }
+
+    /// The interface-mass direction at flap angle α (inertial frame).
+    fn iface_direction(&self, alpha: f64) -> [f64; 3] {
+        let (c, s) = (alpha.cos(), alpha.sin());
+        let d = self.iface_dir;
+        [d[0], c * d[1] - s * d[2], s * d[1] + c * d[2]]
+    }
+
     /// The external load at the start of the coming step (empty if none was ever set).
     pub fn external_force_start(&self) -> &[f64] {
         &self.ext_start
@@ -1078,6 +1046,19 @@ impl<'a> Integrator<'a> {
             self.external_at(self.t_target, &mut e1);
             for (i, &d) in self.asm.dofs.free.iter().enumerate() {
                 r[i] -= (1.0 - af) * e1[d] + af * e0[d];
+            }
+        }
+        if !self.iface_mass.is_empty() {
+            // interface mass, weighted like the external load (module notes of `set_interface_mass`)
+            let n0 = self.iface_direction((self.motion)(self.state.t).alpha);
+            let n1 = self.iface_direction(fs1.alpha);
+            for &(q, m, _) in &self.iface_mass {
+                let d = self.asm.dofs.free[q] / 3 * 3;
+                let a1n: f64 = (0..3).map(|k| n1[k] * a1[d + k]).sum();
+                let a0n: f64 = (0..3).map(|k| n0[k] * self.state.a[d + k]).sum();
+                for k in 0..3 {
+                    r[q + k] += m * ((1.0 - af) * n1[k] * a1n + af * n0[k] * a0n);
+                }
             }
         }
         let scale = norm(work).max(norm(&fi)).max(f64::MIN_POSITIVE);
@@ -1194,34 +1175,29 @@ impl<'a> Integrator<'a> {
             }
             if need_new {
                 let kv = self.asm.tangent_values();
-                let mut symmetric = true;
-                if self.damped && self.block_pattern {
-                    // the damping acts in the body frame: its tangent is R C Rᵀ (γ/(βΔt) I − α̇ [e_x]×),
-                    // unsymmetric while the wing rotates (LU then)
-                    rotate_blocks(&self.asm, &self.c_vals, &mut self.c_rot, fs1.alpha.cos(), fs1.alpha.sin());
-                    if fs1.alpha_dot != 0.0 {
-                        symmetric = false;
-                        let w = -(1.0 - af) * fs1.alpha_dot / cv; // scaled so that cv · c_rot carries it
-                        let cp = self.asm.pattern().col_ptr().to_vec();
-                        for jb in (0..cp.len() - 1).step_by(3) {
-                            let len = cp[jb + 1] - cp[jb];
-                            let (py, pz) = (cp[jb + 1], cp[jb + 2]);
-                            for o in 0..len {
-                                let (cy, cz) = (self.c_rot[py + o], self.c_rot[pz + o]);
-                                // (Ĉ W): column y gets Ĉ_{:,z}, column z gets −Ĉ_{:,y}
-                                self.c_rot[py + o] = cy + w * cz;
-                                self.c_rot[pz + o] = cz - w * cy;
-                            }
-                        }
-                    }
+                let symmetric = true;
+                if self.damped {
+                    // the objective damping's tangent at the current configuration (symmetric)
+                    self.damping.tangent_into(self.mesh, &self.asm, &u1, &mut self.c_vals);
                 }
                 let mut sv = Vec::with_capacity(kv.len());
                 for i in 0..kv.len() {
                     let mut v = (1.0 - af) * kv[i] + ca * self.m_vals[i];
                     if self.damped {
-                        v += cv * self.c_rot[i];
+                        v += cv * self.c_vals[i];
                     }
                     sv.push(v);
+                }
+                if !self.iface_mass.is_empty() {
+                    let n1 = self.iface_direction(fs1.alpha);
+                    let cm = (1.0 - af) / (beta * dt * dt);
+                    for &(_, m, pos) in &self.iface_mass {
+                        for i in 0..3 {
+                            for j in 0..3 {
+                                sv[pos[3 * j + i]] += cm * m * n1[i] * n1[j];
+                            }
+                        }
+                    }
                 }
                 let s = SparseColMat::new(self.asm.pattern().clone(), sv);
                 let stale_ok = nk && !self.refactor_next && self.factor.is_some_and(|(_, fdt)| fdt == dt);
