@@ -44,6 +44,11 @@
 //! which keeps ~1e-6 strains in a thin wing accurate. The consistent mass uses the compatible shape
 //! functions: `M_ab = ∫ ρ N_a N_b dV I` (3×3×3 Gauss, exact).
 //!
+//! For St. Venant–Kirchhoff ([`Material::lame`]) the material blocks are formed in closed form,
+//! `B(g)ᵀ ℂ B(ĝ) = λ (F g)(F ĝ)ᵀ + μ (F ĝ)(F g)ᵀ + μ (g·ĝ) F Fᵀ` for `δF = e_i ⊗ g, e_j ⊗ ĝ`, and the force
+//! as `f_a = F S ∇N_a dV`, instead of through the 6 × 24 `B` and the 6 × 6 `ℂ` (about half the cost of
+//! an evaluation with tangent; equal to round-off, `tests/fem_element.rs`).
+//!
 //! Known limits: the 9-mode element is stiff on coarse meshes of very thin curved or tapered plates
 //! (the Sze–Liu–Lo slit annular plate is 4 % stiff on the published 10 × 80 mesh, < 1 % on 20 × 160);
 //! St. Venant–Kirchhoff is unsuitable for large compressive strains; no hourglass control is needed at
@@ -309,6 +314,9 @@ fn integrate(
         energy: 0.0,
         fa_scale: 0.0,
     };
+    // isotropic fast path of the tangent (module notes): B(g)ᵀ ℂ B(ĝ) = λ (F g)(F ĝ)ᵀ + μ (F ĝ)(F g)ᵀ
+    // + μ (g·ĝ) F Fᵀ for δF = e_i ⊗ g, e_j ⊗ ĝ
+    let lame = mat.lame();
     for gp in geo.iter() {
         let mut hgrad = Matrix3::zeros();
         for a in 0..8 {
@@ -324,10 +332,12 @@ fn integrate(
         let e = green_strain(&hgrad);
         let f = hgrad + Matrix3::identity();
         let (st, c): (Voigt, Tangent) = mat.stress_tangent(&e);
-        s.energy += mat.energy(&e) * gp.dv;
+        // St. Venant–Kirchhoff: W = ½ S·E
+        s.energy += if lame.is_some() { 0.5 * st.dot(&e) } else { mat.energy(&e) } * gp.dv;
         let smat = voigt_to_mat(&st);
         let stdv = st * gp.dv;
-        let cdv = c * gp.dv;
+        let cdv = if lame.is_some() { Tangent::zeros() } else { c * gp.dv };
+        let cmax = c.amax() * gp.dv;
         let mut ba = SMatrix::<f64, 6, 9>::zeros();
         if enhanced {
             for k in 0..3 {
@@ -339,9 +349,19 @@ fn integrate(
             // round-off scale of f_α: |B_α| (|S| + |ℂ| |H| (1 + |H|)) dV — the second term is the size of
             // the stress round-off when large rotations cancel in E (a rigid rotation has S = 0 exactly)
             let hm = hgrad.amax();
-            s.fa_scale += ba.amax() * (stdv.amax() + cdv.amax() * hm * (1.0 + hm));
-            let cba = cdv * ba;
-            s.kaa += ba.transpose() * cba;
+            s.fa_scale += ba.amax() * (stdv.amax() + cmax * hm * (1.0 + hm));
+            if let Some((lam, mu)) = lame {
+                let p: [Vector3<f64>; 3] = std::array::from_fn(|k| f * gp.gt[k]);
+                let ffdv = f * f.transpose() * (mu * gp.dv);
+                for k in 0..3 {
+                    for l in 0..3 {
+                        iso_block(&mut s.kaa, 3 * k, 3 * l, &p[k], &p[l], lam * gp.dv, mu * gp.dv, gp.gt[k].dot(&gp.gt[l]), &ffdv);
+                    }
+                }
+            } else {
+                let cba = cdv * ba;
+                s.kaa += ba.transpose() * cba;
+            }
             for k in 0..3 {
                 let sg = smat * gp.gt[k];
                 for l in 0..3 {
@@ -352,7 +372,45 @@ fn integrate(
                 }
             }
         }
-        if want_d {
+        if let (true, Some((lam, mu))) = (want_d, lame) {
+            // fast path: f_a = F (S ∇N_a) dV (= B_aᵀ S dV) without forming B
+            let sg: [Vector3<f64>; 8] = std::array::from_fn(|a| smat * gp.g[a]);
+            for a in 0..8 {
+                let fa = f * sg[a] * gp.dv;
+                for i in 0..3 {
+                    s.fd[3 * a + i] += fa[i];
+                }
+            }
+            {
+                let (ldv, mdv) = (lam * gp.dv, mu * gp.dv);
+                let p: [Vector3<f64>; 8] = std::array::from_fn(|a| f * gp.g[a]);
+                let ffdv = f * f.transpose() * mdv;
+                if want_kdd {
+                    // upper triangle of node blocks, as below
+                    for b in 0..8 {
+                        for a in 0..=b {
+                            iso_block(&mut s.kdd, 3 * a, 3 * b, &p[a], &p[b], ldv, mdv, gp.g[a].dot(&gp.g[b]), &ffdv);
+                            let geo_ab = gp.g[b].dot(&sg[a]) * gp.dv;
+                            for j in 0..3 {
+                                s.kdd[(3 * a + j, 3 * b + j)] += geo_ab;
+                            }
+                        }
+                    }
+                }
+                if enhanced {
+                    let pt: [Vector3<f64>; 3] = std::array::from_fn(|k| f * gp.gt[k]);
+                    for a in 0..8 {
+                        for k in 0..3 {
+                            iso_block(&mut s.kda, 3 * a, 3 * k, &p[a], &pt[k], ldv, mdv, gp.g[a].dot(&gp.gt[k]), &ffdv);
+                            let geo_ak = gp.gt[k].dot(&sg[a]) * gp.dv;
+                            for i in 0..3 {
+                                s.kda[(3 * a + i, 3 * k + i)] += geo_ak;
+                            }
+                        }
+                    }
+                }
+            }
+        } else if want_d {
             let mut bd = SMatrix::<f64, 6, 24>::zeros();
             for a in 0..8 {
                 for i in 0..3 {
@@ -360,8 +418,8 @@ fn integrate(
                 }
             }
             s.fd += bd.transpose() * stdv;
-            let cbd = cdv * bd;
             let sg: [Vector3<f64>; 8] = std::array::from_fn(|a| smat * gp.g[a]);
+            let cbd = cdv * bd;
             if want_kdd {
                 // upper triangle of node blocks only (K_dd is symmetric; the lower one is filled by
                 // `condensed`): material part B_aᵀ ℂ B_b plus geometric part (∇N_a·S∇N_b) I
@@ -393,6 +451,29 @@ fn integrate(
         }
     }
     s
+}
+
+/// Adds the isotropic material block `λ p q̂ᵀ + μ q̂ pᵀ + (g·ĝ) μF Fᵀ` at rows `r0..r0+3`, columns
+/// `c0..c0+3` (`p = F g`, `q̂ = F ĝ`, `ffdv = μ dV F Fᵀ`, `ldv = λ dV`, `mdv = μ dV`).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn iso_block<const R: usize, const C: usize>(
+    k: &mut SMatrix<f64, R, C>,
+    r0: usize,
+    c0: usize,
+    p: &Vector3<f64>,
+    q: &Vector3<f64>,
+    ldv: f64,
+    mdv: f64,
+    gg: f64,
+    ffdv: &Matrix3<f64>,
+) {
+    for j in 0..3 {
+        let (lq, mp) = (ldv * q[j], mdv * p[j]);
+        for i in 0..3 {
+            k[(r0 + i, c0 + j)] += p[i] * lq + q[i] * mp + gg * ffdv[(i, j)];
+        }
+    }
 }
 
 /// Condensed internal force and consistent tangent of one element at displacement `u`.

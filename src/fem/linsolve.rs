@@ -4,20 +4,34 @@
 //! Symmetric positive definite matrices use a supernodal Cholesky `LLᵀ` (lower triangle read) through
 //! faer's low-level interface: the factor values and the workspace are allocated once and overwritten by
 //! every numeric factorization (a time integration factorizes hundreds of times with one pattern).
-//! Matrices that are not SPD (a shift inside the spectrum, a tangent past a limit point, the unsymmetric
-//! follower load stiffness) use LU; its symbolic analysis is likewise created on first use and kept.
+//! Symmetric matrices that are not SPD (a shift inside the spectrum, a tangent past a limit point, a
+//! predictor with compressive membrane stress) use faer's symmetric indefinite `L B Lᵀ` on the same
+//! symbolic structure (≈ 1.3 × a Cholesky; LU costs several times more on the wing, validation/dynamics.md),
+//! checked by a test solve; unsymmetric ones (the
+//! follower load stiffness, damping in the rotating wing) use LU, whose symbolic analysis is likewise
+//! created on first use and kept.
+//!
+//! [`SparseSolver::krylov_solve`] solves a system with a *different* matrix of the same pattern by
+//! preconditioned conjugate gradients (symmetric) or BiCGSTAB (unsymmetric), faer's
+//! `matrix_free` solvers, with the stored factorization as the preconditioner (seen through node-wise
+//! rotations, see [`NodeRotations`]): a Newton–Krylov iteration on a freshly assembled
+//! tangent costs a few triangular solves and matrix–vector products instead of a factorization.
 //!
 //! Parallelism: the Cholesky factorization and solves run sequentially by default. On the matrices of
 //! this project (≤ 10⁴–10⁵ DOFs, thin wings with small fronts) faer's rayon splitting costs more in
 //! thread wake-ups than it gains on a 2-core machine (measured in validation/dynamics.md), and the
 //! element assembly around it is already parallel.
 
-use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::matrix_free::bicgstab::{bicgstab, bicgstab_scratch, BicgParams};
+use faer::matrix_free::conjugate_gradient::{conjugate_gradient, conjugate_gradient_scratch, CgParams};
+use faer::matrix_free::{InitialGuessStatus, LinOp, Precond};
 use faer::linalg::solvers::Solve;
-use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, LltRef, SymbolicCholesky};
+use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, IntranodeLbltRef, LltRef, SymbolicCholesky};
 use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
-use faer::{Conj, MatMut, Par, Side};
+use faer::{Conj, MatMut, MatRef, Par, Side};
+use nalgebra::{Matrix3, Vector3};
 use thiserror::Error;
 
 /// Linear-solver failures.
@@ -35,19 +49,102 @@ pub enum SolveError {
     /// No factorization is available.
     #[error("solve called before a successful factorization")]
     NotFactored,
+    /// The preconditioned Krylov iteration did not reach its tolerance.
+    #[error("Krylov iteration did not converge: {0}")]
+    KrylovNoConvergence(String),
 }
+
+/// Largest relative residual of the check solve accepted from the symmetric indefinite factorization
+/// (a backward-stable solve gives ~1e-14 on these matrices; an unstable pivot sequence gives ≥ 1e-6).
+const LBLT_RESIDUAL: f64 = 1e-10;
+
+/// A block-diagonal orthogonal change of coordinates `Q = diag(R_k)`: the 3 × 3 rotation `R_k` acts on
+/// the unknowns `blocks[k]` (the three displacement components of a node), the other unknowns are left
+/// alone. [`SparseSolver::krylov_solve`] preconditions with `Q A_F⁻¹ Qᵀ`, `A_F` the factorized matrix:
+/// for a total-Lagrangian tangent, the factorization of an earlier state turned node by node to the
+/// current one (exact for a rigid rotation, by objectivity).
+#[derive(Debug, Clone, Copy)]
+pub struct NodeRotations<'a> {
+    /// The unknowns of each block.
+    pub blocks: &'a [[usize; 3]],
+    /// The rotation of each block.
+    pub rotations: &'a [Matrix3<f64>],
+}
+
+impl NodeRotations<'_> {
+    fn apply(&self, x: &mut [f64], transpose: bool) {
+        for (b, r) in self.blocks.iter().zip(self.rotations) {
+            let v = Vector3::new(x[b[0]], x[b[1]], x[b[2]]);
+            let w = if transpose { r.tr_mul(&v) } else { r * v };
+            (0..3).for_each(|i| x[b[i]] = w[i]);
+        }
+    }
+}
+
+/// The stored factorization (seen through a rotation) as a faer preconditioner.
+struct FactorPrecond<'a> {
+    solver: &'a SparseSolver,
+    rotation: NodeRotations<'a>,
+}
+
+impl std::fmt::Debug for FactorPrecond<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "FactorPrecond(n = {})", self.solver.pattern.ncols())
+    }
+}
+
+impl FactorPrecond<'_> {
+    fn apply_col(&self, x: &mut [f64]) {
+        self.rotation.apply(x, true);
+        // the factorization exists (checked by the caller)
+        let _ = self.solver.solve_in_place(x);
+        self.rotation.apply(x, false);
+    }
+}
+
+impl LinOp<f64> for FactorPrecond<'_> {
+    fn apply_scratch(&self, _rhs_ncols: usize, _par: Par) -> StackReq {
+        StackReq::EMPTY
+    }
+    fn nrows(&self) -> usize {
+        self.solver.pattern.nrows()
+    }
+    fn ncols(&self) -> usize {
+        self.solver.pattern.ncols()
+    }
+    fn apply(&self, mut out: MatMut<'_, f64>, rhs: MatRef<'_, f64>, _par: Par, _stack: &mut MemStack) {
+        out.copy_from(rhs);
+        for j in 0..out.ncols() {
+            let mut col: Vec<f64> = (0..out.nrows()).map(|i| out[(i, j)]).collect();
+            self.apply_col(&mut col);
+            col.iter().enumerate().for_each(|(i, v)| out[(i, j)] = *v);
+        }
+    }
+    fn conj_apply(&self, out: MatMut<'_, f64>, rhs: MatRef<'_, f64>, par: Par, stack: &mut MemStack) {
+        self.apply(out, rhs, par, stack) // real
+    }
+}
+
+impl Precond<f64> for FactorPrecond<'_> {}
 
 enum Factor {
     None,
     Llt,
+    /// Symmetric indefinite `L B Lᵀ` (Bunch–Kaufman pivoting within the supernodes) in the Cholesky storage.
+    Lblt,
     Lu(Box<Lu<usize, f64>>),
 }
+
+/// The `L B Lᵀ` extras: the subdiagonal of B, the pivoting permutation (forward, inverse), the workspace.
+type LbltStore = (Vec<f64>, Vec<usize>, Vec<usize>, MemBuffer);
 
 /// Symbolic Cholesky with its reusable numeric storage.
 struct CholeskyStore {
     symbolic: SymbolicCholesky<usize>,
     values: Vec<f64>,
     factor_work: MemBuffer,
+    /// `L B Lᵀ` extras (on first use).
+    lblt: Option<LbltStore>,
 }
 
 /// A reusable sparse direct solver for one sparsity pattern.
@@ -57,6 +154,8 @@ pub struct SparseSolver {
     sym_lu: Option<SymbolicLu<usize>>,
     factor: Factor,
     par: Par,
+    /// A fill-reducing ordering to compare with AMD (`order[new] = old`), see [`Self::set_ordering`].
+    ordering: Option<Vec<usize>>,
     /// Number of numeric factorizations done (a work counter for tests).
     pub n_factorizations: usize,
 }
@@ -64,7 +163,7 @@ pub struct SparseSolver {
 impl SparseSolver {
     /// A solver for matrices with this pattern (the symbolic analyses are made lazily, once).
     pub fn new(pattern: &SymbolicSparseColMat<usize>) -> Self {
-        Self { pattern: pattern.clone(), llt: None, sym_lu: None, factor: Factor::None, par: Par::Seq, n_factorizations: 0 }
+        Self { pattern: pattern.clone(), llt: None, sym_lu: None, factor: Factor::None, par: Par::Seq, ordering: None, n_factorizations: 0 }
     }
 
     /// Sets the parallelism of the Cholesky factorization and solves (default sequential, module notes).
@@ -76,15 +175,44 @@ impl SparseSolver {
         }
     }
 
+    /// Offers a fill-reducing ordering (`order[new] = old`, e.g. [`super::ordering::nested_dissection`]):
+    /// the Cholesky symbolic analysis then uses it instead of faer's AMD if its factor has fewer entries.
+    /// Ignored if it is not a permutation of the unknowns.
+    pub fn set_ordering(&mut self, order: Vec<usize>) {
+        let n = self.pattern.ncols();
+        let mut seen = vec![false; n];
+        if order.len() == n && order.iter().all(|&i| i < n && !std::mem::replace(&mut seen[i], true)) {
+            self.ordering = Some(order);
+            self.llt = None;
+            self.factor = Factor::None;
+        }
+    }
+
+    /// Number of entries of the Cholesky factor (after the first symbolic analysis), for reports.
+    pub fn factor_nnz(&self) -> Option<usize> {
+        self.llt.as_ref().map(|st| st.symbolic.len_val())
+    }
+
     /// Cholesky factorization of an SPD matrix.
     pub fn factor_spd(&mut self, a: &SparseColMat<usize, f64>) -> Result<(), SolveError> {
         let par = self.par;
         if self.llt.is_none() {
-            let symbolic = factorize_symbolic_cholesky(self.pattern.as_ref(), Side::Lower, Default::default(), Default::default())
+            let mut symbolic = factorize_symbolic_cholesky(self.pattern.as_ref(), Side::Lower, Default::default(), Default::default())
                 .map_err(|e| SolveError::Symbolic(format!("{e:?}")))?;
+            if let Some(order) = &self.ordering {
+                let mut inv = vec![0; order.len()];
+                order.iter().enumerate().for_each(|(new, &old)| inv[old] = new);
+                let perm = faer::perm::Perm::new_checked(order.clone().into_boxed_slice(), inv.into_boxed_slice(), order.len());
+                let ord = faer::sparse::linalg::cholesky::SymmetricOrdering::Custom(perm.as_ref());
+                if let Ok(custom) = factorize_symbolic_cholesky(self.pattern.as_ref(), Side::Lower, ord, Default::default()) {
+                    if custom.len_val() < symbolic.len_val() {
+                        symbolic = custom;
+                    }
+                }
+            }
             let values = vec![0.0; symbolic.len_val()];
             let factor_work = MemBuffer::new(symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default()));
-            self.llt = Some(CholeskyStore { symbolic, values, factor_work });
+            self.llt = Some(CholeskyStore { symbolic, values, factor_work, lblt: None });
         }
         let st = self.llt.as_mut().unwrap();
         self.n_factorizations += 1;
@@ -130,17 +258,115 @@ impl SparseSolver {
         }
     }
 
-    /// Cholesky if the matrix is symmetric and positive definite, LU otherwise.
+    /// Symmetric indefinite factorization `P A Pᵀ = L B Lᵀ` (faer's supernodal Bunch–Kaufman pivoting
+    /// within the supernodes) on the symbolic structure of the Cholesky factorization: the cost of a
+    /// Cholesky, several times less than LU, for a symmetric matrix that is not positive definite.
+    pub fn factor_symmetric_indefinite(&mut self, a: &SparseColMat<usize, f64>) -> Result<(), SolveError> {
+        if self.llt.is_none() {
+            // the symbolic analysis is shared with the Cholesky one
+            let _ = self.factor_spd(a);
+            self.n_factorizations -= 1;
+        }
+        let par = self.par;
+        let st = self.llt.as_mut().ok_or(SolveError::NotFactored)?;
+        let n = a.nrows();
+        if st.lblt.is_none() {
+            let work = MemBuffer::new(st.symbolic.factorize_numeric_intranode_lblt_scratch::<f64>(par, Default::default()));
+            st.lblt = Some((vec![0.0; n], vec![0; n], vec![0; n], work));
+        }
+        let (subdiag, fwd, inv, work) = st.lblt.as_mut().unwrap();
+        self.n_factorizations += 1;
+        st.symbolic.factorize_numeric_intranode_lblt::<f64>(
+            &mut st.values,
+            subdiag,
+            fwd,
+            inv,
+            a.as_ref(),
+            Side::Lower,
+            par,
+            MemStack::new(work),
+            Default::default(),
+        );
+        if st.values.iter().chain(subdiag.iter()).all(|v| v.is_finite()) {
+            self.factor = Factor::Lblt;
+            Ok(())
+        } else {
+            self.factor = Factor::None;
+            Err(SolveError::Singular("symmetric indefinite factorization produced non-finite values".into()))
+        }
+    }
+
+    /// Cholesky if the matrix is symmetric and positive definite, the symmetric indefinite `L B Lᵀ` if
+    /// it is symmetric but not positive definite (LU if that fails), LU if it is unsymmetric.
     pub fn factor(&mut self, a: &SparseColMat<usize, f64>, symmetric: bool) -> Result<(), SolveError> {
-        if symmetric && self.factor_spd(a).is_ok() {
+        if symmetric && (self.factor_spd(a).is_ok() || (self.factor_symmetric_indefinite(a).is_ok() && self.backward_stable(a))) {
             return Ok(());
         }
         self.factor_general(a)
     }
 
+    /// Whether the current factorization solves `A x = A·1` to a relative residual of
+    /// [`LBLT_RESIDUAL`]: the check of the symmetric indefinite factorization, whose pivoting stays
+    /// within the supernodes and can be unstable on strongly indefinite matrices (then LU is used).
+    fn backward_stable(&self, a: &SparseColMat<usize, f64>) -> bool {
+        let n = a.nrows();
+        let mut b = vec![0.0; n];
+        super::assembly::spmv(a, &vec![1.0; n], &mut b);
+        let mut x = b.clone();
+        if self.solve_in_place(&mut x).is_err() {
+            return false;
+        }
+        let mut r = vec![0.0; n];
+        super::assembly::spmv(a, &x, &mut r);
+        let (rn, bn) = r.iter().zip(&b).fold((0.0, 0.0), |(rn, bn), (r, b)| (rn + (r - b) * (r - b), bn + b * b));
+        rn.sqrt() <= LBLT_RESIDUAL * bn.sqrt()
+    }
+
     /// Whether the current factorization is a Cholesky one.
     pub fn is_cholesky(&self) -> bool {
         matches!(self.factor, Factor::Llt)
+    }
+
+    /// Solves `A x = b` (`A` of this solver's pattern, not the factorized matrix) by conjugate gradients
+    /// (`symmetric`: `A` and the factorized matrix SPD) or BiCGSTAB, preconditioned with the current
+    /// factorization seen through `rotation` (module notes); `x` is the initial guess on entry and the
+    /// solution on return. Converged when `|b − A x| ≤ tolerance |b|`; returns the number of iterations,
+    /// or [`SolveError::KrylovNoConvergence`] after `max_iterations` (or a breakdown). Sequential and
+    /// deterministic.
+    #[allow(clippy::too_many_arguments)]
+    pub fn krylov_solve(
+        &self,
+        a: &SparseColMat<usize, f64>,
+        b: &[f64],
+        x: &mut [f64],
+        rotation: NodeRotations<'_>,
+        symmetric: bool,
+        tolerance: f64,
+        max_iterations: usize,
+    ) -> Result<usize, SolveError> {
+        if matches!(self.factor, Factor::None) {
+            return Err(SolveError::NotFactored);
+        }
+        let n = b.len();
+        let precond = FactorPrecond { solver: self, rotation };
+        let op = a.as_ref();
+        let rhs = MatRef::from_column_major_slice(b, n, 1);
+        let out = MatMut::from_column_major_slice_mut(x, n, 1);
+        let par = Par::Seq;
+        if symmetric {
+            let params = CgParams { initial_guess: InitialGuessStatus::MaybeNonZero, abs_tolerance: 0.0, rel_tolerance: tolerance, max_iters: max_iterations, ..Default::default() };
+            let mut buf = MemBuffer::new(conjugate_gradient_scratch(&precond, op, 1, par));
+            conjugate_gradient(out, &precond, op, rhs, params, |_| {}, par, MemStack::new(&mut buf))
+                .map(|info| info.iter_count)
+                .map_err(|e| SolveError::KrylovNoConvergence(format!("conjugate gradients: {e:?}")))
+        } else {
+            let params = BicgParams { initial_guess: InitialGuessStatus::MaybeNonZero, abs_tolerance: 0.0, rel_tolerance: tolerance, max_iters: max_iterations, ..Default::default() };
+            let ident = faer::matrix_free::IdentityPrecond { dim: n };
+            let mut buf = MemBuffer::new(bicgstab_scratch(ident, &precond, op, 1, par));
+            bicgstab(out, ident, &precond, op, rhs, params, |_| {}, par, MemStack::new(&mut buf))
+                .map(|info| info.iter_count)
+                .map_err(|e| SolveError::KrylovNoConvergence(format!("BiCGSTAB: {e:?}")))
+        }
     }
 
     /// Solves `A x = b` in place with the current factorization.
@@ -154,9 +380,107 @@ impl SparseSolver {
                 let mut work = MemBuffer::new(st.symbolic.solve_in_place_scratch::<f64>(1, self.par));
                 LltRef::new(&st.symbolic, &st.values).solve_in_place_with_conj(Conj::No, rhs, self.par, MemStack::new(&mut work));
             }
+            Factor::Lblt => {
+                let st = self.llt.as_ref().ok_or(SolveError::NotFactored)?;
+                let (subdiag, fwd, inv, _) = st.lblt.as_ref().ok_or(SolveError::NotFactored)?;
+                let n = fwd.len();
+                let perm = faer::perm::PermRef::new_checked(fwd, inv, n);
+                let mut work = MemBuffer::new(st.symbolic.solve_in_place_scratch::<f64>(1, self.par));
+                IntranodeLbltRef::new(&st.symbolic, &st.values, subdiag, perm).solve_in_place_with_conj(
+                    Conj::No,
+                    rhs,
+                    self.par,
+                    MemStack::new(&mut work),
+                );
+            }
             Factor::Lu(f) => f.solve_in_place(rhs),
             Factor::None => return Err(SolveError::NotFactored),
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use faer::sparse::Triplet;
+    use nalgebra::Rotation3;
+
+    /// A symmetric block-tridiagonal matrix of `nodes` 3 × 3 blocks (a chain of springs between nodes
+    /// plus `shift` on the diagonal): SPD for shift > 0, indefinite for a shift inside −spectrum.
+    fn chain(nodes: usize, shift: f64) -> SparseColMat<usize, f64> {
+        let mut t = Vec::new();
+        let blk = |a: usize, i: usize| 3 * a + i;
+        for a in 0..nodes {
+            for i in 0..3 {
+                for j in 0..3 {
+                    let k = if i == j { 4.0 + i as f64 } else { 0.5 };
+                    t.push(Triplet::new(blk(a, i), blk(a, j), k + if i == j { shift } else { 0.0 }));
+                    if a + 1 < nodes {
+                        let c = if i == j { -1.5 } else { 0.2 };
+                        t.push(Triplet::new(blk(a, i), blk(a + 1, j), c));
+                        t.push(Triplet::new(blk(a + 1, j), blk(a, i), c));
+                    }
+                }
+            }
+        }
+        SparseColMat::try_new_from_triplets(3 * nodes, 3 * nodes, &t).unwrap()
+    }
+
+    fn residual(a: &SparseColMat<usize, f64>, x: &[f64], b: &[f64]) -> f64 {
+        let mut y = vec![0.0; b.len()];
+        crate::fem::assembly::spmv(a, x, &mut y);
+        y.iter().zip(b).map(|(y, b)| (y - b).powi(2)).sum::<f64>().sqrt() / b.iter().map(|b| b * b).sum::<f64>().sqrt()
+    }
+
+    #[test]
+    fn indefinite_symmetric_matrix_is_factorized_by_lblt() {
+        // shift −5 puts the diagonal inside the spectrum: Cholesky must fail, L B Lᵀ must solve to
+        // round-off (relative residual 1e-10 allows a condition number of ~1e5)
+        let a = chain(20, -5.0);
+        let mut s = SparseSolver::new(&a.symbolic().to_owned().unwrap());
+        assert_eq!(s.factor_spd(&a), Err(SolveError::NotPositiveDefinite));
+        s.factor(&a, true).unwrap();
+        assert!(matches!(s.factor, Factor::Lblt));
+        let b: Vec<f64> = (0..60).map(|i| (i as f64 * 0.37).sin()).collect();
+        let mut x = b.clone();
+        s.solve_in_place(&mut x).unwrap();
+        assert!(residual(&a, &x, &b) < 1e-10, "residual {}", residual(&a, &x, &b));
+    }
+
+    #[test]
+    fn krylov_with_the_rotated_factor_of_a_rotated_matrix_converges_at_once() {
+        // B = Q A Qᵀ (Q node-wise rotations): the factor of A seen through Q is the exact inverse of B,
+        // so CG converges in one iteration; with no rotation it needs many more. A wrong rotation
+        // direction (Qᵀ A Q) would not converge at once.
+        let a = chain(20, 1.0);
+        let blocks: Vec<[usize; 3]> = (0..20).map(|k| [3 * k, 3 * k + 1, 3 * k + 2]).collect();
+        let rots: Vec<Matrix3<f64>> =
+            (0..20).map(|k| *Rotation3::from_euler_angles(0.1 * k as f64, 0.3, -0.2 * k as f64).matrix()).collect();
+        let mut q = Vec::new();
+        for (k, r) in rots.iter().enumerate() {
+            for i in 0..3 {
+                for j in 0..3 {
+                    q.push(Triplet::new(3 * k + i, 3 * k + j, r[(i, j)]));
+                }
+            }
+        }
+        let q = SparseColMat::<usize, f64>::try_new_from_triplets(60, 60, &q).unwrap();
+        let b_mat = (&q * &a) * q.transpose().to_col_major().unwrap();
+        let mut s = SparseSolver::new(&a.symbolic().to_owned().unwrap());
+        s.factor_spd(&a).unwrap();
+        let rhs: Vec<f64> = (0..60).map(|i| (i as f64 * 0.61).cos()).collect();
+        let rot = NodeRotations { blocks: &blocks, rotations: &rots };
+        let ident = vec![Matrix3::identity(); 20];
+        let none = NodeRotations { blocks: &blocks, rotations: &ident };
+        for symmetric in [true, false] {
+            let mut x = vec![0.0; 60];
+            let k = s.krylov_solve(&b_mat, &rhs, &mut x, rot, symmetric, 1e-12, 50).unwrap();
+            assert!(k <= 1, "{k} iterations with the rotated factor (symmetric {symmetric})");
+            assert!(residual(&b_mat, &x, &rhs) < 1e-11);
+            let mut y = vec![0.0; 60];
+            let k0 = s.krylov_solve(&b_mat, &rhs, &mut y, none, symmetric, 1e-12, 200).unwrap();
+            assert!(k0 > 5, "{k0} iterations without the rotation");
+        }
     }
 }

@@ -33,6 +33,7 @@ pub mod mesh;
 pub mod damping;
 pub mod dynamics;
 pub mod modal;
+pub mod ordering;
 pub mod statics;
 pub mod import;
 pub mod vtk;
