@@ -96,8 +96,9 @@ fn flapping_uvlm(c: &Case, ns: usize, nc: usize) -> Result<Uvlm> {
 }
 
 /// Runs `steps` UVLM steps of the rigid flapping; returns (wall time, wake rings + far-wake particles) of
-/// every step.
-fn run_uvlm(c: &Case, uvlm: &mut Uvlm, steps: usize) -> Result<Vec<(f64, usize)>> {
+/// every step taken, and the error that stopped the run early, if any (a blow-up of the free wake: the
+/// cost figures up to there are still valid).
+fn run_uvlm(c: &Case, uvlm: &mut Uvlm, steps: usize) -> Result<(Vec<(f64, usize)>, Option<anyhow::Error>)> {
     let kin = Kinematics::from_spec(&c.kinematics, &c.base_dir)?;
     let axis = Vector3::new(0.0, -c.wing.root_offset, 0.0);
     let dt = c.hf.time_step;
@@ -109,10 +110,12 @@ fn run_uvlm(c: &Case, uvlm: &mut Uvlm, steps: usize) -> Result<Vec<(f64, usize)>
         let omega = Vector3::new(s.alpha_dot, 0.0, 0.0);
         let gv: Vec<Vector3<f64>> = uvlm.lattice.grid.iter().map(|p| omega.cross(&(pose.apply(p) - axis))).collect();
         let t0 = Instant::now();
-        uvlm.step(&StepInput { t, pose, grid_velocity: &gv, moment_point: axis }).with_context(|| format!("UVLM step {k}"))?;
+        if let Err(e) = uvlm.step(&StepInput { t, pose, grid_velocity: &gv, moment_point: axis }) {
+            return Ok((rec, Some(anyhow::Error::new(e).context(format!("UVLM step {k}")))));
+        }
         rec.push((t0.elapsed().as_secs_f64(), uvlm.wake_size().1 + uvlm.particles.len()));
     }
-    Ok(rec)
+    Ok((rec, None))
 }
 
 /// Fluid cost per step against the bound lattice (short wake) and against the wake length (16 × 8).
@@ -122,7 +125,10 @@ pub fn fluid(lattices: &[[usize; 2]], wake_steps: usize) -> Result<Vec<ScalingPo
     for &[ns, nc] in lattices {
         let cc = case(&[format!("fluid.panels=[{ns}, {nc}]")])?;
         let mut u = flapping_uvlm(&cc, ns, nc)?;
-        let rec = run_uvlm(&cc, &mut u, 40)?;
+        let (rec, stop) = run_uvlm(&cc, &mut u, 40)?;
+        if let Some(e) = stop {
+            return Err(e.context(format!("the {ns} x {nc} lattice series")));
+        }
         let last: Vec<f64> = rec[30..].iter().map(|r| r.0).collect();
         out.push(ScalingPoint {
             series: "fluid_bound".into(),
@@ -134,8 +140,13 @@ pub fn fluid(lattices: &[[usize; 2]], wake_steps: usize) -> Result<Vec<ScalingPo
     }
     let [ns, nc] = c.fluid.panels;
     let mut u = flapping_uvlm(&c, ns, nc)?;
-    let rec = run_uvlm(&c, &mut u, wake_steps)?;
-    for k in (25..=wake_steps).step_by(25) {
+    let (rec, stop) = run_uvlm(&c, &mut u, wake_steps)?;
+    if let Some(e) = &stop {
+        // the free wake of the paper's case is marginal from beat 3 on (validation/fluid.md): keep the
+        // cost points measured before the blow-up
+        eprintln!("warning: the wake-length series stopped after {} of {wake_steps} steps: {e:#}", rec.len());
+    }
+    for k in (25..=rec.len()).step_by(25) {
         // mean of the 5 steps ending at k: one step is noisy
         let w: Vec<f64> = rec[k - 5..k].iter().map(|r| r.0).collect();
         out.push(ScalingPoint {
