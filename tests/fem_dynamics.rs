@@ -238,18 +238,25 @@ fn flapping_temporal_convergence_order() {
 }
 
 /// Flexible-beam spin-up (Kane, Ryan & Banerjee 1987; Simo & Vu-Quoc 1986; BENCHMARKS.md): L = 10 m,
-/// E = 7e10, A = 4e-4, I = 2e-7, ρ = 3000, as a 20 × 2 × 2 brick beam (width 5.164 mm, depth 77.46 mm,
-/// ν = 0), spun about the axis through its root. Peak rotating-frame tip deflection within 3 % of
-/// 0.400 m (ω_s = 4 rad/s), 0.574 m (6), 0.858 m (10); bounded after T_s (oscillation < 0.05 m).
-/// Long: run with `--ignored`; results in validation/dynamics.md.
+/// EA = 2.8e7 N, EI = 1.4e4 N m², ρA = 1.2 kg/m (the published E = 7e10, A = 4e-4, I = 2e-7, ρ = 3000), as a
+/// 20 × 2 × 2 brick beam, ν = 0, spun about the axis through its root. The planar benchmark fixes only these
+/// in-plane properties; a rectangle with A and I is 15 times deeper than wide and, in 3-D, buckles
+/// laterally under the spin-up's peak bending moment (validation/dynamics.md), so the beam here has the
+/// equivalent square section (b = h = 77.46 mm, E and ρ scaled by A/(b h): the same EA, EI, GA, ρA and ρI
+/// in the plane of rotation); `SPIN_SECTION=rectangle` runs the thin one. Peak rotating-frame tip deflection
+/// within 3 % of 0.400 m (ω_s = 4 rad/s), 0.574 m (6), 0.858 m (10) — the published tolerance-free values,
+/// 3 % the bound — and the residual oscillation after T_s + 1 s below the published 0.01 m.
+/// Measured: 0.4000 / 0.5738 / 0.8583 m, residual 0.0041 / 0.0037 / 0.0069 m (about 12 s in all).
 #[test]
-#[ignore]
 fn spin_up_beam_benchmark() {
     let (l, a, i) = (10.0, 4e-4, 2e-7);
     let h = (12.0f64 * i / a).sqrt();
-    let b = a / h;
+    // the equivalent square section (doc above); SPIN_SECTION=rectangle: b = A / h, 15 times deeper than wide
+    let square = std::env::var("SPIN_SECTION").map(|v| v != "rectangle").unwrap_or(true);
+    let b = if square { h } else { a / h };
+    let scale = a / (b * h);
     let mesh = Mesh::wing(l, b, h, [20, 2, 2]).unwrap();
-    let mat = StVenantKirchhoff::new(7e10, 0.0, 3000.0).unwrap();
+    let mat = StVenantKirchhoff::new(7e10 * scale, 0.0, 3000.0 * scale).unwrap();
     let root = mesh.node_set("root").unwrap().to_vec();
     let tip = mesh.node_set("tip_mid").unwrap().to_vec();
     let ts = 15.0;
@@ -287,7 +294,8 @@ fn spin_up_beam_benchmark() {
             it.stats
         );
         assert!((peak / reference - 1.0).abs() < 0.03, "peak {peak} vs {reference}");
-        assert!(late < 0.05, "not bounded: {late}");
+        let bound = if square { 0.01 } else { 0.05 };
+        assert!(late < bound, "residual oscillation {late} m after T_s + 1 s (bound {bound} m)");
     }
 }
 
