@@ -444,7 +444,7 @@ fn damping_is_objective() {
     asm.evaluate(&mesh, &mat, &vec![0.0; mesh.n_dofs()]).unwrap();
     let k0 = asm.tangent();
     let (a0, a1) = (12.0, 1.3e-4);
-    let damping = Damping::new(&mesh, &mat, Formulation::Enhanced, m.val(), [0.0, -0.01, 0.0], a0, a1).unwrap();
+    let damping = Damping::new(&mesh, &mat, Formulation::Enhanced, &m, [0.0, -0.01, 0.0], a0, a1).unwrap();
     let n = mesh.n_dofs();
     let still = FlapState::default();
     // a deformation velocity: bending and twist growing along the span, zero at the root
@@ -469,7 +469,7 @@ fn damping_is_objective() {
     println!("undeformed: |f - (a0 M + a1 K0) v| / |f| = {err0:.2e}");
     assert!(err0 < 1e-9, "{err0}");
     // (2) rigid motion, stiffness part only (the mass part is relative to the flapping frame by design)
-    let stiff_only = Damping::new(&mesh, &mat, Formulation::Enhanced, m.val(), [0.0; 3], 0.0, a1).unwrap();
+    let stiff_only = Damping::new(&mesh, &mat, Formulation::Enhanced, &m, [0.0; 3], 0.0, a1).unwrap();
     let lin_k: f64 = kv.iter().map(|x| (a1 * x).powi(2)).sum::<f64>().sqrt();
     let q = Rotation3::from_axis_angle(&Unit::new_normalize(Vector3::new(1.0, 2.0, -3.0)), 1.0);
     let (c, cdot, w) = (Vector3::new(0.01, -0.02, 0.03), Vector3::new(1.0, -2.0, 0.5), Vector3::new(30.0, -20.0, 50.0));

@@ -44,8 +44,8 @@ pub struct Damping {
     a1: f64,
     /// Point on the flapping axis (parallel to x).
     axis: [f64; 3],
-    /// `a₀ M` on the free-DOF pattern (empty when a₀ = 0).
-    mass_vals: Vec<f64>,
+    /// `a₀ M` on the free-DOF pattern (`None` when a₀ = 0).
+    mass: Option<SparseColMat<usize, f64>>,
     /// Per-element data (empty when a₁ = 0).
     elements: Vec<ElementDamping>,
 }
@@ -94,18 +94,22 @@ fn rotate_element_matrix(k0: &ElemMat, r: &Matrix3<f64>) -> ElemMat {
 }
 
 impl Damping {
-    /// Sets up `C = a₀ M + a₁ K₀` for the mesh (`m_vals`: the consistent mass on the free-DOF pattern)
-    /// with the flapping axis through `axis` parallel to x.
+    /// Sets up `C = a₀ M + a₁ K₀` for the mesh (`mass`: the consistent mass on the free-DOF pattern of
+    /// the assembler the damping will be used with) with the flapping axis through `axis` parallel to x.
     pub fn new(
         mesh: &Mesh,
         material: &dyn Material,
         formulation: Formulation,
-        m_vals: &[f64],
+        mass: &SparseColMat<usize, f64>,
         axis: [f64; 3],
         a0: f64,
         a1: f64,
     ) -> Result<Self, AssemblyError> {
-        let mass_vals = if a0 > 0.0 { m_vals.iter().map(|m| a0 * m).collect() } else { Vec::new() };
+        let mass = (a0 > 0.0).then(|| {
+            let mut m = mass.clone();
+            m.val_mut().iter_mut().for_each(|v| *v *= a0);
+            m
+        });
         let elements = if a1 > 0.0 {
             (0..mesh.elements.len())
                 .into_par_iter()
@@ -133,7 +137,7 @@ impl Damping {
         } else {
             Vec::new()
         };
-        Ok(Self { a0, a1, axis, mass_vals, elements })
+        Ok(Self { a0, a1, axis, mass, elements })
     }
 
     /// Whether there is any damping.
@@ -149,7 +153,7 @@ impl Damping {
         if !self.is_active() {
             return out;
         }
-        if self.a0 > 0.0 {
+        if let Some(cm) = &self.mass {
             // a₀ M on the velocity relative to the flapping root frame
             let p = self.axis;
             let mut vr = vec![0.0; mesh.n_dofs()];
@@ -161,8 +165,7 @@ impl Damping {
                 vr[k + 2] = v[k + 2] - fs.alpha_dot * y;
             }
             let vf = asm.dofs.gather(&vr);
-            let cm = SparseColMat::new(asm.pattern().clone(), self.mass_vals.clone());
-            spmv(&cm, &vf, &mut out);
+            spmv(cm, &vf, &mut out);
         }
         if self.a1 > 0.0 {
             // element forces in parallel, summed in element order (deterministic for any thread count)
@@ -206,10 +209,9 @@ impl Damping {
     /// (the assembler's pattern; overwritten).
     pub fn tangent_into(&self, mesh: &Mesh, asm: &Assembler, u: &[f64], values: &mut Vec<f64>) {
         values.clear();
-        if self.mass_vals.is_empty() {
-            values.resize(asm.nnz(), 0.0);
-        } else {
-            values.extend_from_slice(&self.mass_vals);
+        match &self.mass {
+            Some(cm) => values.extend_from_slice(cm.val()),
+            None => values.resize(asm.nnz(), 0.0),
         }
         if self.a1 > 0.0 {
             let zero = [[0.0; 3]; 8];

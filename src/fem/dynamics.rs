@@ -536,9 +536,10 @@ impl<'a> Integrator<'a> {
         let mass_blocks = (0..mesh.elements.len())
             .map(|e| hex8::mass(&mesh.element_coords(e), density).map_err(|source| AssemblyError::Element { element: e, source }))
             .collect::<Result<Vec<_>, _>>()?;
-        let m_vals = asm.mass(mesh, density)?.val().to_vec();
+        let mass = asm.mass(mesh, density)?;
+        let m_vals = mass.val().to_vec();
         let damped = a0 > 0.0 || a1 > 0.0;
-        let damping = Damping::new(mesh, material, options.formulation, &m_vals, [0.0, -root_offset, 0.0], a0, a1)?;
+        let damping = Damping::new(mesh, material, options.formulation, &mass, [0.0, -root_offset, 0.0], a0, a1)?;
         let mut solver = SparseSolver::new(asm.pattern());
         solver.set_ordering(super::ordering::nested_dissection(mesh, &asm.dofs.eq));
         let nf = asm.dofs.n_free();
