@@ -47,6 +47,21 @@ pub struct HfRun {
     pub fluid: Option<crate::app::hf_fsi::FsiSummary>,
 }
 
+impl HfRun {
+    /// The summary's warnings about the run's periodicity (empty when the last two beats agree within
+    /// `run.steady_tolerance`).
+    pub fn periodicity_warnings(&self, case: &Case) -> Vec<String> {
+        if self.tip.steady {
+            return Vec::new();
+        }
+        vec![format!(
+            "case {}: W_tip changed by {:.2e} of its peak between the last two of {} beats (tolerance {:.1e}); \
+             the response is not yet periodic — raise run.beats or run.max_beats",
+            case.name, self.tip.steady_change, self.beats, case.run.steady_tolerance
+        )]
+    }
+}
+
 /// The integration scheme named by the case.
 pub fn scheme(case: &Case) -> Scheme {
     match case.hf.integrator {
@@ -283,14 +298,7 @@ pub fn run(case: &Case, out: &OutputDir, restart: Option<&Path>) -> Result<HfRun
     let steps = stats.steps.max(1) as f64;
     let c = options.scheme.coefficients()?;
     let t = &run.tip;
-    let mut warnings = Vec::new();
-    if !t.steady {
-        warnings.push(format!(
-            "case {}: W_tip changed by {:.2e} of its peak between the last two of {} beats (tolerance {:.1e}); \
-             the response is not yet periodic — raise run.beats or run.max_beats",
-            case.name, t.steady_change, run.beats, case.run.steady_tolerance
-        ));
-    }
+    let warnings = run.periodicity_warnings(case);
     let summary = json!({
         "case": case.name,
         "model": "hf",

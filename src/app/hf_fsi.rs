@@ -269,14 +269,7 @@ pub fn run(case: &Case, out: &OutputDir, restart: Option<&Path>) -> Result<(HfRu
         steps_per_beat,
         fluid: None,
     };
-    let mut warnings = Vec::new();
-    if !run.tip.steady {
-        warnings.push(format!(
-            "case {}: W_tip changed by {:.2e} of its peak between the last two of {} beats (tolerance {:.1e}); \
-             the response is not yet periodic — raise run.beats or run.max_beats",
-            case.name, run.tip.steady_change, run.beats, case.run.steady_tolerance
-        ));
-    }
+    let warnings = run.periodicity_warnings(case);
     let work_gap = (cs.work_fluid_side_j - cs.work_structure_side_j).abs() / cs.work_fluid_side_j.abs().max(f64::MIN_POSITIVE);
     let summary = json!({
         "case": case.name,
