@@ -14,7 +14,7 @@ use crate::fem::vtk::{write_atomic, write_pvd};
 use crate::fluid::lattice::{Edge, Lattice};
 use crate::fluid::quasi_steady::{added_mass_lattice, QuasiSteady};
 use crate::fluid::uvlm::{Pose, StepInput, Uvlm, UvlmConfig};
-use crate::kinematics::Kinematics;
+use crate::kinematics::{FlapState, Kinematics};
 use crate::post::output::OutputDir;
 use crate::post::plots::{Chart, Series, Style};
 use anyhow::{bail, Context, Result};
@@ -52,6 +52,16 @@ pub(crate) fn planform_grid(case: &Case) -> Vec<Vector3<f64>> {
         }
     }
     g
+}
+
+/// The rigid wing's motion at time `t` as the UVLM takes it: the flap state, the pose (rotation about the
+/// x axis through `axis`) and the inertial velocity of every point of the reference `grid`.
+pub fn rigid_flap_motion(kin: &Kinematics, t: f64, axis: Vector3<f64>, grid: &[Vector3<f64>]) -> (FlapState, Pose, Vec<Vector3<f64>>) {
+    let s = kin.at(t);
+    let pose = Pose::flap(s.alpha, axis);
+    let omega = Vector3::new(s.alpha_dot, 0.0, 0.0);
+    let gv = grid.iter().map(|p| omega.cross(&(pose.apply(p) - axis))).collect();
+    (s, pose, gv)
 }
 
 /// The UVLM settings a case asks for.
@@ -104,10 +114,7 @@ pub fn run(case: &Case, out: &OutputDir) -> Result<AeroRun> {
             let mut uvlm = Uvlm::new(lat, uvlm_config(case))?;
             for k in 1..=steps {
                 let t = k as f64 * dt;
-                let s = kin.at(t);
-                let pose = Pose::flap(s.alpha, axis);
-                let omega = Vector3::new(s.alpha_dot, 0.0, 0.0);
-                let gv: Vec<Vector3<f64>> = uvlm.lattice.grid.iter().map(|p| omega.cross(&(pose.apply(p) - axis))).collect();
+                let (s, pose, gv) = rigid_flap_motion(&kin, t, axis, &uvlm.lattice.grid);
                 match uvlm.step(&StepInput { t, pose, grid_velocity: &gv, moment_point: axis }) {
                     Ok(l) => {
                         let nz = pose.rot * Vector3::z();

@@ -11,13 +11,13 @@
 //!
 //! The figures are wall times on this machine, nothing is asserted.
 
-use crate::app::aero_cmd::uvlm_config;
+use crate::app::aero_cmd::{rigid_flap_motion, uvlm_config};
 use crate::app::paper::PAPER_CASES;
 use crate::case::{Case, Override};
 use crate::fem::dynamics::{DynamicsOptions, Integrator, Start};
 use crate::fem::mesh::StructuredMesh;
 use crate::fluid::lattice::Lattice;
-use crate::fluid::uvlm::{Pose, StepInput, Uvlm};
+use crate::fluid::uvlm::{StepInput, Uvlm};
 use crate::kinematics::Kinematics;
 use anyhow::{Context, Result};
 use nalgebra::Vector3;
@@ -105,10 +105,7 @@ fn run_uvlm(c: &Case, uvlm: &mut Uvlm, steps: usize) -> Result<(Vec<(f64, usize)
     let mut rec = Vec::with_capacity(steps);
     for k in 1..=steps {
         let t = k as f64 * dt;
-        let s = kin.at(t);
-        let pose = Pose::flap(s.alpha, axis);
-        let omega = Vector3::new(s.alpha_dot, 0.0, 0.0);
-        let gv: Vec<Vector3<f64>> = uvlm.lattice.grid.iter().map(|p| omega.cross(&(pose.apply(p) - axis))).collect();
+        let (_, pose, gv) = rigid_flap_motion(&kin, t, axis, &uvlm.lattice.grid);
         let t0 = Instant::now();
         if let Err(e) = uvlm.step(&StepInput { t, pose, grid_velocity: &gv, moment_point: axis }) {
             return Ok((rec, Some(anyhow::Error::new(e).context(format!("UVLM step {k}")))));
