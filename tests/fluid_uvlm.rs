@@ -10,55 +10,19 @@
 //!   the difference is first order in dt: the vorticity shed within a step).
 
 use flapfsi::fluid::lattice::Lattice;
-use flapfsi::fluid::uvlm::{steady, Pose, StepInput, Uvlm, UvlmConfig};
+use flapfsi::fluid::uvlm::{Pose, StepInput, Uvlm, UvlmConfig};
 use nalgebra::Vector3;
 
-/// Runs an impulsively started flat wing (chord 1, span `ar`) at angle `a` for `steps` steps of one
-/// chordwise panel each; returns (s, C_L / C_L steady) per step and the run.
-fn impulsive(ar: f64, ns: usize, nc: usize, a: f64, steps: usize, free: bool) -> (Vec<(f64, f64)>, Uvlm, Vec<Vector3<f64>>) {
-    let lat = Lattice::rectangular(ar, 1.0, ns, nc, 0.25).unwrap().with_span_inset(0.25, 0.25).unwrap();
-    let u_rel = Vector3::new(a.cos(), 0.0, a.sin());
-    let (_, st) = steady(&lat, u_rel, 1.0, 1e-8, 1e3);
-    let lift_dir = Vector3::new(-a.sin(), 0.0, a.cos());
-    let cl_steady = st.force.dot(&lift_dir);
-    let dt = 1.0 / nc as f64;
-    let mut cfg = UvlmConfig::trailing_edge(1.0, dt);
-    cfg.core_radius = 1e-3;
-    if !free {
-        cfg.theta = 0.3;
-    }
-    let mut uvlm = Uvlm::new(lat, cfg).unwrap();
-    let v = -u_rel;
-    let gv = vec![v; uvlm.lattice.grid.len()];
-    let mut out = Vec::new();
-    let mut forces = Vec::new();
-    for k in 1..=steps {
-        let t = k as f64 * dt;
-        let pose = Pose { rot: nalgebra::Matrix3::identity(), trans: v * t };
-        let loads = uvlm.step(&StepInput { t, pose, grid_velocity: &gv, moment_point: Vector3::zeros() }).unwrap();
-        out.push((2.0 * t, loads.force.dot(&lift_dir) / cl_steady));
-        forces.push(loads.force);
-    }
-    (out, uvlm, forces)
-}
-
-fn wagner_exact(s: f64) -> f64 {
-    match s as i64 {
-        1 => 0.6006,
-        2 => 0.6693,
-        4 => 0.7580,
-        10 => 0.8750,
-        20 => 0.9366,
-        _ => f64::NAN,
-    }
-}
+mod common;
+use common::{impulsive, wagner_exact};
 
 #[test]
 fn impulsive_start_follows_wagner() {
-    let (hist, uvlm, _) = impulsive(200.0, 20, 8, 2f64.to_radians(), 80, true);
-    println!("AR 200, 20 x 8 panels, {} wake rings", uvlm.wake_size().1);
+    let r = impulsive(200.0, 20, 8, 2f64.to_radians(), 80, |_| {});
+    println!("AR 200, 20 x 8 panels, {} wake rings", r.uvlm.wake_size().1);
     for s in [1.0, 2.0, 4.0, 10.0, 20.0] {
-        let v = hist.iter().find(|(ss, _)| (ss - s).abs() < 1e-9).unwrap().1;
+        let k = r.s.iter().position(|ss| (ss - s).abs() < 1e-9).unwrap();
+        let v = r.lift_ratio[k];
         let w = wagner_exact(s);
         println!("s = {s:>4}: C_L/C_L,steady {v:.4}, Wagner {w:.4} ({:+.2}%)", 100.0 * (v / w - 1.0));
         if s >= 4.0 {

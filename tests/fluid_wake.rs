@@ -11,31 +11,11 @@
 //!   all-ring run (the far wake only sets the slow tail of the response; measured: 0.04%).
 
 use flapfsi::fluid::lattice::Lattice;
-use flapfsi::fluid::uvlm::{steady, Pose, StepInput, Uvlm, UvlmConfig, UvlmError};
+use flapfsi::fluid::uvlm::{Pose, StepInput, Uvlm, UvlmConfig, UvlmError};
 use nalgebra::Vector3;
 
-/// AR `ar` flat wing, chord 1, impulsively started at angle `a`; `tune` edits the configuration.
-fn impulsive(ar: f64, ns: usize, nc: usize, a: f64, steps: usize, tune: impl Fn(&mut UvlmConfig)) -> (Vec<f64>, Uvlm) {
-    let lat = Lattice::rectangular(ar, 1.0, ns, nc, 0.25).unwrap().with_span_inset(0.25, 0.25).unwrap();
-    let u_rel = Vector3::new(a.cos(), 0.0, a.sin());
-    let (_, st) = steady(&lat, u_rel, 1.0, 1e-8, 1e3);
-    let lift_dir = Vector3::new(-a.sin(), 0.0, a.cos());
-    let cl_steady = st.force.dot(&lift_dir);
-    let dt = 1.0 / nc as f64;
-    let mut cfg = UvlmConfig::trailing_edge(1.0, dt);
-    cfg.core_radius = 1e-3;
-    tune(&mut cfg);
-    let mut uvlm = Uvlm::new(lat, cfg).unwrap();
-    let gv = vec![-u_rel; uvlm.lattice.grid.len()];
-    let mut out = Vec::new();
-    for k in 1..=steps {
-        let t = k as f64 * dt;
-        let pose = Pose { rot: nalgebra::Matrix3::identity(), trans: -u_rel * t };
-        let l = uvlm.step(&StepInput { t, pose, grid_velocity: &gv, moment_point: Vector3::zeros() }).unwrap();
-        out.push(l.force.dot(&lift_dir) / cl_steady);
-    }
-    (out, uvlm)
-}
+mod common;
+use common::{impulsive, wagner_exact};
 
 #[test]
 fn trial_solves_then_accept_equal_one_step() {
@@ -105,7 +85,7 @@ fn blow_up_detector_names_the_step_and_keeps_the_wake() {
 #[test]
 fn coarsening_keeps_a_flat_wakes_impulse() {
     // the wake of an impulsive start (40 rows), projected flat so that every ring is coplanar
-    let (_, a) = impulsive(8.0, 8, 4, 2f64.to_radians(), 40, |_| {});
+    let a = impulsive(8.0, 8, 4, 2f64.to_radians(), 40, |_| {}).uvlm;
     let mut flat = a.sheets[0].clone();
     // flatten the sheet onto z = 0 so every ring is coplanar
     for row in &mut flat.rows {
@@ -126,16 +106,12 @@ fn coarsening_keeps_a_flat_wakes_impulse() {
 #[test]
 fn coarsened_wake_keeps_the_wagner_response() {
     let a = 2f64.to_radians();
-    let (rings, u0) = impulsive(200.0, 20, 8, a, 80, |_| {});
-    let (coarse, u1) = impulsive(200.0, 20, 8, a, 80, |c| c.coarsen_rows = Some(4));
+    let (r0, r1) = (impulsive(200.0, 20, 8, a, 80, |_| {}), impulsive(200.0, 20, 8, a, 80, |c| c.coarsen_rows = Some(4)));
+    let (rings, u0, coarse, u1) = (r0.lift_ratio, r0.uvlm, r1.lift_ratio, r1.uvlm);
     println!("wake rings: all {}, coarsened {}", u0.wake_size().1, u1.wake_size().1);
     assert!(u1.wake_size().1 * 4 < u0.wake_size().1);
     for (k, s) in [(15usize, 4.0), (39, 10.0), (79, 20.0)] {
-        let w = match s as i64 {
-            4 => 0.7580,
-            10 => 0.8750,
-            _ => 0.9366,
-        };
+        let w = wagner_exact(s);
         println!("s = {s}: rings {:.4}, coarsened {:.4}, Wagner {w}", rings[k], coarse[k]);
         assert!((coarse[k] / w - 1.0).abs() < 0.05, "s = {s}: {} vs Wagner {w}", coarse[k]);
         assert!((coarse[k] / rings[k] - 1.0).abs() < 0.01, "s = {s}: {} vs all rings {}", coarse[k], rings[k]);
@@ -152,8 +128,9 @@ fn freestream_wake_stays_where_shed_and_keeps_the_wagner_response() {
     use flapfsi::fluid::lattice::Edge;
     use flapfsi::fluid::uvlm::WakeConvection;
     let a = 2f64.to_radians();
-    let (free, _) = impulsive(200.0, 20, 8, a, 80, |_| {});
-    let (pres, u) = impulsive(200.0, 20, 8, a, 80, |c| c.wake_convection = WakeConvection::Freestream);
+    let free = impulsive(200.0, 20, 8, a, 80, |_| {}).lift_ratio;
+    let r = impulsive(200.0, 20, 8, a, 80, |c| c.wake_convection = WakeConvection::Freestream);
+    let (pres, u) = (r.lift_ratio, r.uvlm);
     let (chain, _) = u.lattice.edge_chain(Edge::Trailing);
     let u_rel = Vector3::new(a.cos(), 0.0, a.sin());
     let dt = 1.0 / 8.0;
@@ -166,7 +143,8 @@ fn freestream_wake_stays_where_shed_and_keeps_the_wagner_response() {
             assert_eq!(*p, u.lattice.rings[g] - u_rel * t, "row {r}");
         }
     }
-    for (k, s, w) in [(15usize, 4.0, 0.7580), (39, 10.0, 0.8750), (79, 20.0, 0.9366)] {
+    for (k, s) in [(15usize, 4.0), (39, 10.0), (79, 20.0)] {
+        let w = wagner_exact(s);
         println!("s = {s}: free {:.5}, freestream {:.5}, Wagner {w}", free[k], pres[k]);
         assert!((pres[k] / w - 1.0).abs() < 0.05, "s = {s}: {} vs Wagner {w}", pres[k]);
         assert!((pres[k] / free[k] - 1.0).abs() < 0.005, "s = {s}: {} vs free wake {}", pres[k], free[k]);
