@@ -147,6 +147,9 @@ pub struct KinematicsSpec {
     pub table: Option<String>,
 }
 
+/// ν_T / (U c) of the default wake eddy viscosity ([`Case::wake_eddy_factor`]).
+pub const WAKE_EDDY_VISCOSITY_COEFFICIENT: f64 = 0.02;
+
 /// Fluid model of the high-fidelity solver.
 #[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
 #[serde(rename_all = "kebab-case")]
@@ -178,10 +181,12 @@ pub struct Fluid {
     /// free wake of the paper's case go unstable within two beats, see validation/fluid.md).
     #[serde(default)]
     pub core_radius: Option<f64>,
-    /// Eddy-viscosity factor δ of the wake cores' growth (Squire: r_c² = r_c0² + 4·1.25643·ν·δ·age, ν of
-    /// air); 0 keeps the cores fixed.
-    #[serde(default = "default_core_growth")]
-    pub core_growth: f64,
+    /// Eddy-viscosity factor δ = ν_T/ν of the wake cores' growth (Squire: r_c² = r_c0² + 4·1.25643·ν·δ·age,
+    /// ν of air); 0 keeps the cores fixed. Default: the turbulent eddy viscosity of the wing's separated
+    /// shear layers, ν_T = 0.02 · (peak tip speed) · chord ([`Case::wake_eddy_factor`]; 80 at the paper's
+    /// 10 Hz).
+    #[serde(default)]
+    pub core_growth: Option<f64>,
     /// Keep at most this many wake rows (time steps) per edge; 0 keeps the whole wake.
     #[serde(default)]
     pub wake_truncation: usize,
@@ -189,9 +194,10 @@ pub struct Fluid {
     #[serde(default = "default_tree_opening")]
     pub tree_opening: f64,
     /// Wake rows (time steps) per edge kept as vortex rings; older rings become amalgamated vortex
-    /// particles (the far wake); 0 keeps the whole wake as rings (the reference).
-    #[serde(default = "default_wake_ring_rows")]
-    pub wake_ring_rows: usize,
+    /// particles (the far wake); 0 keeps the whole wake as rings (the reference). Default: half a flap
+    /// period of steps (the wing sweeps back through the previous half-stroke's wake, which stays rings).
+    #[serde(default)]
+    pub wake_ring_rows: Option<usize>,
     /// Hierarchical coarsening of the ring wake: keep at most this many rows of each age width (1, 2, 4, …
     /// steps), merging the oldest pairs; 0 keeps every shed row.
     #[serde(default = "default_wake_coarsening")]
@@ -200,6 +206,10 @@ pub struct Fluid {
     /// (0.25: 5 mm on the paper's wing; one chord panel at 8 × 4, two at 16 × 8); 0 = no amalgamation.
     #[serde(default = "default_wake_cell")]
     pub wake_cell: f64,
+    /// Coarser cubes for fat-cored particles: a particle is amalgamated in cubes of the first of
+    /// `wake_cell`·2^ℓ at least this times its core radius; 0 = every particle in `wake_cell` cubes.
+    #[serde(default = "default_wake_cell_per_core")]
+    pub wake_cell_per_core: f64,
     /// Far-wake particles older than this many flap periods are dropped; 0 keeps them.
     #[serde(default = "default_wake_lifetime")]
     pub wake_lifetime: f64,
@@ -240,12 +250,8 @@ fn default_tree_opening() -> f64 {
     // 1.8x faster, and with it the free wake trips the blow-up detector in beat 1 (validation/fluid.md)
     0.0
 }
-// far wake as amalgamated particles after 50 steps, cells of a quarter chord, dropped after two
-// periods: five beats of the paper's case without blow-up (the all-ring wake blows up in beat 4);
-// validation/fluid.md measures the effect of each
-fn default_wake_ring_rows() -> usize {
-    50
-}
+// far wake as amalgamated particles after half a period, cells of a quarter chord (coarser for fat
+// cores), dropped after two periods: validation/fluid.md measures the effect of each
 fn default_wake_coarsening() -> usize {
     0
 }
@@ -253,14 +259,16 @@ fn default_wake_cell() -> f64 {
     // one-panel cells (2.5 mm) at 16 x 8 let the wake blow up in beat 3; 5 mm cells do not
     0.25
 }
+fn default_wake_cell_per_core() -> f64 {
+    // half a core: 870 -> 118 particles after five beats of the paper's case, loads within 3.4 %
+    // (validation/fluid.md)
+    0.5
+}
 fn default_wake_lifetime() -> f64 {
     2.0
 }
 fn default_blowup_factor() -> f64 {
     crate::fluid::uvlm::DEFAULT_BLOWUP_FACTOR
-}
-fn default_core_growth() -> f64 {
-    1.0
 }
 fn default_output_interval() -> usize {
     10
@@ -282,11 +290,12 @@ impl Default for Fluid {
             panels: default_fluid_panels(),
             shedding: Shedding::default(),
             core_radius: None,
-            core_growth: default_core_growth(),
+            core_growth: None,
             wake_truncation: 0,
             tree_opening: default_tree_opening(),
-            wake_ring_rows: default_wake_ring_rows(),
+            wake_ring_rows: None,
             wake_cell: default_wake_cell(),
+            wake_cell_per_core: default_wake_cell_per_core(),
             wake_lifetime: default_wake_lifetime(),
             wake_coarsening: default_wake_coarsening(),
             blowup_factor: default_blowup_factor(),
@@ -709,6 +718,25 @@ fn toml_message(e: &toml::de::Error) -> String {
 }
 
 impl Case {
+    /// Eddy-viscosity factor δ = ν_T/ν of the UVLM wake's core growth: `fluid.core_growth` if given,
+    /// else ν_T = 0.02 U c with U the peak tip speed (largest |α̇| times the tip's distance from the axis)
+    /// and c the chord — the uniform turbulent viscosity of self-similar free shear flows, ν_T ≈
+    /// (0.01–0.03) × velocity difference × width (Pope 2000, §5.4), applied to the separated shear layers
+    /// of a plate at Re = U c/ν of several thousand — and never below 1 (laminar diffusion).
+    pub fn wake_eddy_factor(&self, peak_rate: f64) -> f64 {
+        self.fluid.core_growth.unwrap_or_else(|| {
+            let tip_speed = peak_rate * (self.wing.length + self.wing.root_offset.abs());
+            (WAKE_EDDY_VISCOSITY_COEFFICIENT * tip_speed * self.wing.chord / crate::fluid::uvlm::NU_AIR).max(1.0)
+        })
+    }
+
+    /// Wake rows kept as vortex rings by the UVLM: `fluid.wake_ring_rows` if given (0: the whole wake),
+    /// else half a flap period of time steps. `None` = the whole wake.
+    pub fn wake_ring_rows(&self, period: f64) -> Option<usize> {
+        let rows = self.fluid.wake_ring_rows.unwrap_or_else(|| ((0.5 * period / self.hf.time_step).round() as usize).max(1));
+        (rows > 0).then_some(rows)
+    }
+
     /// Reads a case file, applies overrides, and validates it.
     pub fn load(path: &Path, overrides: &[Override]) -> Result<Case, CaseError> {
         let text = crate::post::output::read_input(path).map_err(|cause| CaseError::Io {
@@ -902,8 +930,11 @@ impl Case {
                 return Err(Violation::new("fluid.core_radius", rc, "a vortex core must be much smaller than the chord"));
             }
         }
-        non_negative("fluid.core_growth", self.fluid.core_growth)?;
+        if let Some(d) = self.fluid.core_growth {
+            non_negative("fluid.core_growth", d)?;
+        }
         non_negative("fluid.wake_cell", self.fluid.wake_cell)?;
+        non_negative("fluid.wake_cell_per_core", self.fluid.wake_cell_per_core)?;
         non_negative("fluid.wake_lifetime", self.fluid.wake_lifetime)?;
         positive("fluid.blowup_factor", self.fluid.blowup_factor)?;
         finite("fluid.tree_opening", self.fluid.tree_opening)?;

@@ -287,6 +287,15 @@ impl Kinematics {
         self.at(tmax).alpha.abs().max(self.at(tmin).alpha.abs())
     }
 
+    /// Largest |alpha_dot| over a period, rad/s (sampled at 4096 points per period for non-sine shapes).
+    pub fn peak_rate(&self) -> f64 {
+        if let Shape::Sine { amplitude } = &self.shape {
+            return (self.scale * amplitude * 2.0 * std::f64::consts::PI * self.frequency()).abs();
+        }
+        let period = self.period();
+        (0..4096).map(|k| self.at(period * k as f64 / 4096.0).alpha_dot.abs()).fold(0.0, f64::max)
+    }
+
     /// Times within [0, T) of the largest and the smallest alpha: the stroke reversals at the top
     /// (end of the upstroke, alpha_dot from + to -) and the bottom.
     pub fn reversal_times(&self) -> (f64, f64) {

@@ -1,8 +1,8 @@
 //! The paper's rigid-wing flapping case in the UVLM: free-wake stability over five beats (10 Hz, 1 ms).
 //!
 //! Source: the paper's Table 1 (50 x 20 mm plate, 10 Hz, 0.96 rad about the root edge, rho = 1.25).
-//! Pass criterion: five beats without blow-up, and the last-beat peak normal force within a factor 3 of
-//! the quasi-steady C_D = 3.4 + added-mass estimate (the two models differ in physics, not just numerics).
+//! Pass criteria: no blow-up, loads repeating from beat to beat, and peak normal forces of the quasi-steady
+//! C_D = 3.4 + added-mass estimate's magnitude (the two models differ in physics, not just numerics).
 
 use flapfsi::app::aero_cmd::uvlm_config;
 use flapfsi::case::{Case, Shedding};
@@ -21,7 +21,7 @@ pub fn flap(case: &Case, steps: usize, verbose: bool) -> Vec<(f64, f64, f64)> {
     let kin = Kinematics::from_spec(&case.kinematics, &case.base_dir).unwrap();
     let [ns, nc] = case.fluid.panels;
     let lat = Lattice::rectangular(case.wing.length, case.wing.chord, ns, nc, 0.25).unwrap().with_span_inset(0.0, 0.25).unwrap();
-    let cfg = uvlm_config(case);
+    let cfg = uvlm_config(case, &kin);
     let dt = cfg.dt;
     let mut u = Uvlm::new(lat, cfg).unwrap();
     let axis = Vector3::zeros();
@@ -74,20 +74,44 @@ fn paper_case_first_reversals_without_blow_up() {
     assert!(peak.is_finite() && peak < 0.03, "peak {peak}");
 }
 
-/// Five beats of the paper's 10 Hz case (8 x 4 lattice, all free edges shedding) with the far-wake
-/// particle model of the case defaults (50 ring rows, particles amalgamated in quarter-chord cells, two-period
-/// lifetime): the blow-up detector (wake point faster than 10 x the tip speed) must not fire, and the
-/// last-beat peak |F_n| must stay below 30 mN (5 x the quasi-steady C_D = 3.4 model's 6.5 mN: the two
-/// models differ in physics, the all-ring wake reaches 0.86 N in beat 4). Long (about 10 min of CPU):
-/// figures in validation/fluid.md.
+/// Amplitude of the flap-frequency Fourier component of the normal force over beat `b` (0-based), N.
+fn fundamental(h: &[(f64, f64, f64)], f: f64, steps_per_beat: usize, b: usize) -> f64 {
+    let beat = &h[b * steps_per_beat..(b + 1) * steps_per_beat];
+    let w = 2.0 * std::f64::consts::PI * f;
+    let (c, s) = beat.iter().fold((0.0, 0.0), |(c, s), x| (c + x.1 * (w * x.0).cos(), s + x.1 * (w * x.0).sin()));
+    2.0 * c.hypot(s) / steps_per_beat as f64
+}
+
+/// The paper's 10 Hz case at the production lattice (16 x 8, all free edges, free wake, the case's default
+/// far wake and eddy-viscosity core growth), `beats` beats: the blow-up detector (a wake point faster than
+/// 10 x the tip speed) must not fire, the loads must repeat from beat to beat (|F1| of each beat after
+/// the second within 5 % of beat 2: the default's scatter is ±1.5 %, validation/fluid.md; with laminar
+/// cores, δ = 1, |F1| drops 19 % from beat 1 to 2 and the wake blows up at step 259), and the peak |F_n|
+/// after beat 1 must stay below 15 mN (the quasi-steady C_D = 3.4 model peaks at 6.5 mN; the UVLM at
+/// 7.5–8.2 mN; wake-strike spikes that precede a blow-up reach 30–55 mN).
+fn paper_case_is_stable_and_periodic(beats: usize) {
+    let c = paper_case(&[]);
+    assert_eq!(c.fluid.panels, [16, 8]);
+    let steps_per_beat = (1.0 / c.kinematics.frequency / c.hf.time_step).round() as usize;
+    let h = flap(&c, beats * steps_per_beat, false);
+    let f1: Vec<f64> = (0..beats).map(|b| fundamental(&h, c.kinematics.frequency, steps_per_beat, b)).collect();
+    let peak = h[steps_per_beat..].iter().map(|x| x.1.abs()).fold(0.0, f64::max);
+    println!("|F1| per beat (mN): {:?}; peak |F_n| after beat 1: {:.2} mN", f1.iter().map(|v| (1e5 * v).round() / 1e2).collect::<Vec<_>>(), 1e3 * peak);
+    for (b, v) in f1.iter().enumerate().skip(2) {
+        assert!((v / f1[1] - 1.0).abs() < 0.05, "beat {}: |F1| {v:.4e} N vs {:.4e} N in beat 2", b + 1, f1[1]);
+    }
+    assert!(peak.is_finite() && peak < 0.015, "peak |F_n| {peak} N");
+}
+
+/// Three beats (six reversals through the wing's own wake) at the production lattice; about 10 s.
+#[test]
+fn paper_case_three_beats_stable_and_periodic() {
+    paper_case_is_stable_and_periodic(3);
+}
+
+/// Five beats (the free-wake stability check) at the production lattice; about 25 s.
 #[test]
 #[ignore]
 fn paper_case_five_beats_without_blow_up() {
-    let c = paper_case(&["fluid.panels=[8, 4]"]);
-    let h = flap(&c, 500, false);
-    let last: Vec<f64> = h[400..].iter().map(|x| x.1.abs()).collect();
-    let peak = last.iter().cloned().fold(0.0, f64::max);
-    let mean = last.iter().sum::<f64>() / last.len() as f64;
-    println!("last beat: peak |F_n| {:.3} mN, mean |F_n| {:.3} mN (quasi-steady C_D = 3.4 model: peak 6.51 mN)", 1e3 * peak, 1e3 * mean);
-    assert!(peak.is_finite() && peak < 0.03, "peak {peak}");
+    paper_case_is_stable_and_periodic(5);
 }

@@ -64,8 +64,8 @@ pub fn rigid_flap_motion(kin: &Kinematics, t: f64, axis: Vector3<f64>, grid: &[V
     (s, pose, gv)
 }
 
-/// The UVLM settings a case asks for.
-pub fn uvlm_config(case: &Case) -> UvlmConfig {
+/// The UVLM settings a case asks for (its kinematics set the default wake eddy viscosity and ring rows).
+pub fn uvlm_config(case: &Case, kin: &Kinematics) -> UvlmConfig {
     let f = &case.fluid;
     let dt = case.hf.time_step;
     let mut cfg = match f.shedding {
@@ -76,10 +76,11 @@ pub fn uvlm_config(case: &Case) -> UvlmConfig {
     cfg.wake_rows = (f.wake_truncation > 0).then_some(f.wake_truncation);
     cfg.theta = f.tree_opening;
     cfg.bound_core_for_wake = case.wing.chord / f.panels[1] as f64;
-    cfg.core_growth = crate::fluid::uvlm::squire_growth(crate::fluid::uvlm::NU_AIR, f.core_growth);
-    cfg.ring_rows = (f.wake_ring_rows > 0).then_some(f.wake_ring_rows);
+    cfg.core_growth = crate::fluid::uvlm::squire_growth(crate::fluid::uvlm::NU_AIR, case.wake_eddy_factor(kin.peak_rate()));
+    cfg.ring_rows = case.wake_ring_rows(kin.period());
     cfg.coarsen_rows = (f.wake_coarsening > 0).then_some(f.wake_coarsening);
     cfg.particle_cell = f.wake_cell * case.wing.chord;
+    cfg.particle_cell_per_core = f.wake_cell_per_core;
     cfg.blowup_factor = f.blowup_factor;
     cfg.wake_convection = f.wake_convection;
     cfg.core_model = f.core_model;
@@ -111,7 +112,7 @@ pub fn run(case: &Case, out: &OutputDir) -> Result<AeroRun> {
         FluidModel::Uvlm => {
             let [ns, nc] = case.fluid.panels;
             let lat = Lattice::from_grid(planform_grid(case), ns, nc, 0.25)?.with_span_inset(0.0, 0.25)?;
-            let mut uvlm = Uvlm::new(lat, uvlm_config(case))?;
+            let mut uvlm = Uvlm::new(lat, uvlm_config(case, &kin))?;
             for k in 1..=steps {
                 let t = k as f64 * dt;
                 let (s, pose, gv) = rigid_flap_motion(&kin, t, axis, &uvlm.lattice.grid);
@@ -202,14 +203,16 @@ pub fn run(case: &Case, out: &OutputDir) -> Result<AeroRun> {
             "peak_root_moment_nm": r.peak_root_moment_nm,
             "panels": case.fluid.panels,
             "shedding": case.fluid.shedding,
-            "core_radius_m": uvlm_config(case).core_radius,
+            "core_radius_m": uvlm_config(case, &kin).core_radius,
+            "wake_eddy_factor": case.wake_eddy_factor(kin.peak_rate()),
             "wake_truncation": case.fluid.wake_truncation,
             "tree_opening": case.fluid.tree_opening,
             "wake_convection": case.fluid.wake_convection,
             "core_model": case.fluid.core_model,
-            "wake_ring_rows": case.fluid.wake_ring_rows,
+            "wake_ring_rows": case.wake_ring_rows(kin.period()).unwrap_or(0),
             "wake_coarsening": case.fluid.wake_coarsening,
-            "wake_cell_m": uvlm_config(case).particle_cell,
+            "wake_cell_m": uvlm_config(case, &kin).particle_cell,
+            "wake_cell_per_core": case.fluid.wake_cell_per_core,
             "wake_lifetime_periods": case.fluid.wake_lifetime,
             "wake_points": r.wake_points,
             "wake_rings": r.wake_rings,

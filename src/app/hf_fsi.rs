@@ -48,12 +48,12 @@ pub struct FsiSummary {
 }
 
 /// The fluid model of a case on its rest planform.
-pub fn fluid_model(case: &Case, dt: f64) -> Result<FluidModel> {
+pub fn fluid_model(case: &Case, kin: &crate::kinematics::Kinematics, dt: f64) -> Result<FluidModel> {
     let [ns, nc] = case.fluid.panels;
     Ok(match case.fluid.model {
         CaseFluid::Uvlm => {
             let lat = Lattice::from_grid(planform_grid(case), ns, nc, 0.25)?.with_span_inset(0.0, 0.25)?;
-            let mut cfg = uvlm_config(case);
+            let mut cfg = uvlm_config(case, kin);
             cfg.dt = dt;
             FluidModel::Uvlm { committed: Box::new(Uvlm::new(lat, cfg)?) }
         }
@@ -161,7 +161,7 @@ pub fn run(case: &Case, out: &OutputDir, restart: Option<&Path>) -> Result<(HfRu
     let motion = |t: f64| kin.at(t);
     let integ = Integrator::new(&mesh, &mat, &root, case.wing.root_offset, &motion, 0.0, start_kind, options)
         .with_context(|| format!("case {}: setting up the dynamic analysis", case.name))?;
-    let fluid = fluid_model(case, dt).with_context(|| format!("case {}: setting up the fluid", case.name))?;
+    let fluid = fluid_model(case, &kin, dt).with_context(|| format!("case {}: setting up the fluid", case.name))?;
     let model_name = if case.fluid.model == CaseFluid::Uvlm { "uvlm" } else { "quasi-steady" };
     let mut c = Coupler::new(integ, fluid, &root, case.wing.root_offset, &motion, coupling_options(case))
         .with_context(|| format!("case {}: setting up the fluid-structure interface", case.name))?;

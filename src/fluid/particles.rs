@@ -56,21 +56,37 @@ impl Particle {
     }
 }
 
-/// Merges the particles of each cube of side `cell` (grid aligned with the origin) into one: Σ α at the
-/// |α|-weighted mean position and length, core the largest of the merged ones and at least
-/// `core_min · cell` (merged particles sit about a cell apart; overlapping cores keep the field smooth). Deterministic (cells in key order,
-/// particles in input order). `cell = 0` merges nothing. Particles whose merged strength vanishes are
-/// dropped.
-pub fn amalgamate(particles: &[Particle], cell: f64, core_min: f64) -> Vec<Particle> {
+/// Merges the particles of each cube into one: Σ α at the |α|-weighted mean position and length, core the
+/// largest of the merged ones and at least `core_min` × the cube's side (merged particles sit about a cell
+/// apart; overlapping cores keep the field smooth). The cubes are `cell` wide (grid aligned with the
+/// origin) or, with `cell_per_core` > 0, the first of `cell`·2^ℓ (ℓ = 0, 1, …) at least `cell_per_core` ×
+/// the particle's core: a fat-cored (old, diffused) particle's field is smooth on the scale of its core,
+/// so it is merged on a coarser grid, and particles of one level merge only with each other.
+/// Deterministic (cells in key order, particles in input order). `cell = 0` merges nothing. Particles whose
+/// merged strength vanishes are dropped.
+pub fn amalgamate(particles: &[Particle], cell: f64, core_min: f64, cell_per_core: f64) -> Vec<Particle> {
     if !(cell > 0.0) {
         return particles.to_vec();
     }
-    let key = |x: &Vector3<f64>| ((x.x / cell).floor() as i64, (x.y / cell).floor() as i64, (x.z / cell).floor() as i64);
+    let level = |core: f64| -> i32 {
+        if !(cell_per_core > 0.0) {
+            return 0;
+        }
+        let mut l = 0;
+        while l < 30 && cell * f64::from(1u32 << l) < cell_per_core * core {
+            l += 1;
+        }
+        l
+    };
+    let key = |x: &Vector3<f64>, l: i32| {
+        let h = cell * f64::from(1u32 << l);
+        (l, (x.x / h).floor() as i64, (x.y / h).floor() as i64, (x.z / h).floor() as i64)
+    };
     // (Σ α, Σ |α| x, Σ |α|, max core, Σ |α| length, Σ |α| age)
-    let mut cells: BTreeMap<(i64, i64, i64), (Vector3<f64>, Vector3<f64>, f64, f64, f64, f64)> = BTreeMap::new();
+    let mut cells: BTreeMap<(i32, i64, i64, i64), (Vector3<f64>, Vector3<f64>, f64, f64, f64, f64)> = BTreeMap::new();
     for p in particles {
         let w = p.alpha.norm();
-        let e = cells.entry(key(&p.x)).or_insert((Vector3::zeros(), Vector3::zeros(), 0.0, 0.0, 0.0, 0.0));
+        let e = cells.entry(key(&p.x, level(p.core))).or_insert((Vector3::zeros(), Vector3::zeros(), 0.0, 0.0, 0.0, 0.0));
         e.0 += p.alpha;
         e.1 += w * p.x;
         e.2 += w;
@@ -79,9 +95,15 @@ pub fn amalgamate(particles: &[Particle], cell: f64, core_min: f64) -> Vec<Parti
         e.5 += w * p.age;
     }
     cells
-        .into_values()
-        .filter(|c| c.0.norm_squared() > 0.0 && c.2 > 0.0)
-        .map(|(alpha, wx, w, core, wl, wa)| Particle { x: wx / w, alpha, core: core.max(core_min * cell), length: wl / w, age: wa / w })
+        .into_iter()
+        .filter(|(_, c)| c.0.norm_squared() > 0.0 && c.2 > 0.0)
+        .map(|((l, ..), (alpha, wx, w, core, wl, wa))| Particle {
+            x: wx / w,
+            alpha,
+            core: core.max(core_min * cell * f64::from(1u32 << l)),
+            length: wl / w,
+            age: wa / w,
+        })
         .collect()
 }
 
@@ -118,7 +140,7 @@ mod tests {
                 Particle { x: Vector3::new(1e-3 * (f * 0.37).sin(), 1e-3 * (f * 0.73).cos(), 1e-3 * (f * 0.11).sin()), alpha: Vector3::new(1e-6, 1e-6 * (f * 0.5).cos(), 0.0), core: 5e-4, length: 1e-3, age: 0.0 }
             })
             .collect();
-        let m = amalgamate(&ps, 4e-3, 0.0);
+        let m = amalgamate(&ps, 4e-3, 0.0, 0.0);
         assert!(m.len() < ps.len() && !m.is_empty());
         let sa: Vector3<f64> = ps.iter().map(|p| p.alpha).sum();
         let sm: Vector3<f64> = m.iter().map(|p| p.alpha).sum();

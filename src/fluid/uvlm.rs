@@ -130,6 +130,9 @@ pub struct UvlmConfig {
     pub particle_lifetime: Option<f64>,
     /// Side of the cubes in which far-wake particles are amalgamated, m; 0 = no amalgamation.
     pub particle_cell: f64,
+    /// With this > 0, a particle is amalgamated in cubes of the first of `particle_cell`·2^ℓ at least this
+    /// times its core radius (old, diffused particles on coarser grids, [`amalgamate`]); 0 = fixed cubes.
+    pub particle_cell_per_core: f64,
     /// Blow-up detector: the run stops when a wake point would move faster than this many times the
     /// fastest wing point seen so far.
     pub blowup_factor: f64,
@@ -184,6 +187,7 @@ impl UvlmConfig {
             ring_rows: None,
             coarsen_rows: None,
             particle_cell: 0.0,
+            particle_cell_per_core: 0.0,
             particle_lifetime: None,
             blowup_factor: DEFAULT_BLOWUP_FACTOR,
             wake_convection: WakeConvection::Free,
@@ -447,7 +451,7 @@ impl Uvlm {
         if !(config.dt > 0.0) || !config.dt.is_finite() {
             return Err(UvlmError::Config(format!("time step {} must be positive", config.dt)));
         }
-        if config.ring_rows == Some(0) || config.coarsen_rows == Some(0) || !(config.particle_cell >= 0.0) || !(config.blowup_factor > 0.0) {
+        if config.ring_rows == Some(0) || config.coarsen_rows == Some(0) || !(config.particle_cell >= 0.0) || !(config.particle_cell_per_core >= 0.0) || !(config.blowup_factor > 0.0) {
             return Err(UvlmError::Config(format!(
                 "ring rows {:?} must be at least 1, particle cell {} non-negative, blow-up factor {} positive",
                 config.ring_rows, config.particle_cell, config.blowup_factor
@@ -820,7 +824,7 @@ impl Uvlm {
             }
         }
         if c.ring_rows.is_some() && c.particle_cell > 0.0 {
-            self.particles = amalgamate(&self.particles, c.particle_cell, 1.0);
+            self.particles = amalgamate(&self.particles, c.particle_cell, 1.0, c.particle_cell_per_core);
         }
         if std::env::var_os("FLAPFSI_PROFILE").is_some() {
             eprintln!("step {step}: convection {:.2} ms ({} points, {} particles, max wake speed {vmax:.3} m/s)", 1e3 * tp.elapsed().as_secs_f64(), pts.len(), self.particles.len());
