@@ -151,4 +151,18 @@ mod tests {
         // cell 4 mm at r ≈ 60 mm: (4/60)² ≈ 4.4e-3
         assert!((ua - um).norm() < 5e-3 * ua.norm(), "{ua:?} vs {um:?}");
     }
+
+    /// Core-scaled cubes: two particles 6 mm apart (different 5 mm cubes, one 10 mm cube) stay apart
+    /// with thin cores and merge once their cores are 20 mm (cube max(5 mm, ½ core) → 10 mm), keeping
+    /// Σ α; particles of different levels never merge with each other.
+    #[test]
+    fn fat_cored_particles_merge_on_coarser_cubes() {
+        let p = |x: f64, core: f64| Particle { x: Vector3::new(x, 2e-3, 2e-3), alpha: Vector3::new(0.0, 1e-6, 0.0), core, length: 1e-3, age: 0.0 };
+        assert_eq!(amalgamate(&[p(1e-3, 1e-3), p(7e-3, 1e-3)], 5e-3, 1.0, 0.5).len(), 2);
+        let m = amalgamate(&[p(1e-3, 2e-2), p(7e-3, 2e-2)], 5e-3, 1.0, 0.5);
+        assert_eq!(m.len(), 1);
+        assert!((m[0].alpha.y - 2e-6).abs() < 1e-18 && (m[0].x.x - 4e-3).abs() < 1e-15 && m[0].core >= 1e-2);
+        assert_eq!(amalgamate(&[p(1e-3, 2e-2), p(7e-3, 2e-2)], 5e-3, 1.0, 0.0).len(), 2);
+        assert_eq!(amalgamate(&[p(1e-3, 1e-3), p(2e-3, 2e-2)], 5e-3, 1.0, 0.5).len(), 2);
+    }
 }
