@@ -3,21 +3,32 @@
 # panel model at the calibrated root offset, one refinement at a time (time step, mesh, lattice, coupling
 # tolerance), each changing the peak tip deflection by less than 2 % to count as converged.
 #
-#   scripts/hf_convergence.sh [FREQ_HZ ...]      (default: 12 8)
+#   scripts/hf_convergence.sh [--uvlm] [FREQ_HZ ...]      (default: 12 8)
 #
 # Writes results/hf_convergence/<freq>/<run>/ (one flapfsi output folder per run) and
-# validation/hf_convergence.md (the table, regenerated from the runs' summary.json files). Runs that
+# validation/hf_convergence.md (the table, regenerated from the runs' summary.json files). With --uvlm the
+# same study of the FE + UVLM model (same offset; the lattice refinement is 16 x 8 -> 24 x 12, the UVLM's
+# cost growing too fast for 32 x 16): results/hf_convergence_uvlm/, validation/hf_convergence_uvlm.md. Runs that
 # already have a summary.json are not repeated; delete the folder to redo one. Each run is single-threaded
 # (RAYON_NUM_THREADS=1) so two can share the 2-core machine.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+model=quasi-steady
+root=results/hf_convergence
+report=validation/hf_convergence.md
+lattice="lattice_32x16|fluid.panels=[32, 16]"
+if [ "${1:-}" = "--uvlm" ]; then
+  shift
+  model=uvlm root=results/hf_convergence_uvlm report=validation/hf_convergence_uvlm.md
+  lattice="lattice_24x12|fluid.panels=[24, 12]"
+fi
 freqs=("$@")
 [ ${#freqs[@]} -eq 0 ] && freqs=(12 8)
-bin=target/release/flapfsi
-[ -x "$bin" ] || cargo build --release
+cargo build --release --quiet
+bin=${CARGO_TARGET_DIR:-target}/release/flapfsi
 offset=0.0192   # m, calibrated at 8 Hz (validation/hf_paper.md)
 beats=4
-common=(--set fluid.model=quasi-steady --set wing.root_offset=$offset --set run.beats=$beats --set run.auto_extend=false)
+common=(--set fluid.model=$model --set wing.root_offset=$offset --set run.beats=$beats --set run.auto_extend=false)
 
 # name|overrides (space separated --set values)
 runs=(
@@ -25,12 +36,12 @@ runs=(
   "dt_half|hf.time_step=5e-4"
   "mesh_80x32x1|hf.elements=[80, 32, 1]"
   "mesh_40x16x4|hf.elements=[40, 16, 4]"
-  "lattice_32x16|fluid.panels=[32, 16]"
+  "$lattice"
   "tol_1e-5|fsi.tolerance=1e-5"
 )
 
 run_one() {
-  local f=$1 name=$2 sets=$3 out="results/hf_convergence/$1/$2"
+  local f=$1 name=$2 sets=$3 out="$root/$1/$2"
   if [ -f "$out/summary.json" ]; then return 0; fi
   local args=()
   if [ -n "$sets" ]; then
@@ -49,17 +60,18 @@ for f in "${freqs[@]}"; do
   done
 done
 
-python3 - "$offset" "$beats" <<'EOF'
+python3 - "$offset" "$beats" "$model" "$root" "$report" <<'EOF'
 import json, os, sys, datetime
-offset, beats = float(sys.argv[1]), int(sys.argv[2])
-root = "results/hf_convergence"
+offset, beats, model, root, report = float(sys.argv[1]), int(sys.argv[2]), sys.argv[3], sys.argv[4], sys.argv[5]
+fluid = "UVLM" if model == "uvlm" else "quasi-steady panel"
 names = [("base", "—"), ("dt_half", "Δt 1 ms → 0.5 ms"), ("mesh_80x32x1", "mesh [40,16,1] → [80,32,1]"),
-         ("mesh_40x16x4", "mesh [40,16,1] → [40,16,4] (the paper's)"), ("lattice_32x16", "lattice 16×8 → 32×16"),
+         ("mesh_40x16x4", "mesh [40,16,1] → [40,16,4] (the paper's)"), ("lattice_32x16", "lattice 16×8 → 32×16"), ("lattice_24x12", "lattice 16×8 → 24×12"),
          ("tol_1e-5", "coupling tolerance 1e-4 → 1e-5")]
-lines = ["# Convergence of the high-fidelity (FE + quasi-steady panel) peaks (issue 6 acceptance)", "",
-         "Regenerate: `scripts/hf_convergence.sh` (runs only what is missing under `results/hf_convergence/`).",
+flag = " --uvlm" if model == "uvlm" else ""
+lines = [f"# Convergence of the high-fidelity (FE + {fluid}) peaks (issue 6 acceptance)", "",
+         f"Regenerate: `scripts/hf_convergence.sh{flag}` (runs only what is missing under `{root}/`).",
          f"Generated {datetime.datetime.utcnow():%Y-%m-%d %H:%M} UTC on the 2-core machine.", "",
-         f"Case: `cases/paper_<f>hz.toml` with `fluid.model = \"quasi-steady\"`, `wing.root_offset = {offset*1e3:.1f} mm` "
+         f"Case: `cases/paper_<f>hz.toml` with `fluid.model = \"{model}\"`, `wing.root_offset = {offset*1e3:.1f} mm` "
          "(calibrated at 8 Hz, validation/hf_paper.md), "
          f"{beats} beats from the rigid-motion start, the last analysed; base resolution `[40, 16, 1]` mesh, 16 × 8 panels, "
          "Δt = 1 ms, HHT(−0.05), IQN-ILS at `fsi.tolerance = 1e-4`. One refinement per row; criterion: the peak "
@@ -71,6 +83,8 @@ for f in sorted(os.listdir(root), key=lambda s: -float(s)) if os.path.isdir(root
     for key, label in names:
         p = os.path.join(root, f, key, "summary.json")
         if not os.path.exists(p):
+            if key.startswith("lattice") and not os.path.isdir(os.path.join(root, f, key)):
+                continue
             lines.append(f"| {label} | (not run / failed) | | | | | | |")
             continue
         s = json.load(open(p))
@@ -83,6 +97,6 @@ for f in sorted(os.listdir(root), key=lambda s: -float(s)) if os.path.isdir(root
         lines.append(f"| {label} | {peak*100:.4f} | {ch:+.2f} % | {h[0]*100:.4f} | {h[2]*100:.4f} | "
                      f"{bb:.2e} | {s.get('wall_time_per_beat_s', float('nan')):.1f} | {ok} |")
     lines.append("")
-open("validation/hf_convergence.md", "w").write("\n".join(lines) + "\n")
+open(report, "w").write("\n".join(lines) + "\n")
 print("\n".join(lines))
 EOF
