@@ -721,7 +721,7 @@ impl Case {
     /// Eddy-viscosity factor δ = ν_T/ν of the UVLM wake's core growth: `fluid.core_growth` if given,
     /// else ν_T = 0.02 U c with U the peak tip speed (largest |α̇| times the tip's distance from the axis)
     /// and c the chord — the uniform turbulent viscosity of self-similar free shear flows, ν_T ≈
-    /// (0.01–0.03) × velocity difference × width (Pope 2000, §5.4), applied to the separated shear layers
+    /// (0.01–0.03) × velocity difference × width (Pope 2000, Turbulent Flows, ch. 5), applied to the separated shear layers
     /// of a plate at Re = U c/ν of several thousand — and never below 1 (laminar diffusion).
     pub fn wake_eddy_factor(&self, peak_rate: f64) -> f64 {
         self.fluid.core_growth.unwrap_or_else(|| {
