@@ -28,6 +28,7 @@ cargo build --release --quiet
 bin=${CARGO_TARGET_DIR:-target}/release/flapfsi
 offset=0.0192   # m, calibrated at 8 Hz (validation/hf_paper.md)
 beats=4
+[ "$model" = uvlm ] && beats=6   # the coupled UVLM response repeats only to a few % per beat: average beats 3-6
 common=(--set fluid.model=$model --set wing.root_offset=$offset --set run.beats=$beats --set run.auto_extend=false)
 
 # name|overrides (space separated --set values)
@@ -39,6 +40,12 @@ runs=(
   "$lattice"
   "tol_1e-5|fsi.tolerance=1e-5"
 )
+# RUNS="base dt_half ..." restricts the study to those runs (machine time)
+if [ -n "${RUNS:-}" ]; then
+  sel=()
+  for r in "${runs[@]}"; do [[ " $RUNS " == *" ${r%%|*} "* ]] && sel+=("$r"); done
+  runs=("${sel[@]}")
+fi
 
 run_one() {
   local f=$1 name=$2 sets=$3 out="$root/$1/$2"
@@ -75,26 +82,45 @@ lines = [f"# Convergence of the high-fidelity (FE + {fluid}) peaks (issue 6 acce
          "(calibrated at 8 Hz, validation/hf_paper.md), "
          f"{beats} beats from the rigid-motion start, the last analysed; base resolution `[40, 16, 1]` mesh, 16 × 8 panels, "
          "Δt = 1 ms, HHT(−0.05), IQN-ILS at `fsi.tolerance = 1e-4`. One refinement per row; criterion: the peak "
-         "changes by less than 2 % (the issue's tolerance).", ""]
+         "changes by less than 2 % (the issue's tolerance)."
+         + (" The coupled UVLM response repeats only to a few per cent from beat to beat (wake encounters), so "
+            "the criterion is applied to the **mean of the per-beat peaks of beats 3–6** (± half their range); "
+            "the last beat's peak is listed too." if model == "uvlm" else ""), ""]
+
+def beat_peaks(d, f):
+    import csv
+    rows = list(csv.DictReader(open(os.path.join(d, "tip.csv"))))
+    t = [float(r["t"]) for r in rows]; w = [float(r["w_tip"]) for r in rows]
+    n = int(round(1.0 / f / (t[1] - t[0])))
+    return [max(abs(x) for x in w[b * n + 1:(b + 1) * n + 1]) for b in range(len(w) // n)]
+
 for f in sorted(os.listdir(root), key=lambda s: -float(s)) if os.path.isdir(root) else []:
-    lines += [f"## {f} Hz", "", "| refinement | peak (cm) | change | H1 (cm) | H3 (cm) | last-beat change | s per beat | within 2 % |",
-              "|---|---|---|---|---|---|---|---|"]
+    lines += [f"## {f} Hz", "", "| refinement | peak (cm) | change | mean peak beats 3–{beats} (cm) | change | H1 (cm) | H3 (cm) | last-beat change | s per beat | within 2 % |",
+              "|---|---|---|---|---|---|---|---|---|---|"]
+    mbase = None
     base = None
     for key, label in names:
         p = os.path.join(root, f, key, "summary.json")
         if not os.path.exists(p):
             if key.startswith("lattice") and not os.path.isdir(os.path.join(root, f, key)):
                 continue
-            lines.append(f"| {label} | (not run / failed) | | | | | | |")
+            lines.append(f"| {label} | (not run / failed) | | | | | | | | |")
             continue
         s = json.load(open(p))
         peak, h = s["tip"]["peak_m"], s["tip"]["harmonics_m"]
         if key == "base":
             base = peak
         ch = (peak / base - 1) * 100 if base else float("nan")
+        bp = beat_peaks(os.path.join(root, f, key), float(f))[2:]
+        mp = sum(bp) / len(bp) if bp else float("nan")
+        if key == "base":
+            mbase = mp
+        mch = (mp / mbase - 1) * 100 if mbase else float("nan")
+        spread = 50 * (max(bp) - min(bp)) / mp if bp else float("nan")
         bb = s["tip"].get("steady_change", float("nan"))
-        ok = "—" if key == "base" else ("yes" if abs(ch) < 2 else "**no**")
-        lines.append(f"| {label} | {peak*100:.4f} | {ch:+.2f} % | {h[0]*100:.4f} | {h[2]*100:.4f} | "
+        crit = mch if model == "uvlm" else ch
+        ok = "—" if key == "base" else ("yes" if abs(crit) < 2 else "**no**")
+        lines.append(f"| {label} | {peak*100:.4f} | {ch:+.2f} % | {mp*100:.4f} ± {spread:.1f} % | {mch:+.2f} % | {h[0]*100:.4f} | {h[2]*100:.4f} | "
                      f"{bb:.2e} | {s.get('wall_time_per_beat_s', float('nan')):.1f} | {ok} |")
     lines.append("")
 open(report, "w").write("\n".join(lines) + "\n")
