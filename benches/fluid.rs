@@ -110,8 +110,9 @@ fn main() {
         let (ts, us) = best_of(rep, || targets.iter().map(|x| direct_sum(x, &segs, 5e-4)).collect::<Vec<_>>());
         let soa = SegmentSoa::new(&segs, 5e-4);
         let (tv, uv) = best_of(rep, || pool.install(|| soa.velocities(&targets)));
-        let same = us.iter().zip(&uv).all(|(a, b)| a == b);
-        println!("  scalar {:.2} ns/evaluation, SoA vectorised {:.2} ns/evaluation ({:.1}x; results bitwise equal: {same})", 1e9 * ts / evals, 1e9 * tv / evals, ts / tv);
+        let umax = us.iter().map(|u| u.norm()).fold(0.0, f64::max);
+        let diff = us.iter().zip(&uv).map(|(a, b)| (a - b).norm()).fold(0.0, f64::max) / umax;
+        println!("  scalar {:.2} ns/evaluation, SoA vectorised {:.2} ns/evaluation ({:.1}x; max difference {diff:.1e} of the largest velocity)", 1e9 * ts / evals, 1e9 * tv / evals, ts / tv);
     }
     if parts.contains('1') {
         println!("# 1. wake sums: all wake points (one per segment) as targets, best of {rep}");

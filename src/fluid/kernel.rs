@@ -7,10 +7,13 @@
 //! the compiler turns into SIMD instructions (AVX-512 or AVX2 when the CPU has them, chosen at run time,
 //! SSE2 otherwise).
 //!
-//! Each target's sum runs over the segments in their stored order with exactly the floating-point
-//! operations of [`super::biot_savart::segment`] times Γ, so a target's velocity is bitwise that of the
-//! scalar [`super::biot_savart::direct_sum`] — for any SIMD width, any block it falls in and any number
-//! of threads (no fused multiply-add: Rust never contracts `a * b + c`).
+//! Each target's sum runs over the segments in their stored order. The portable kernel uses exactly the
+//! floating-point operations of [`super::biot_savart::segment`] times Γ, so its velocities are bitwise
+//! those of the scalar [`super::biot_savart::direct_sum`] (no fused multiply-add: Rust never contracts
+//! `a * b + c`); where the CPU has AVX-512 the kernel replaces the three square roots and the division of
+//! an evaluation by refined reciprocal-square-root estimates (≈ 3× faster, a few ulps per term from the
+//! scalar sum). Either way a target's velocity does not depend on the block it falls in or on the number
+//! of threads.
 
 use super::biot_savart::{CoreModel, Segment, INV_4PI};
 use nalgebra::Vector3;
@@ -81,7 +84,7 @@ impl SegmentSoa {
         {
             if std::arch::is_x86_feature_detected!("avx512f") {
                 // SAFETY: the CPU supports AVX-512F (checked above).
-                return unsafe { accumulate_avx512(self, range, x, u) };
+                return unsafe { avx512::accumulate(self, range, x, u) };
             }
             if std::arch::is_x86_feature_detected!("avx2") {
                 // SAFETY: the CPU supports AVX2 (checked above).
@@ -123,10 +126,99 @@ pub fn store_block(u: &Block, o: &mut [Vector3<f64>]) {
     }
 }
 
+/// The kernel on AVX-512 with reciprocal square roots: f = (d₁/|r₁| − d₂/|r₂|) / den, each 1/√ (and the
+/// Scully 1/den) from the hardware estimate (relative error < 2⁻¹⁴) refined by two Newton steps (error
+/// squared twice: below 1e-16, i.e. about an ulp). Three square roots and a division per evaluation are
+/// what bounds the exact-arithmetic kernel (≈ 10 cycles per evaluation), their estimates cost a few. The
+/// result differs from the scalar kernel's by a few ulps of each term (test:
+/// `soa_sum_matches_the_scalar_sum`), and is the same on every thread count (the order of the sums is
+/// unchanged).
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-unsafe fn accumulate_avx512(s: &SegmentSoa, range: std::ops::Range<usize>, x: &Block, u: &mut Block) {
-    accumulate_lanes(s, range, x, u)
+pub(in crate::fluid) mod avx512 {
+    use super::{Block, SegmentSoa, LANES};
+    use crate::fluid::biot_savart::{CoreModel, INV_4PI};
+    use std::arch::x86_64::*;
+
+    const _: () = assert!(LANES == 8);
+
+    /// 1/√x to about an ulp (x > 0; x = 0 gives inf or NaN, masked by the caller).
+    #[inline(always)]
+    unsafe fn rsqrt(x: __m512d) -> __m512d {
+        let half = _mm512_set1_pd(0.5);
+        let three_halves = _mm512_set1_pd(1.5);
+        let hx = _mm512_mul_pd(half, x);
+        let mut y = _mm512_rsqrt14_pd(x);
+        for _ in 0..2 {
+            y = _mm512_mul_pd(y, _mm512_fnmadd_pd(hx, _mm512_mul_pd(y, y), three_halves));
+        }
+        y
+    }
+
+    /// 1/x to about an ulp (x > 0).
+    #[inline(always)]
+    unsafe fn recip(x: __m512d) -> __m512d {
+        let two = _mm512_set1_pd(2.0);
+        let mut y = _mm512_rcp14_pd(x);
+        for _ in 0..2 {
+            y = _mm512_mul_pd(y, _mm512_fnmadd_pd(x, y, two));
+        }
+        y
+    }
+
+    /// # Safety
+    /// The CPU must support AVX-512F.
+    #[target_feature(enable = "avx512f")]
+    pub(in crate::fluid) unsafe fn accumulate(s: &SegmentSoa, range: std::ops::Range<usize>, x: &Block, u: &mut Block) {
+        let (xx, xy, xz) = (_mm512_loadu_pd(x[0].as_ptr()), _mm512_loadu_pd(x[1].as_ptr()), _mm512_loadu_pd(x[2].as_ptr()));
+        let (mut ux, mut uy, mut uz) = (_mm512_loadu_pd(u[0].as_ptr()), _mm512_loadu_pd(u[1].as_ptr()), _mm512_loadu_pd(u[2].as_ptr()));
+        let zero = _mm512_setzero_pd();
+        let inv4pi = _mm512_set1_pd(INV_4PI);
+        let vatistas = s.model == CoreModel::Vatistas;
+        for j in range {
+            let l2 = s.l2[j];
+            if l2 == 0.0 {
+                continue;
+            }
+            let b1 = |v: f64| _mm512_set1_pd(v);
+            let r1x = _mm512_sub_pd(xx, b1(s.a[0][j]));
+            let r1y = _mm512_sub_pd(xy, b1(s.a[1][j]));
+            let r1z = _mm512_sub_pd(xz, b1(s.a[2][j]));
+            let r2x = _mm512_sub_pd(xx, b1(s.b[0][j]));
+            let r2y = _mm512_sub_pd(xy, b1(s.b[1][j]));
+            let r2z = _mm512_sub_pd(xz, b1(s.b[2][j]));
+            let q1 = _mm512_fmadd_pd(r1z, r1z, _mm512_fmadd_pd(r1y, r1y, _mm512_mul_pd(r1x, r1x)));
+            let q2 = _mm512_fmadd_pd(r2z, r2z, _mm512_fmadd_pd(r2y, r2y, _mm512_mul_pd(r2x, r2x)));
+            let cx = _mm512_fmsub_pd(r1y, r2z, _mm512_mul_pd(r1z, r2y));
+            let cy = _mm512_fmsub_pd(r1z, r2x, _mm512_mul_pd(r1x, r2z));
+            let cz = _mm512_fmsub_pd(r1x, r2y, _mm512_mul_pd(r1y, r2x));
+            let c2 = _mm512_fmadd_pd(cz, cz, _mm512_fmadd_pd(cy, cy, _mm512_mul_pd(cx, cx)));
+            let (r0x, r0y, r0z) = (b1(s.r0[0][j]), b1(s.r0[1][j]), b1(s.r0[2][j]));
+            let d1 = _mm512_fmadd_pd(r0z, r1z, _mm512_fmadd_pd(r0y, r1y, _mm512_mul_pd(r0x, r1x)));
+            let d2 = _mm512_fmadd_pd(r0z, r2z, _mm512_fmadd_pd(r0y, r2y, _mm512_mul_pd(r0x, r2x)));
+            let term = b1(s.rc4l4[j]);
+            // inverse of the regularised denominator, and the scalar kernel's den <= 1e-300 cut-off
+            let (iden, den_ok) = if vatistas {
+                let t = _mm512_fmadd_pd(c2, c2, term);
+                (rsqrt(t), _mm512_cmp_pd_mask::<_CMP_GT_OQ>(t, zero))
+            } else {
+                let t = _mm512_add_pd(c2, term);
+                (recip(t), _mm512_cmp_pd_mask::<_CMP_GT_OQ>(t, b1(1e-300)))
+            };
+            let f = _mm512_mul_pd(inv4pi, _mm512_mul_pd(_mm512_fmsub_pd(d1, rsqrt(q1), _mm512_mul_pd(d2, rsqrt(q2))), iden));
+            // the scalar kernel's other cut-offs: a target on an end point or on the segment's line
+            let keep = den_ok
+                & _mm512_cmp_pd_mask::<_CMP_NEQ_UQ>(q1, zero)
+                & _mm512_cmp_pd_mask::<_CMP_NEQ_UQ>(q2, zero)
+                & _mm512_cmp_pd_mask::<_CMP_NLE_UQ>(c2, b1(1e-24 * l2 * l2));
+            let gf = _mm512_maskz_mov_pd(keep, _mm512_mul_pd(b1(s.gamma[j]), f));
+            ux = _mm512_fmadd_pd(gf, cx, ux);
+            uy = _mm512_fmadd_pd(gf, cy, uy);
+            uz = _mm512_fmadd_pd(gf, cz, uz);
+        }
+        _mm512_storeu_pd(u[0].as_mut_ptr(), ux);
+        _mm512_storeu_pd(u[1].as_mut_ptr(), uy);
+        _mm512_storeu_pd(u[2].as_mut_ptr(), uz);
+    }
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -179,15 +271,16 @@ fn accumulate_model(s: &SegmentSoa, range: std::ops::Range<usize>, x: &Block, u:
 
 #[cfg(test)]
 mod tests {
-    use super::super::biot_savart::direct_sum_with;
+    use super::super::biot_savart::{direct_sum_with, segment_with};
     use super::*;
 
-    /// The vectorised sum is bitwise the scalar direct sum (same operations in the same order), for both
-    /// core profiles, including
-    /// targets on a segment's line and at its end points (the kernel's cut-offs), for a target count that
-    /// is not a multiple of the block size.
+    /// The portable lane kernel is bitwise the scalar direct sum (same operations in the same order), and
+    /// the dispatched one (AVX-512 reciprocal square roots where the CPU has them) within 1e-14 of the sum
+    /// of the terms' magnitudes (a few ulps per term), for both core profiles, including targets on a
+    /// segment's line and at its end points (the kernel's cut-offs, exactly zero in both), for a target
+    /// count that is not a multiple of the block size.
     #[test]
-    fn soa_sum_is_bitwise_the_scalar_sum() {
+    fn soa_sum_matches_the_scalar_sum() {
         let mut s = 7u64;
         let mut rnd = || {
             s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
@@ -206,10 +299,25 @@ mod tests {
         for model in [CoreModel::Vatistas, CoreModel::Scully] {
             let soa = SegmentSoa::new_with(&segs, 1e-3, model);
             let u = soa.velocities(&targets);
-            for (x, v) in targets.iter().zip(&u) {
-                let d = direct_sum_with(x, &segs, 1e-3, model);
-                assert_eq!(d.map(f64::to_bits), v.map(f64::to_bits), "{model:?} at {x:?}: {d:?} vs {v:?}");
+            for (t, v) in targets.chunks(LANES).zip(u.chunks(LANES)) {
+                let x = load_block(t);
+                let mut w = [[0.0; LANES]; 3];
+                accumulate_lanes(&soa, 0..soa.len(), &x, &mut w);
+                let mut portable = vec![Vector3::zeros(); t.len()];
+                store_block(&w, &mut portable);
+                for ((x, v), p) in t.iter().zip(v).zip(&portable) {
+                    let d = direct_sum_with(x, &segs, 1e-3, model);
+                    assert_eq!(d.map(f64::to_bits), p.map(f64::to_bits), "{model:?} at {x:?}: {d:?} vs {p:?}");
+                    let scale: f64 = segs.iter().map(|s| (s.gamma * segment_with(x, &s.a, &s.b, s.core.max(1e-3), model)).norm()).sum();
+                    assert!((d - v).norm() <= 1e-14 * scale, "{model:?} at {x:?}: {d:?} vs {v:?} (scale {scale:e})");
+                }
             }
+        }
+        // a target on a segment's line and at its end point get exactly the scalar cut-off's zero term
+        let one = [segs[5]];
+        for x in [segs[5].a, segs[5].a + 2.0 * (segs[5].b - segs[5].a)] {
+            let v = SegmentSoa::new(&one, 0.0).velocities(&[x]);
+            assert_eq!(v[0], Vector3::zeros());
         }
     }
 }

@@ -22,7 +22,7 @@
 //!
 //! **Determinism.** The groups, the interaction lists and the order of every sum depend on the geometry
 //! only, not on the thread schedule. With θ = 0 no tree is built and every velocity is the direct sum over
-//! the segments in the given order, bitwise [`super::biot_savart::direct_sum`].
+//! the segments in the given order, the vectorised sum of [`super::kernel`].
 //!
 //! **Where it pays.** On compact clouds of short segments (the synthetic rolled sheet of the fluid bench:
 //! 12× at 16 000 segments, θ = 0.5, 4e-4 error). On the paper's hovering wake it does not: the wake's
@@ -265,7 +265,16 @@ impl SegmentTree {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
 unsafe fn eval_avx512(t: &SegmentTree, list: &[Interaction], x: &Block, u: &mut Block) {
-    eval_lanes(t, list, x, u)
+    for it in list {
+        match *it {
+            // SAFETY: this function is only called on CPUs with AVX-512F.
+            Interaction::Near(s, e) => unsafe { super::kernel::avx512::accumulate(&t.soa, s..e, x, u) },
+            Interaction::Far(id) => {
+                let nd = &t.nodes[id];
+                far_lanes(&nd.centre, &nd.mom, x, u);
+            }
+        }
+    }
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -410,8 +419,8 @@ mod tests {
     }
 
     /// A pseudo-random cloud of rings: at θ = 0.3 the tree agrees with the direct sum to 1e-3 of the largest
-    /// velocity (the bound the UVLM's tree option is used with, validation/fluid.md), and θ = 0 is bitwise
-    /// the scalar direct sum.
+    /// velocity (the bound the UVLM's tree option is used with, validation/fluid.md), and θ = 0 is the
+    /// vectorised direct sum (bitwise) and the scalar direct sum to 1e-13 of the largest velocity.
     #[test]
     fn tree_matches_direct_sum() {
         let segs = rings(800, 1);
@@ -423,8 +432,10 @@ mod tests {
         let err = ud.iter().zip(&ut).map(|(a, b)| (a - b).norm()).fold(0.0, f64::max);
         assert!(err < 1e-3 * mag, "tree error {err:e} vs max |u| {mag:e}");
         let direct = SegmentTree::build(&segs, 0.0, 1e-3);
-        for (x, v) in targets.iter().zip(direct.velocities(&targets)) {
-            assert_eq!(direct_sum(x, &direct.segs, 1e-3).map(f64::to_bits), v.map(f64::to_bits));
+        let soa = SegmentSoa::new(&direct.segs, 1e-3).velocities(&targets);
+        for ((x, v), w) in targets.iter().zip(direct.velocities(&targets)).zip(soa) {
+            assert_eq!(w.map(f64::to_bits), v.map(f64::to_bits));
+            assert!((direct_sum(x, &direct.segs, 1e-3) - v).norm() < 1e-13 * mag);
         }
     }
 }
