@@ -81,6 +81,9 @@ enum Command {
         /// Models to run, comma-separated: rom, hf-uvlm, hf-quasi-steady, hf-vacuum.
         #[arg(long, value_delimiter = ',', default_value = "rom,hf-uvlm,hf-quasi-steady")]
         models: Vec<String>,
+        /// Model runs side by side (0: one per core); each run's numbers do not depend on it.
+        #[arg(long, default_value_t = 0)]
+        jobs: usize,
         #[command(flatten)]
         common: Common,
     },
@@ -159,6 +162,9 @@ enum Command {
         /// full comparison, but far slower (minutes per wingbeat per case today, validation/fsi.md).
         #[arg(long)]
         hf: bool,
+        /// High-fidelity runs side by side with --hf (0: one per core); the numbers do not depend on it.
+        #[arg(long, default_value_t = 0)]
+        jobs: usize,
         #[command(flatten)]
         common: Common,
     },
@@ -246,10 +252,10 @@ fn run(cli: Cli) -> Result<()> {
                 eprintln!("flapfsi: warning: case {}: the response is not yet periodic after {} beats", c.name, r.beats);
             }
         }
-        Command::Compare { cases, models, common } => {
+        Command::Compare { cases, models, jobs, common } => {
             let cs = cases.iter().map(|c| app::load_case(c, &common.set)).collect::<Result<Vec<_>>>()?;
             let out = OutputDir::create(&common.out.unwrap_or_else(|| std::path::PathBuf::from("results").join("compare")))?;
-            let rows = app::compare::run(&cs, &models, &out)?;
+            let rows = app::compare::run(&cs, &models, &out, jobs)?;
             for r in &rows {
                 println!(
                     "{} {:>16}: peak {:.3} cm, H1 {:.3} cm, H3 {:.3} cm{}, {:.2} s/beat {}",
@@ -356,10 +362,10 @@ fn run(cli: Cli) -> Result<()> {
                 if steps > 0 { format!(", {steps} time steps") } else { String::new() },
                 out.file("wing").display());
         }
-        Command::Paper { hf, common } => {
+        Command::Paper { hf, jobs, common } => {
             let overrides = app::parse_overrides(&common.set)?;
             let out = OutputDir::create(&common.out.unwrap_or_else(|| PathBuf::from("results/paper")))?;
-            let md = app::paper::run(&overrides, hf, &out)?;
+            let md = app::paper::run(&overrides, hf, jobs, &out)?;
             println!("{md}");
             println!("wrote {}", out.path.display());
         }

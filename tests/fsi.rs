@@ -270,13 +270,14 @@ fn iqn_ils_reuse_of_past_steps_saves_iterations() {
 
 /// `flapfsi compare`: one row per model and case plus the experiment, the error against the experiment as
 /// (model − experiment)/experiment (to round-off: 1e-12), the table and the Fig. 5-style plot written, and
-/// an unknown model an error naming it. Coarse [4, 2, 1] / 4 × 2, one beat: the numbers are not physics.
+/// an unknown model an error naming it, and the same numbers with the runs side by side (`jobs` 2) as one
+/// after the other (1). Coarse [4, 2, 1] / 4 × 2, one beat: the numbers are not physics.
 #[test]
 fn compare_runs_models_side_by_side() {
     let c = case_file("cases/paper_8hz.toml", &["hf.elements=[4, 2, 1]", "fluid.panels=[4, 2]", "run.beats=1", "run.auto_extend=false", "hf.time_step=2e-3", "hf.output_interval=1.0"]);
     let out = tmp_out("compare");
     let models: Vec<String> = ["rom", "hf-quasi-steady"].iter().map(|s| s.to_string()).collect();
-    let rows = flapfsi::app::compare::run(std::slice::from_ref(&c), &models, &out).unwrap();
+    let rows = flapfsi::app::compare::run(std::slice::from_ref(&c), &models, &out, 0).unwrap();
     let exp = c.experiment.as_ref().and_then(|e| e.peak_m).expect("the paper case names its measured peak");
     assert_eq!(rows.iter().map(|r| r.model.as_str()).collect::<Vec<_>>(), ["rom", "hf-quasi-steady", "experiment"]);
     for r in &rows[..2] {
@@ -286,6 +287,12 @@ fn compare_runs_models_side_by_side() {
     for f in ["comparison.csv", "comparison.md", &format!("{}_tip_vs_phase.png", c.name)] {
         assert!(out.file(f).exists(), "{f} missing");
     }
-    let e = flapfsi::app::compare::run(&[c], &["cfd".to_string()], &out).unwrap_err().to_string();
+    // runs side by side give the numbers of runs one after the other, bitwise
+    let one = flapfsi::app::compare::run(std::slice::from_ref(&c), &models, &tmp_out("compare-one"), 1).unwrap();
+    let two = flapfsi::app::compare::run(std::slice::from_ref(&c), &models, &tmp_out("compare-two"), 2).unwrap();
+    for (a, b) in one.iter().zip(&two).chain(one.iter().zip(&rows)) {
+        assert_eq!((a.peak_m.to_bits(), a.h1_m.to_bits(), &a.model), (b.peak_m.to_bits(), b.h1_m.to_bits(), &b.model));
+    }
+    let e = flapfsi::app::compare::run(&[c], &["cfd".to_string()], &out, 0).unwrap_err().to_string();
     assert!(e.contains("unknown model 'cfd'"), "{e}");
 }

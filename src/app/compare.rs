@@ -34,33 +34,75 @@ pub struct Row {
     pub status: String,
 }
 
-/// Runs `models` on every case and writes the comparison into `out` (module notes).
-pub fn run(cases: &[Case], models: &[String], out: &OutputDir) -> Result<Vec<Row>> {
+/// What one model run on one case returned: the tip analysis, the history and the wall time per beat.
+type JobResult = Result<(crate::post::tip::TipAnalysis, crate::post::tip::TipHistory, f64)>;
+
+/// Runs one model on one case into `dir`.
+fn run_model(case: &Case, m: &str, dir: &OutputDir) -> JobResult {
+    if m == "rom" {
+        crate::app::rom_cmd::run(case, dir).map(|r| (r.tip.clone(), r.trajectory.tip.clone(), r.wall_time_s / r.trajectory.beats.max(1) as f64))
+    } else {
+        let mut c = case.clone();
+        c.fluid.model = match m {
+            "hf-uvlm" => FluidModel::Uvlm,
+            "hf-quasi-steady" => FluidModel::QuasiSteady,
+            _ => FluidModel::Vacuum,
+        };
+        crate::app::hf_cmd::run(&c, dir, None).map(|r| (r.tip.clone(), r.history.clone(), r.wall_time_s / r.beats.max(1) as f64))
+    }
+}
+
+/// Number of model runs `compare` runs side by side: `jobs`, or with 0 one per core; never more than
+/// there are runs.
+pub fn side_by_side(jobs: usize, runs: usize) -> usize {
+    let cores = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
+    (if jobs == 0 { cores } else { jobs }).clamp(1, runs.max(1))
+}
+
+/// Runs `models` on every case and writes the comparison into `out` (module notes). With `jobs` > 1 (0:
+/// one per core) that many model runs go side by side, each on its own thread sharing the rayon pool:
+/// every run's numbers are those of a run alone (results do not depend on the thread count), its wall
+/// time per beat is then that of a shared machine.
+pub fn run(cases: &[Case], models: &[String], out: &OutputDir, jobs: usize) -> Result<Vec<Row>> {
     if let Some(m) = models.iter().find(|m| !MODELS.contains(&m.as_str())) {
         bail!("unknown model '{m}' for compare; choose from {}", MODELS.join(", "));
     }
-    let mut rows = Vec::new();
+    let kins = cases
+        .iter()
+        .map(|case| Kinematics::from_spec(&case.kinematics, &case.base_dir).with_context(|| format!("case {}: kinematics", case.name)))
+        .collect::<Result<Vec<_>>>()?;
+    let mut dirs = Vec::new();
     for case in cases {
-        let kin = Kinematics::from_spec(&case.kinematics, &case.base_dir).with_context(|| format!("case {}: kinematics", case.name))?;
+        for m in models {
+            dirs.push(OutputDir::create(&out.path.join(&case.name).join(m))?);
+        }
+    }
+    let n_jobs = dirs.len();
+    let results: Vec<std::sync::Mutex<Option<JobResult>>> = (0..n_jobs).map(|_| std::sync::Mutex::new(None)).collect();
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    std::thread::scope(|scope| {
+        for _ in 0..side_by_side(jobs, n_jobs) {
+            scope.spawn(|| loop {
+                let j = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                if j >= n_jobs {
+                    break;
+                }
+                let r = run_model(&cases[j / models.len()], &models[j % models.len()], &dirs[j]);
+                *results[j].lock().unwrap_or_else(|e| e.into_inner()) = Some(r);
+            });
+        }
+    });
+    let mut results = results.into_iter().map(|m| m.into_inner().unwrap_or_else(|e| e.into_inner()));
+    let mut rows = Vec::new();
+    for (case, kin) in cases.iter().zip(&kins) {
         let exp = case.experiment.as_ref().and_then(|e| e.peak_m);
         let mut series = Vec::new();
         let styles = [Style::Line, Style::Dashed, Style::LineMarkers, Style::Markers];
         for (k, m) in models.iter().enumerate() {
-            let dir = OutputDir::create(&out.path.join(&case.name).join(m))?;
-            let res = if m == "rom" {
-                crate::app::rom_cmd::run(case, &dir).map(|r| (r.tip.clone(), r.trajectory.tip.clone(), r.wall_time_s / r.trajectory.beats.max(1) as f64))
-            } else {
-                let mut c = case.clone();
-                c.fluid.model = match m.as_str() {
-                    "hf-uvlm" => FluidModel::Uvlm,
-                    "hf-quasi-steady" => FluidModel::QuasiSteady,
-                    _ => FluidModel::Vacuum,
-                };
-                crate::app::hf_cmd::run(&c, &dir, None).map(|r| (r.tip.clone(), r.history.clone(), r.wall_time_s / r.beats.max(1) as f64))
-            };
+            let res = results.next().flatten().unwrap_or_else(|| Err(anyhow::anyhow!("the run did not finish")));
             match res {
                 Ok((tip, history, wall)) => {
-                    series.push(Series::new(m, last_two_beats_of(&history, &kin, &history.w_tip), styles[k % styles.len()]));
+                    series.push(Series::new(m, last_two_beats_of(&history, kin, &history.w_tip), styles[k % styles.len()]));
                     rows.push(Row {
                         case: case.name.clone(),
                         frequency_hz: kin.frequency(),
@@ -108,7 +150,7 @@ pub fn run(cases: &[Case], models: &[String], out: &OutputDir) -> Result<Vec<Row
                 x_label: "stroke phase (cycles from the bottom reversal; grey: downstroke)".into(),
                 y_label: "W_tip (cm)".into(),
                 y_scale: 100.0,
-                bands: downstroke_bands_of(&kin),
+                bands: downstroke_bands_of(kin),
                 series,
             }
             .save(&out.path, &format!("{}_tip_vs_phase", case.name))?;

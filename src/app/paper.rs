@@ -127,8 +127,8 @@ fn calibrate_offset(case: &Case, target: f64) -> Result<Option<f64>> {
 pub const HF_MODELS: [&str; 2] = ["hf-uvlm", "hf-quasi-steady"];
 
 /// Runs the comparison and writes its files into `out`; with `hf`, also the high-fidelity model with both
-/// fluids on every case (through [`super::compare`], into `out/hf/`).
-pub fn run(overrides: &[Override], hf: bool, out: &OutputDir) -> Result<String> {
+/// fluids on every case (through [`super::compare`], into `out/hf/`, `jobs` runs side by side).
+pub fn run(overrides: &[Override], hf: bool, jobs: usize, out: &OutputDir) -> Result<String> {
     let cases = paper_cases(overrides)?;
     let exp = experiment_values()?;
     let exp_peak = |f: f64| {
@@ -147,7 +147,7 @@ pub fn run(overrides: &[Override], hf: bool, out: &OutputDir) -> Result<String> 
     let hf_rows: Vec<super::compare::Row> = if hf {
         let models: Vec<String> = HF_MODELS.iter().map(|m| m.to_string()).collect();
         // compare adds its own experiment rows: paper writes those itself
-        super::compare::run(&cases, &models, &OutputDir::create(&out.path.join("hf"))?)?
+        super::compare::run(&cases, &models, &OutputDir::create(&out.path.join("hf"))?, jobs)?
             .into_iter()
             .filter(|r| HF_MODELS.contains(&r.model.as_str()))
             .collect()
@@ -226,12 +226,14 @@ pub fn run(overrides: &[Override], hf: bool, out: &OutputDir) -> Result<String> 
         );
     }
     if hf {
-        let _ = writeln!(md, "\nWall time per wingbeat: ROM {:.2e} s; {}. Per-case outputs, Fig. 5-style plots with every model: `hf/`.",
+        let _ = writeln!(md, "\nWall time per wingbeat: ROM {:.2e} s; {} ({} high-fidelity runs side by side on {} cores). Per-case outputs, Fig. 5-style plots with every model: `hf/`.",
             runs.iter().map(|r| r.wall_time_s / r.trajectory.beats.max(1) as f64).sum::<f64>() / runs.len() as f64,
             HF_MODELS.iter().map(|m| {
                 let w: Vec<f64> = hf_rows.iter().filter(|r| r.model == *m && r.wall_time_per_beat_s.is_finite()).map(|r| r.wall_time_per_beat_s).collect();
                 format!("{m} {:.1} s", w.iter().sum::<f64>() / w.len().max(1) as f64)
-            }).collect::<Vec<_>>().join(", "));
+            }).collect::<Vec<_>>().join(", "),
+            super::compare::side_by_side(jobs, cases.len() * HF_MODELS.len()),
+            std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
     } else {
         let _ = writeln!(md, "\n(ROM only: `flapfsi paper --hf` adds the high-fidelity model with both fluids.)");
     }
