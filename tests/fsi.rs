@@ -296,3 +296,18 @@ fn compare_runs_models_side_by_side() {
     let e = flapfsi::app::compare::run(&[c], &["cfd".to_string()], &out, 0).unwrap_err().to_string();
     assert!(e.contains("unknown model 'cfd'"), "{e}");
 }
+
+/// Auto-extension of a coupled run stops when the beat-to-beat change stalls above the tolerance (the
+/// free-wake UVLM's jitter: here a tolerance of 1e-9 that no run reaches), instead of running to
+/// `run.max_beats`; the settled estimate (mean of the peaks of beats 3 to the last) is then in the summary.
+/// Coarse [4, 2, 1] / 4 × 2 UVLM at 8 Hz, 2 ms: stops after 6 of at most 12 beats (change 2.9e-2).
+#[test]
+fn auto_extension_stops_when_the_change_stalls() {
+    let c = case_file("cases/paper_8hz.toml", &["hf.elements=[4, 2, 1]", "fluid.panels=[4, 2]", "run.beats=3", "run.max_beats=12", "run.steady_tolerance=1e-9", "hf.time_step=2e-3", "hf.output_interval=1.0"]);
+    let r = flapfsi::app::hf_cmd::run(&c, &tmp_out("stall"), None).unwrap();
+    assert!(!r.tip.steady && r.beats > 3 && r.beats < 12, "{} beats, change {:e}", r.beats, r.tip.steady_change);
+    let settled = &r.tip.beat_peaks_m[2..];
+    let mean = settled.iter().sum::<f64>() / settled.len() as f64;
+    assert_eq!(r.tip.beat_peaks_m.len(), r.beats);
+    assert!((r.tip.settled_peak_m - mean).abs() < 1e-15 && (r.tip.beat_peaks_m[r.beats - 1] - r.tip.peak_m).abs() < 1e-15);
+}

@@ -7,6 +7,9 @@
 //! and per case `<case>_tip_vs_phase.png/.svg` (W_tip vs stroke phase over the last two beats, all models:
 //! the paper's Fig. 5). A model that fails on a case is reported in its row (`status`) and the others
 //! still run. `peak_error` is (model − experiment)/experiment where the case names `experiment.peak_m`.
+//! A run that is not periodic to `run.steady_tolerance` after three or more beats (the coupled free-wake
+//! UVLM repeats only to a few per cent) is reported by its settled estimate: peak and harmonics averaged
+//! over beats 3 to the last ([`crate::post::tip::TipAnalysis::settled_peak_m`]), said so in `status`.
 
 use crate::app::rom_cmd::{downstroke_bands_of, last_two_beats_of};
 use crate::case::{Case, FluidModel};
@@ -103,17 +106,27 @@ pub fn run(cases: &[Case], models: &[String], out: &OutputDir, jobs: usize) -> R
             match res {
                 Ok((tip, history, wall)) => {
                     series.push(Series::new(m, last_two_beats_of(&history, kin, &history.w_tip), styles[k % styles.len()]));
+                    // a response that repeats only to within a scatter (the free-wake UVLM) is reported by
+                    // the mean over its settled beats, the last beat alone otherwise
+                    let settled = !tip.steady && tip.beat_peaks_m.len() >= 3;
+                    let (peak, h) = if settled { (tip.settled_peak_m, &tip.settled_harmonics_m) } else { (tip.peak_m, &tip.harmonics_m) };
                     rows.push(Row {
                         case: case.name.clone(),
                         frequency_hz: kin.frequency(),
                         model: m.clone(),
-                        peak_m: tip.peak_m,
-                        h1_m: tip.harmonics_m[0],
-                        h3_m: tip.harmonics_m.get(2).copied().unwrap_or(f64::NAN),
+                        peak_m: peak,
+                        h1_m: h[0],
+                        h3_m: h.get(2).copied().unwrap_or(f64::NAN),
                         experiment_peak_m: exp,
-                        peak_error: exp.map(|e| (tip.peak_m - e) / e),
+                        peak_error: exp.map(|e| (peak - e) / e),
                         wall_time_per_beat_s: wall,
-                        status: if tip.steady { "ok".into() } else { format!("not periodic (change {:.1e})", tip.steady_change) },
+                        status: if tip.steady {
+                            "ok".into()
+                        } else if settled {
+                            format!("not periodic (change {:.1e}): mean of beats 3-{} (peaks ±{:.1} %)", tip.steady_change, tip.beat_peaks_m.len(), 100.0 * tip.settled_scatter)
+                        } else {
+                            format!("not periodic (change {:.1e})", tip.steady_change)
+                        },
                     });
                 }
                 Err(e) => rows.push(Row {

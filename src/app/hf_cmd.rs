@@ -56,8 +56,15 @@ impl HfRun {
         }
         vec![format!(
             "case {}: W_tip changed by {:.2e} of its peak between the last two of {} beats (tolerance {:.1e}); \
-             the response is not yet periodic — raise run.beats or run.max_beats",
-            case.name, self.tip.steady_change, self.beats, case.run.steady_tolerance
+             the response is not yet periodic — raise run.beats or run.max_beats; the peaks of beats 3–{} \
+             average {:.4} cm (±{:.1} %)",
+            case.name,
+            self.tip.steady_change,
+            self.beats,
+            case.run.steady_tolerance,
+            self.beats,
+            100.0 * self.tip.settled_peak_m,
+            100.0 * self.tip.settled_scatter
         )]
     }
 }

@@ -47,6 +47,9 @@ pub struct FsiSummary {
     pub coupling_s_per_beat: f64,
 }
 
+/// Auto-extension stops when a beat's change is at least this fraction of the previous beat's.
+const STALL_RATIO: f64 = 0.9;
+
 /// The fluid model of a case on its rest planform.
 pub fn fluid_model(case: &Case, kin: &crate::kinematics::Kinematics, dt: f64) -> Result<FluidModel> {
     let [ns, nc] = case.fluid.panels;
@@ -233,7 +236,11 @@ pub fn run(case: &Case, out: &OutputDir, restart: Option<&Path>) -> Result<(HfRu
         write_histories(out, &h)?;
         if beats_done == target_beats && target_beats < max_beats {
             let change = beat_change(&h.tip, period, beats_done - 1);
-            if change.is_nan() || change > case.run.steady_tolerance {
+            // extend while the response is still settling; stop when the beat-to-beat change has stalled
+            // above the tolerance (it fell by less than 10 % in a beat: the jitter of a free wake that meets
+            // the wing every stroke, which more beats do not remove — the settled estimate is then reported)
+            let stalled = beats_done >= 3 && change >= STALL_RATIO * beat_change(&h.tip, period, beats_done - 2);
+            if change.is_nan() || (change > case.run.steady_tolerance && !stalled) {
                 target_beats += 1;
                 bar.inc_length(steps_per_beat as u64);
             }

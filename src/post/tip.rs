@@ -61,6 +61,15 @@ pub struct TipAnalysis {
     pub steady: bool,
     /// Index of the analysed beat (0-based) and the number simulated.
     pub beat: usize,
+    /// `peak_m` of every beat, m (the same fit, beat by beat).
+    pub beat_peaks_m: Vec<f64>,
+    /// Mean of `beat_peaks_m` and of the harmonic magnitudes over the settled beats — the third to the
+    /// last (the last alone for fewer than three) — and half the range of those peaks relative to their
+    /// mean: the estimate to report for a response that repeats only to within that scatter (the coupled
+    /// free-wake UVLM).
+    pub settled_peak_m: f64,
+    pub settled_harmonics_m: Vec<f64>,
+    pub settled_scatter: f64,
 }
 
 /// Fits `order` harmonics to beat `b` of a history.
@@ -135,6 +144,23 @@ pub fn analyse(
     let lag_up = wrap(t_max - t_top);
     let lag_down = wrap(t_min - t_bottom);
     let change = beat_change(h, period, b);
+    let mut beat_peaks = Vec::with_capacity(beats);
+    let mut settled_h = vec![0.0; fit.harmonics().len()];
+    let first_settled = if beats >= 3 { 2 } else { b };
+    for k in 0..beats {
+        let f = if k == b { fit.clone() } else { fit_beat(h, period, k, 5)? };
+        let ((_, up), (_, down)) = f.extrema();
+        beat_peaks.push(0.5 * (up.max(0.0) + (-down).max(0.0)));
+        if k >= first_settled {
+            for (acc, v) in settled_h.iter_mut().zip(f.harmonics()) {
+                *acc += v;
+            }
+        }
+    }
+    let settled = &beat_peaks[first_settled..];
+    let n_settled = settled.len() as f64;
+    let settled_peak = settled.iter().sum::<f64>() / n_settled;
+    let spread = settled.iter().cloned().fold(f64::NEG_INFINITY, f64::max) - settled.iter().cloned().fold(f64::INFINITY, f64::min);
     Ok(TipAnalysis {
         peak_m: 0.5 * (w_max.max(0.0) + (-w_min).max(0.0)),
         peak_up_m: w_max,
@@ -147,6 +173,10 @@ pub fn analyse(
         steady_change: change,
         steady: change.is_finite() && change <= steady_tolerance,
         beat: b,
+        beat_peaks_m: beat_peaks.clone(),
+        settled_peak_m: settled_peak,
+        settled_harmonics_m: settled_h.iter().map(|v| v / n_settled).collect(),
+        settled_scatter: if settled_peak > 0.0 { 0.5 * spread / settled_peak } else { 0.0 },
     })
 }
 
@@ -204,5 +234,29 @@ mod tests {
         }
         let a = analyse(&h, &kin, 3, 1e-3).unwrap();
         assert!(!a.steady && a.steady_change > 0.01);
+    }
+
+    /// Per-beat peaks and the settled estimate: for W = (1 + ε_b) A sin(2π f t) with a beat-dependent
+    /// amplitude factor ε_b = 0, 0.5, 0.02, −0.02, 0.01 (a start-up beat, then jitter) the per-beat peaks are
+    /// (1 + ε_b) A, the settled peak the mean over beats 3–5, A (1 + 0.01/3), its scatter half the range,
+    /// 0.02, and the settled first harmonic the mean amplitude (to the 1e-12 of the fit).
+    #[test]
+    fn settled_peak_is_the_mean_over_beats_three_on() {
+        let (f, amp) = (10.0, 0.01);
+        let kin = Kinematics::sine(f, 1.0);
+        let eps = [0.0, 0.5, 0.02, -0.02, 0.01];
+        let mut h = TipHistory::default();
+        for n in 0..=500 {
+            let t = n as f64 * 1e-3;
+            let b = ((n.max(1) - 1) / 100).min(4);
+            h.push(t, kin.at(t).alpha, (1.0 + eps[b]) * amp * (TAU * f * t).sin());
+        }
+        let a = analyse(&h, &kin, 5, 1e-3).unwrap();
+        for (p, e) in a.beat_peaks_m.iter().zip(eps) {
+            assert!((p - (1.0 + e) * amp).abs() < 1e-12, "{p} vs {}", (1.0 + e) * amp);
+        }
+        assert!((a.settled_peak_m - amp * (1.0 + 0.01 / 3.0)).abs() < 1e-12, "{}", a.settled_peak_m);
+        assert!((a.settled_scatter - 0.02 / (1.0 + 0.01 / 3.0)).abs() < 1e-9, "{}", a.settled_scatter);
+        assert!((a.settled_harmonics_m[0] - amp * (1.0 + 0.01 / 3.0)).abs() < 1e-12);
     }
 }
