@@ -180,6 +180,38 @@ fn isotropic_fast_path_equals_the_general_material_tangent() {
     }
 }
 
+/// The force-only pass of the one-step update (`internal_force_tangent_linearised` with
+/// `want_tangent = false`) keeps the blocks of the last full evaluation: it is modified Newton on the
+/// element's enhanced-strain equation, so repeated force-only evaluations at a fixed `u` must converge
+/// to the condensed force of the converged local iteration (`internal_force_tangent`). Reference: that
+/// converged force at a 10 %-strain, large-rotation state reached from the linearisation at a point 1 %
+/// of the element size away; tolerance 1e-10 of max|f| after 30 passes (the contraction of a stale
+/// `K_αα` this close is ~3e-2 per pass, so the remainder is far below round-off; one pass alone must not
+/// be converged, or the test would not exercise the iteration).
+#[test]
+fn force_only_passes_converge_to_the_condensed_force() {
+    use flapfsi::fem::hex8::{ElementGeometry, EnhancedLinearisation};
+    let x0 = distorted();
+    let mut rng = Lcg(11);
+    let r = *Rotation3::from_axis_angle(&Unit::new_normalize(Vector3::new(0.3, 1.0, -0.4)), 0.7).matrix();
+    let base: [[f64; 3]; 8] = std::array::from_fn(|_| [0.1 * rng.next(), 0.05 * rng.next(), 0.025 * rng.next()]);
+    let u0 = rotated(&x0, &base, &r);
+    let u1: [[f64; 3]; 8] = std::array::from_fn(|a| std::array::from_fn(|i| u0[a][i] + 0.01 * rng.next()));
+    let (reference, _) = eval(&x0, &u1, Formulation::Enhanced);
+    let geo = ElementGeometry::new(&x0).unwrap();
+    let (mut alpha, mut lin, mut out) = (Enhanced::zeros(), EnhancedLinearisation::default(), ElementOutput::default());
+    hex8::internal_force_tangent_linearised(&geo, &u0, &mut alpha, &mut lin, &mat(), Formulation::Enhanced, true, &mut out).unwrap();
+    let scale = reference.f.amax();
+    let mut errs = Vec::new();
+    for _ in 0..30 {
+        hex8::internal_force_tangent_linearised(&geo, &u1, &mut alpha, &mut lin, &mat(), Formulation::Enhanced, false, &mut out).unwrap();
+        errs.push((out.f - reference.f).amax() / scale);
+    }
+    println!("force-only passes: error {:.2e}, {:.2e}, {:.2e} after 1, 2, 30", errs[0], errs[1], errs[29]);
+    assert!(errs[0] > 1e-8, "the first pass is already converged ({:e}): the test does not exercise the iteration", errs[0]);
+    assert!(errs[29] < 1e-10, "force-only passes stall at {:e} (first {:e})", errs[29], errs[0]);
+}
+
 #[test]
 fn consistent_mass_sums_to_rho_times_volume() {
     // exact: Σ_ab M_ab = ρ ∫ dV (partition of unity); 3-point Gauss integrates trilinear geometry exactly

@@ -244,8 +244,10 @@ impl Assembler {
         self.evaluate_with(mesh, mat, u, true)
     }
 
-    /// [`Self::evaluate`] without the element tangents (forces, energy and enhanced state only; about half
-    /// the cost): for Newton iterations that reuse an earlier factorization.
+    /// [`Self::evaluate`] without the element tangents (forces, energy and enhanced state only; with the
+    /// one-step update and St. Venant–Kirchhoff about a fifth of the cost, condensed with the enhanced-strain
+    /// blocks of the last evaluation with tangents): for Newton iterations that reuse an earlier
+    /// factorization.
     pub fn evaluate_force(&mut self, mesh: &Mesh, mat: &dyn Material, u: &[f64]) -> Result<(), AssemblyError> {
         self.evaluate_with(mesh, mat, u, false)
     }

@@ -37,7 +37,10 @@
 //! ```text
 //!   α ← α − K_αα⁻¹ (f_α + K_αd (u − u_prev)),
 //! ```
-//! then one pass gives `f`, `K` and the new `f_α ≠ 0`. Together with the global correction this is exactly
+//! then one pass gives `f`, `K` and the new `f_α ≠ 0`. (A force-only pass, for a global iteration that
+//! reuses its factorization, keeps the blocks of the last full pass and condenses with them,
+//! `f = f_d − (K_αα⁻¹ K_αd)ᵀ f_α`: modified Newton with the Jacobian the factorization was made from,
+//! ≈ 1/5 of the cost of a pass with the tangent.) Together with the global correction this is exactly
 //! Newton's method on the coupled equations `(f_d, f_α) = 0` (quadratic convergence kept), provided the
 //! caller's convergence test includes `|f_α|` ([`ElementOutput::enhanced_residual`]). The element geometry
 //! (gradients, enhanced gradients, dV per Gauss point) is likewise computed once ([`ElementGeometry`]). `E` is evaluated as `(H + Hᵀ + HᵀH)/2` from `H = F − I`,
@@ -304,6 +307,7 @@ fn integrate(
     enhanced: bool,
     want_d: bool,
     want_kdd: bool,
+    want_ka: bool,
 ) -> Sums {
     let mut s = Sums {
         fd: ElemVec::zeros(),
@@ -339,7 +343,15 @@ fn integrate(
         let cdv = if lame.is_some() { Tangent::zeros() } else { c * gp.dv };
         let cmax = c.amax() * gp.dv;
         let mut ba = SMatrix::<f64, 6, 9>::zeros();
-        if enhanced {
+        if enhanced && !want_ka && want_d && lame.is_some() {
+            // force only (the blocks come from an earlier evaluation): f_α,k = F S G̃_k dV, as f_d below
+            for k in 0..3 {
+                let v = f * (smat * gp.gt[k]) * gp.dv;
+                for i in 0..3 {
+                    s.fa[3 * k + i] += v[i];
+                }
+            }
+        } else if enhanced {
             for k in 0..3 {
                 for i in 0..3 {
                     ba.set_column(3 * k + i, &b_col(&f, i, &gp.gt[k]));
@@ -397,7 +409,7 @@ fn integrate(
                         }
                     }
                 }
-                if enhanced {
+                if enhanced && want_ka {
                     let pt: [Vector3<f64>; 3] = std::array::from_fn(|k| f * gp.gt[k]);
                     for a in 0..8 {
                         for k in 0..3 {
@@ -437,7 +449,7 @@ fn integrate(
                     }
                 }
             }
-            if enhanced {
+            if enhanced && want_ka {
                 s.kda += cbd.transpose() * ba;
                 for a in 0..8 {
                     for k in 0..3 {
@@ -507,7 +519,10 @@ pub fn internal_force_tangent_geo(
 
 /// Condensed internal force (and, if `want_tangent`, the consistent tangent; otherwise `out.k` is left
 /// as it was) with the one-step update of α from the stored linearisation `lin` when it is valid, the
-/// converged local iteration otherwise (module notes). `lin` is updated to the new evaluation.
+/// converged local iteration otherwise (module notes). `lin` is updated to the new evaluation. Without
+/// the tangent (and a valid `lin`, St. Venant–Kirchhoff) the blocks `K_αα⁻¹`, `K_αα⁻¹ K_αd` of the last
+/// full evaluation are kept and used for the condensation (see `force_only`): a global iteration that
+/// reuses a factorization is then modified Newton on the coupled `(u, α)` equations with one Jacobian.
 #[allow(clippy::too_many_arguments)]
 pub fn internal_force_tangent_linearised(
     geo: &ElementGeometry,
@@ -522,7 +537,7 @@ pub fn internal_force_tangent_linearised(
     let geo = &geo.0;
     let enhanced = form == Formulation::Enhanced;
     if !enhanced {
-        let s = integrate(geo, u, alpha, mat, false, true, want_tangent);
+        let s = integrate(geo, u, alpha, mat, false, true, want_tangent, false);
         out.f = s.fd;
         if want_tangent {
             out.k = s.kdd;
@@ -535,6 +550,9 @@ pub fn internal_force_tangent_linearised(
     if lin.valid {
         let du = SVector::<f64, 24>::from_fn(|k, _| u[k / 3][k % 3] - lin.u[k / 3][k % 3]);
         *alpha -= lin.kaa_inv * lin.fa + lin.kaa_inv_kad * du;
+        if !want_tangent && mat.lame().is_some() {
+            return force_only(geo, u, alpha, lin, mat, out);
+        }
         lin.valid = false;
         return condensed(geo, u, alpha, lin, mat, want_tangent, out);
     }
@@ -544,7 +562,7 @@ pub fn internal_force_tangent_linearised(
     let mut converged = false;
     let mut last = f64::INFINITY;
     for _ in 0..30 {
-        let s = integrate(geo, u, alpha, mat, true, false, false);
+        let s = integrate(geo, u, alpha, mat, true, false, false, true);
         let fa = s.fa.amax();
         let scale = s.fa_scale.max(f64::MIN_POSITIVE);
         last = fa / scale;
@@ -585,7 +603,7 @@ fn condensed(
     want_tangent: bool,
     out: &mut ElementOutput,
 ) -> Result<(), ElementError> {
-    let s = integrate(geo, u, alpha, mat, true, true, want_tangent);
+    let s = integrate(geo, u, alpha, mat, true, true, want_tangent, true);
     if !s.fa.iter().all(|x| x.is_finite()) {
         return Err(ElementError::LocalNoConvergence(f64::INFINITY));
     }
@@ -606,6 +624,32 @@ fn condensed(
     out.energy = s.energy;
     out.enhanced_residual = s.fa.norm_squared();
     *lin = EnhancedLinearisation { valid: true, u: *u, fa: s.fa, kaa_inv, kaa_inv_kad: t.transpose() };
+    Ok(())
+}
+
+/// A force-only pass at (u, α) that keeps the stored blocks `K_αα⁻¹`, `K_αα⁻¹ K_αd` of the last full
+/// evaluation: the condensed force `f = f_d − (K_αα⁻¹ K_αd)ᵀ f_α` with those blocks, i.e. the residual of
+/// modified Newton on the coupled `(u, α)` equations with the Jacobian of the last tangent evaluation —
+/// the one whose factorization the global iteration is reusing. The point and `f_α` are stored for the
+/// next one-step update. About a fifth of the cost of `condensed`: no `K_dα`, `K_αα` or inverse.
+fn force_only(
+    geo: &[GpGeom; 8],
+    u: &[[f64; 3]; 8],
+    alpha: &Enhanced,
+    lin: &mut EnhancedLinearisation,
+    mat: &dyn Material,
+    out: &mut ElementOutput,
+) -> Result<(), ElementError> {
+    let s = integrate(geo, u, alpha, mat, true, true, false, false);
+    if !s.fa.iter().all(|x| x.is_finite()) {
+        lin.valid = false;
+        return Err(ElementError::LocalNoConvergence(f64::INFINITY));
+    }
+    out.f = s.fd - lin.kaa_inv_kad.tr_mul(&s.fa);
+    out.energy = s.energy;
+    out.enhanced_residual = s.fa.norm_squared();
+    lin.u = *u;
+    lin.fa = s.fa;
     Ok(())
 }
 
