@@ -320,12 +320,18 @@ impl Assembler {
 
     /// Values of the free-DOF tangent from the last [`Self::evaluate`] (pattern order).
     pub fn tangent_values(&self) -> Vec<f64> {
-        assert!(self.tangent_current, "tangent_values after evaluate_force: evaluate with tangents first");
         let mut v = vec![0.0; self.nnz()];
-        for e in 0..self.n_elem {
-            self.scatter_element(e, &self.slots[e].out.k, &mut v);
-        }
+        self.tangent_values_into(&mut v);
         v
+    }
+
+    /// [`Self::tangent_values`] into `v` (length [`Self::nnz`], overwritten).
+    pub fn tangent_values_into(&self, v: &mut [f64]) {
+        assert!(self.tangent_current, "tangent_values after evaluate_force: evaluate with tangents first");
+        v.iter_mut().for_each(|x| *x = 0.0);
+        for e in 0..self.n_elem {
+            self.scatter_element(e, &self.slots[e].out.k, v);
+        }
     }
 
     /// Free-DOF tangent from the last [`Self::evaluate`].

@@ -436,6 +436,8 @@ pub struct Integrator<'a> {
     damping: Damping,
     /// The damping tangent of the last factorization (pattern values).
     c_vals: Vec<f64>,
+    /// The iteration matrix `S` (its values are overwritten at every factorization).
+    s_mat: SparseColMat<usize, f64>,
     /// Equation numbers of every node whose three DOFs are free (the blocks the Newton–Krylov
     /// preconditioner rotates), the node, and its neighbours (nodes sharing an element).
     free_blocks: Vec<[usize; 3]>,
@@ -573,6 +575,7 @@ impl<'a> Integrator<'a> {
             w_hist: Vec::new(),
             dt_hist: Vec::new(),
         };
+        let s_mat = SparseColMat::new(asm.pattern().clone(), vec![0.0; asm.nnz()]);
         let mut me = Self {
             mesh,
             material,
@@ -586,6 +589,7 @@ impl<'a> Integrator<'a> {
             m_vals,
             damping,
             c_vals: Vec::new(),
+            s_mat,
             free_blocks,
             block_nodes,
             neighbours,
@@ -1175,22 +1179,25 @@ impl<'a> Integrator<'a> {
                 rn = self.residual_norm(&r, scale);
             }
             if need_new {
-                let kv = self.asm.tangent_values();
                 let symmetric = true;
                 if self.damped {
                     // the objective damping's tangent at the current configuration (symmetric)
                     self.damping.tangent_into(self.mesh, &self.asm, &u1, &mut self.c_vals);
                 }
-                let mut sv = Vec::with_capacity(kv.len());
-                for i in 0..kv.len() {
-                    let mut v = (1.0 - af) * kv[i] + ca * self.m_vals[i];
-                    if self.damped {
-                        v += cv * self.c_vals[i];
+                // S assembled in place into the values of the one iteration matrix (no allocation)
+                let n1 = self.iface_direction(fs1.alpha);
+                let sv = self.s_mat.val_mut();
+                self.asm.tangent_values_into(sv);
+                if self.damped {
+                    for ((v, m), c) in sv.iter_mut().zip(&self.m_vals).zip(&self.c_vals) {
+                        *v = (1.0 - af) * *v + ca * m + cv * c;
                     }
-                    sv.push(v);
+                } else {
+                    for (v, m) in sv.iter_mut().zip(&self.m_vals) {
+                        *v = (1.0 - af) * *v + ca * m;
+                    }
                 }
                 if !self.iface_mass.is_empty() {
-                    let n1 = self.iface_direction(fs1.alpha);
                     let cm = (1.0 - af) / (beta * dt * dt);
                     for &(_, m, pos) in &self.iface_mass {
                         for i in 0..3 {
@@ -1200,7 +1207,7 @@ impl<'a> Integrator<'a> {
                         }
                     }
                 }
-                let s = SparseColMat::new(self.asm.pattern().clone(), sv);
+                let s = &self.s_mat;
                 let stale_ok = nk && !self.refactor_next && self.factor.is_some_and(|(_, fdt)| fdt == dt);
                 if stale_ok {
                     // Newton–Krylov: the exact Newton correction, preconditioned by the stored factor
@@ -1212,7 +1219,7 @@ impl<'a> Integrator<'a> {
                     let ts = std::time::Instant::now();
                     let cg = symmetric && self.solver.is_cholesky();
                     let eta = (self.options.krylov_forcing * rn).min(self.options.krylov_forcing_max).max(self.options.krylov_tolerance);
-                    let res = self.solver.krylov_solve(&s, &b, &mut x, rot, cg, eta, self.options.krylov_max_iterations);
+                    let res = self.solver.krylov_solve(s, &b, &mut x, rot, cg, eta, self.options.krylov_max_iterations);
                     self.stats.time_solve_s += ts.elapsed().as_secs_f64();
                     match res {
                         Ok(k) => {
@@ -1236,7 +1243,7 @@ impl<'a> Integrator<'a> {
                 }
                 if krylov_du.is_none() {
                     let tf = std::time::Instant::now();
-                    let res = self.solver.factor(&s, symmetric);
+                    let res = self.solver.factor(s, symmetric);
                     self.stats.time_factor_s += tf.elapsed().as_secs_f64();
                     if !self.solver.is_cholesky() { self.stats.lu_factorizations += 1; }
                     if let Err(e) = res {

@@ -341,7 +341,8 @@ fn integrate(
         let smat = voigt_to_mat(&st);
         let stdv = st * gp.dv;
         let cdv = if lame.is_some() { Tangent::zeros() } else { c * gp.dv };
-        let cmax = c.amax() * gp.dv;
+        // the round-off scale of f_α is only needed by the local iteration (no displacement part)
+        let cmax = if want_d { 0.0 } else { c.amax() * gp.dv };
         let mut ba = SMatrix::<f64, 6, 9>::zeros();
         if enhanced && !want_ka && want_d && lame.is_some() {
             // force only (the blocks come from an earlier evaluation): f_α,k = F S G̃_k dV, as f_d below
@@ -360,8 +361,10 @@ fn integrate(
             s.fa += ba.transpose() * stdv;
             // round-off scale of f_α: |B_α| (|S| + |ℂ| |H| (1 + |H|)) dV — the second term is the size of
             // the stress round-off when large rotations cancel in E (a rigid rotation has S = 0 exactly)
-            let hm = hgrad.amax();
-            s.fa_scale += ba.amax() * (stdv.amax() + cmax * hm * (1.0 + hm));
+            if !want_d {
+                let hm = hgrad.amax();
+                s.fa_scale += ba.amax() * (stdv.amax() + cmax * hm * (1.0 + hm));
+            }
             if let Some((lam, mu)) = lame {
                 let p: [Vector3<f64>; 3] = std::array::from_fn(|k| f * gp.gt[k]);
                 let ffdv = f * f.transpose() * (mu * gp.dv);
@@ -608,22 +611,28 @@ fn condensed(
         return Err(ElementError::LocalNoConvergence(f64::INFINITY));
     }
     let kaa_inv = s.kaa.try_inverse().ok_or(ElementError::SingularEnhanced)?;
-    let t = s.kda * kaa_inv; // K_dα K_αα⁻¹
-    out.f = s.fd - t * s.fa;
+    // (K_dα K_αα⁻¹)ᵀ = K_αα⁻¹ K_αd (K_αα symmetric), stored column-major: its column i is row i of
+    // K_dα K_αα⁻¹, contiguous for the dot products below
+    let tt = (s.kda * kaa_inv).transpose();
+    out.f = s.fd - tt.tr_mul(&s.fa);
     if want_tangent {
         // K = K_dd − (K_dα K_αα⁻¹) K_αd on the upper triangle, mirrored: exactly symmetric
         let kad = s.kda.transpose();
         for j in 0..24 {
             let col = kad.column(j);
             for i in 0..=j {
-                out.k[(i, j)] = s.kdd[(i, j)] - t.row(i).transpose().dot(&col);
+                out.k[(i, j)] = s.kdd[(i, j)] - tt.column(i).dot(&col);
             }
         }
         mirror_upper(&mut out.k);
     }
     out.energy = s.energy;
     out.enhanced_residual = s.fa.norm_squared();
-    *lin = EnhancedLinearisation { valid: true, u: *u, fa: s.fa, kaa_inv, kaa_inv_kad: t.transpose() };
+    lin.valid = true;
+    lin.u = *u;
+    lin.fa = s.fa;
+    lin.kaa_inv = kaa_inv;
+    lin.kaa_inv_kad = tt;
     Ok(())
 }
 
