@@ -3,7 +3,9 @@
 //!
 //! Symmetric positive definite matrices use a supernodal Cholesky `LLᵀ` (lower triangle read) through
 //! faer's low-level interface: the factor values and the workspace are allocated once and overwritten by
-//! every numeric factorization (a time integration factorizes hundreds of times with one pattern).
+//! every numeric factorization (a time integration factorizes hundreds of times with one pattern). For a
+//! supernodal factor the matrix is permuted into the factor ordering once, as a pattern and a value map
+//! (`Prepermuted`): each factorization gathers the values instead of having faer permute the matrix.
 //! Symmetric matrices that are not SPD (a shift inside the spectrum, a tangent past a limit point, a
 //! predictor with compressive membrane stress) use faer's symmetric indefinite `L B Lᵀ` on the same
 //! symbolic structure (≈ 1.3 × a Cholesky; LU costs several times more on the wing, validation/dynamics.md),
@@ -29,7 +31,7 @@ use faer::matrix_free::{InitialGuessStatus, LinOp, Precond};
 use faer::linalg::solvers::Solve;
 use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, IntranodeLbltRef, LltRef, SymbolicCholesky};
 use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
-use faer::sparse::{SparseColMat, SymbolicSparseColMat};
+use faer::sparse::{SparseColMat, SparseColMatRef, SymbolicSparseColMat};
 use faer::{Conj, MatMut, MatRef, Par, Side};
 use nalgebra::{Matrix3, Vector3};
 use thiserror::Error;
@@ -138,9 +140,64 @@ enum Factor {
 /// The `L B Lᵀ` extras: the subdiagonal of B, the pivoting permutation (forward, inverse), the workspace.
 type LbltStore = (Vec<f64>, Vec<usize>, Vec<usize>, MemBuffer);
 
+/// The matrix permuted once into the factor ordering, for the supernodal factorization: the pattern of
+/// `P A Pᵀ` (both triangles, for faer's symbolic analysis) and of its lower triangle (what the numeric
+/// factorization reads), with, for each lower entry, the position of its value in `A`'s pattern. Every
+/// numeric factorization then only gathers the values: faer's own symmetric permutation on each call cost
+/// ≈ 8 % of the in-vacuo flapping run on [40, 16, 1] (validation/dynamics.md).
+struct Prepermuted {
+    /// `fwd[new] = old`.
+    fwd: Vec<usize>,
+    full: SymbolicSparseColMat<usize>,
+    lower: SymbolicSparseColMat<usize>,
+    src: Vec<usize>,
+    values: Vec<f64>,
+}
+
+impl Prepermuted {
+    fn new(pattern: &SymbolicSparseColMat<usize>, fwd: Vec<usize>) -> Self {
+        let n = fwd.len();
+        let mut inv = vec![0; n];
+        fwd.iter().enumerate().for_each(|(new, &old)| inv[old] = new);
+        let (cp, ri) = (pattern.col_ptr(), pattern.row_idx());
+        let (mut fcp, mut fri) = (vec![0usize], Vec::new());
+        let (mut lcp, mut lri, mut src) = (vec![0usize], Vec::new(), Vec::new());
+        let mut col: Vec<(usize, usize)> = Vec::new();
+        for (jn, &jo) in fwd.iter().enumerate() {
+            col.clear();
+            col.extend((cp[jo]..cp[jo + 1]).map(|p| (inv[ri[p]], p)));
+            col.sort_unstable();
+            fri.extend(col.iter().map(|c| c.0));
+            fcp.push(fri.len());
+            for &(i, p) in col.iter().filter(|c| c.0 >= jn) {
+                lri.push(i);
+                src.push(p);
+            }
+            lcp.push(lri.len());
+        }
+        let values = vec![0.0; src.len()];
+        Self {
+            fwd,
+            full: SymbolicSparseColMat::new_checked(n, n, fcp, None, fri),
+            lower: SymbolicSparseColMat::new_checked(n, n, lcp, None, lri),
+            src,
+            values,
+        }
+    }
+
+    /// The lower triangle of `P A Pᵀ` with the values of `a` (of the solver's pattern).
+    fn gather(&mut self, a: &SparseColMat<usize, f64>) -> SparseColMatRef<'_, usize, f64> {
+        let v = a.val();
+        self.values.iter_mut().zip(&self.src).for_each(|(x, &p)| *x = v[p]);
+        SparseColMatRef::new(self.lower.as_ref(), &self.values)
+    }
+}
+
 /// Symbolic Cholesky with its reusable numeric storage.
 struct CholeskyStore {
+    /// Symbolic analysis of the permuted matrix ([`Prepermuted`]) when there is one, else of `A`.
     symbolic: SymbolicCholesky<usize>,
+    pre: Option<Prepermuted>,
     values: Vec<f64>,
     factor_work: MemBuffer,
     /// `L B Lᵀ` extras (on first use).
@@ -210,15 +267,35 @@ impl SparseSolver {
                     }
                 }
             }
+            // the same analysis of the pre-permuted matrix, used if its factor is the same
+            let mut pre = None;
+            if let Some(perm) = symbolic.perm() {
+                let p = Prepermuted::new(&self.pattern, perm.arrays().0.to_vec());
+                let ident = faer::sparse::linalg::cholesky::SymmetricOrdering::Identity;
+                if let Ok(s2) = factorize_symbolic_cholesky(p.full.as_ref(), Side::Lower, ident, Default::default()) {
+                    let supernodal = matches!(s2.raw(), faer::sparse::linalg::cholesky::SymbolicCholeskyRaw::Supernodal(_));
+                    if supernodal && s2.len_val() == symbolic.len_val() {
+                        symbolic = s2;
+                        pre = Some(p);
+                    }
+                }
+            }
             let values = vec![0.0; symbolic.len_val()];
             let factor_work = MemBuffer::new(symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default()));
-            self.llt = Some(CholeskyStore { symbolic, values, factor_work, lblt: None });
+            self.llt = Some(CholeskyStore { symbolic, pre, values, factor_work, lblt: None });
+        }
+        if a.val().len() != self.pattern.row_idx().len() {
+            return Err(SolveError::Symbolic("the matrix does not have the solver's sparsity pattern".into()));
         }
         let st = self.llt.as_mut().unwrap();
         self.n_factorizations += 1;
+        let a_ref = match &mut st.pre {
+            Some(p) => p.gather(a),
+            None => a.as_ref(),
+        };
         let res = st.symbolic.factorize_numeric_llt::<f64>(
             &mut st.values,
-            a.as_ref(),
+            a_ref,
             Side::Lower,
             Default::default(),
             par,
@@ -276,12 +353,16 @@ impl SparseSolver {
         }
         let (subdiag, fwd, inv, work) = st.lblt.as_mut().unwrap();
         self.n_factorizations += 1;
+        let a_ref = match &mut st.pre {
+            Some(p) => p.gather(a),
+            None => a.as_ref(),
+        };
         st.symbolic.factorize_numeric_intranode_lblt::<f64>(
             &mut st.values,
             subdiag,
             fwd,
             inv,
-            a.as_ref(),
+            a_ref,
             Side::Lower,
             par,
             MemStack::new(work),
@@ -371,6 +452,18 @@ impl SparseSolver {
 
     /// Solves `A x = b` in place with the current factorization.
     pub fn solve_in_place(&self, b: &mut [f64]) -> Result<(), SolveError> {
+        if let (Factor::Llt | Factor::Lblt, Some(Some(p))) = (&self.factor, self.llt.as_ref().map(|st| st.pre.as_ref())) {
+            // the factor is of P A Pᵀ: solve for P x with P b
+            let mut y: Vec<f64> = p.fwd.iter().map(|&o| b[o]).collect();
+            self.solve_factor_in_place(&mut y)?;
+            p.fwd.iter().zip(&y).for_each(|(&o, &v)| b[o] = v);
+            return Ok(());
+        }
+        self.solve_factor_in_place(b)
+    }
+
+    /// Solves with the stored factor as it is (of `P A Pᵀ` when pre-permuted).
+    fn solve_factor_in_place(&self, b: &mut [f64]) -> Result<(), SolveError> {
         let n = b.len();
         let rhs = MatMut::from_column_major_slice_mut(b, n, 1);
         match &self.factor {
@@ -431,6 +524,42 @@ mod tests {
         let mut y = vec![0.0; b.len()];
         crate::fem::assembly::spmv(a, x, &mut y);
         y.iter().zip(b).map(|(y, b)| (y - b).powi(2)).sum::<f64>().sqrt() / b.iter().map(|b| b * b).sum::<f64>().sqrt()
+    }
+
+    /// The pre-permuted supernodal path (values gathered into `P A Pᵀ`, no permutation inside faer) solves
+    /// the system it was given: an SPD wing iteration matrix `K + c M` (nested-dissection ordering offered,
+    /// as in dynamics); reference: faer's own (internally permuting) Cholesky of the same matrix, whose
+    /// residual it must match within a factor 3 (round-off: different but equivalent summation orders),
+    /// and a factor no larger than AMD's.
+    #[test]
+    fn prepermuted_supernodal_factorization_solves_the_system() {
+        use crate::fem::{assembly::Assembler, hex8::Formulation, material::StVenantKirchhoff, mesh::Mesh};
+        let mesh = Mesh::wing(0.05, 0.02, 1.7e-4, [20, 8, 2]).unwrap();
+        let mat = StVenantKirchhoff::new(9.085e9, 0.3, 1200.0).unwrap();
+        let root = mesh.node_set("root").unwrap().to_vec();
+        let mut asm = Assembler::new(&mesh, &mesh.clamp_mask(&root), Formulation::Enhanced).unwrap();
+        asm.evaluate(&mesh, &mat, &vec![0.0; mesh.n_dofs()]).unwrap();
+        let m = asm.mass(&mesh, 1200.0).unwrap();
+        let v: Vec<f64> = asm.tangent_values().iter().zip(m.val()).map(|(k, m)| k + 3.6e6 * m).collect();
+        let a = SparseColMat::new(asm.pattern().clone(), v);
+        let mut s = SparseSolver::new(asm.pattern());
+        s.set_ordering(crate::fem::ordering::nested_dissection(&mesh, &asm.dofs.eq));
+        s.factor_spd(&a).unwrap();
+        assert!(s.llt.as_ref().unwrap().pre.is_some(), "the pre-permuted path is not used");
+        let plain = factorize_symbolic_cholesky(asm.pattern().as_ref(), Side::Lower, Default::default(), Default::default()).unwrap();
+        assert!(s.factor_nnz().unwrap() <= plain.len_val());
+        let b: Vec<f64> = (0..a.nrows()).map(|i| (i as f64 * 0.37).sin()).collect();
+        let mut x = b.clone();
+        s.solve_in_place(&mut x).unwrap();
+        // faer's own permuted Cholesky of the same matrix: the residual must be as small (round-off of a
+        // thin-plate matrix, condition ~1e8: a few 1e-10)
+        let llt = a.as_ref().sp_cholesky(Side::Lower).unwrap();
+        let mut y = faer::Mat::from_fn(b.len(), 1, |i, _| b[i]);
+        llt.solve_in_place(y.as_mut());
+        let y: Vec<f64> = (0..b.len()).map(|i| y[(i, 0)]).collect();
+        let (rx, ry) = (residual(&a, &x, &b), residual(&a, &y, &b));
+        println!("pre-permuted residual {rx:.3e}, faer's {ry:.3e}");
+        assert!(rx <= 3.0 * ry + 1e-15, "pre-permuted residual {rx:e} vs faer's {ry:e}");
     }
 
     #[test]
