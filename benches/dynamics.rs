@@ -6,14 +6,34 @@
 //! Targets (issue 4): ≤ 1 s per beat on [40, 16, 1], ≤ 5 s on [40, 16, 4] (2 cores).
 //! `FLAPFSI_BENCH_MESHES=1` runs only the one-layer mesh; `FLAPFSI_BENCH_TIP=DIR` writes each mesh's
 //! W_tip(t) (one line per step: t, W_tip) to `DIR/tip_<nx>_<ny>_<nz>.csv`, for before/after accuracy checks.
+//! For the studies of validation/dynamics.md: `FLAPFSI_BENCH_SUBSTEPS=k` cuts every 1 ms step into k
+//! (W_tip still every 1 ms), `FLAPFSI_BENCH_DISPLACEMENT_TOLERANCE=x` sets the Newton stopping test
+//! ([`DynamicsOptions::displacement_tolerance`]).
 
-use flapfsi::app::bench::dynamics_wingbeat;
+use flapfsi::app::bench::dynamics_wingbeat_with;
+use flapfsi::fem::dynamics::DynamicsOptions;
 
 fn main() {
     println!("threads: {}", rayon::current_num_threads());
     let meshes: &[[usize; 3]] = if std::env::var("FLAPFSI_BENCH_MESHES").as_deref() == Ok("1") { &[[40, 16, 1]] } else { &[[40, 16, 1], [40, 16, 4]] };
+    let env = |k: &str| {
+        std::env::var(k).ok().map(|v| {
+            v.parse::<f64>().ok().filter(|x| *x > 0.0).unwrap_or_else(|| {
+                eprintln!("error: {k}={v} is not a positive number");
+                std::process::exit(2)
+            })
+        })
+    };
+    let substeps = env("FLAPFSI_BENCH_SUBSTEPS").map_or(1, |k| k as usize);
+    let mut options = DynamicsOptions::default();
+    if let Some(x) = env("FLAPFSI_BENCH_DISPLACEMENT_TOLERANCE") {
+        options.displacement_tolerance = x;
+    }
+    if substeps != 1 || std::env::var_os("FLAPFSI_BENCH_DISPLACEMENT_TOLERANCE").is_some() {
+        println!("{substeps} step(s) per ms, displacement tolerance {:e}", options.displacement_tolerance);
+    }
     for &div in meshes {
-        let r = dynamics_wingbeat(div).unwrap();
+        let r = dynamics_wingbeat_with(div, substeps, options).unwrap();
         if let Ok(dir) = std::env::var("FLAPFSI_BENCH_TIP") {
             let csv: String = r.tip.iter().map(|(t, w)| format!("{t:.6e},{w:.17e}\n")).collect();
             std::fs::write(format!("{dir}/tip_{}_{}_{}.csv", div[0], div[1], div[2]), csv).unwrap();

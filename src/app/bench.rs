@@ -103,7 +103,7 @@ pub struct DynamicsRun {
     pub factor_nnz: usize,
     /// Set-up wall time (s): pattern, mass, initial acceleration.
     pub setup_s: f64,
-    /// Wall time of the 100 steps (s).
+    /// Wall time of the beat's steps (s).
     pub beat_s: f64,
     /// Work counters.
     pub stats: Stats,
@@ -115,6 +115,13 @@ pub struct DynamicsRun {
 /// (100 per beat), HHT(−0.05), rigid-motion start, default [`DynamicsOptions`], on the mesh `divisions`
 /// (`[40, 16, 1]` one layer, `[40, 16, 4]` the paper's).
 pub fn dynamics_wingbeat(divisions: [usize; 3]) -> Result<DynamicsRun> {
+    dynamics_wingbeat_with(divisions, 1, DynamicsOptions::default())
+}
+
+/// [`dynamics_wingbeat`] with each 1 ms step cut into `substeps` equal steps (W_tip still recorded every
+/// 1 ms) and the given options: for the time-step and Newton-tolerance studies of validation/dynamics.md.
+pub fn dynamics_wingbeat_with(divisions: [usize; 3], substeps: usize, options: DynamicsOptions) -> Result<DynamicsRun> {
+    anyhow::ensure!(substeps >= 1, "substeps must be at least 1");
     let mat = StVenantKirchhoff::new(9.085e9, 0.3, 1200.0)?;
     let kin = Kinematics::sine(10.0, 0.96);
     let motion = move |t: f64| kin.at(t);
@@ -122,13 +129,15 @@ pub fn dynamics_wingbeat(divisions: [usize; 3]) -> Result<DynamicsRun> {
     let root = mesh.node_set("root")?.to_vec();
     let tip_set = mesh.node_set("tip_mid")?.to_vec();
     let t0 = Instant::now();
-    let mut it = Integrator::new(&mesh, &mat, &root, 0.0, &motion, 0.0, Start::RigidMotion, DynamicsOptions::default())?;
+    let mut it = Integrator::new(&mesh, &mat, &root, 0.0, &motion, 0.0, Start::RigidMotion, options)?;
     let setup_s = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
     let mut tip = Vec::with_capacity(100);
-    for k in 1..=100 {
-        it.step(1e-3, k)?;
-        tip.push((it.state.t, it.tip_deflection(&tip_set)));
+    for k in 1..=100 * substeps {
+        it.step(1e-3 / substeps as f64, k)?;
+        if k % substeps == 0 {
+            tip.push((it.state.t, it.tip_deflection(&tip_set)));
+        }
     }
     let beat_s = t1.elapsed().as_secs_f64();
     Ok(DynamicsRun { divisions, n_free: it.n_free(), factor_nnz: it.factor_nnz().unwrap_or(0), setup_s, beat_s, stats: it.stats, tip })
