@@ -42,8 +42,8 @@
 //!
 //! # Solution strategy (cost)
 //! * The sparsity pattern and the symbolic factorization are made once.
-//! * Predictor: the body-frame displacement `w = R_x(α)ᵀ (x − p) − (X − p)` is extrapolated (quadratically
-//!   from the last three steps by default, linearly or constant at the start) and the wing is placed rigidly at the new
+//! * Predictor: the body-frame displacement `w = R_x(α)ᵀ (x − p) − (X − p)` is extrapolated (cubically
+//!   from the last four steps by default, with lower orders at the start and after a change of step) and the wing is placed rigidly at the new
 //!   angle; for a rigid start the first predictor is the exact rigid motion.
 //! * Modified Newton with factorization reuse across iterations and steps. A stored factorization of
 //!   `S` at angle α_F is reused at angle α through the rotation `R_Δ = R_x(α − α_F)`:
@@ -245,8 +245,11 @@ pub struct DynamicsOptions {
     pub reuse_below: f64,
     /// A reused factorization is dropped when an iteration reduces the residual by less than this factor.
     pub reuse_rate: f64,
-    /// Order of the body-frame extrapolation of the predictor: 0 (last deformation), 1 (linear) or 2
-    /// (quadratic, default: 3.75 instead of 4.41 Newton iterations per step in the paper case).
+    /// Order of the body-frame extrapolation of the predictor: 0 (last deformation), 1 (linear), 2
+    /// (quadratic: 3.75 instead of 4.41 Newton iterations per step in the paper case) or 3 (cubic,
+    /// default: 3.48 iterations and 2.63 instead of 2.95 factorizations per step on [40, 16, 1], 2.34
+    /// instead of 2.83 on [40, 16, 4]; validation/dynamics.md). Lower orders are used until the history
+    /// holds enough steps of the same size.
     pub predictor_order: usize,
     /// Newton–Krylov (default, with `reuse_factorization`): every Newton iteration solves with the
     /// freshly assembled tangent, by conjugate gradients (BiCGSTAB when damped) preconditioned with the
@@ -284,7 +287,7 @@ impl Default for DynamicsOptions {
             reuse_rate: 0.2,
             reuse_across_steps: false,
             reuse_below: 1e-3,
-            predictor_order: 2,
+            predictor_order: 3,
             krylov: false,
             krylov_tolerance: 1e-10,
             krylov_forcing: 0.1,
@@ -1090,7 +1093,10 @@ impl<'a> Integrator<'a> {
         let k = hist.len();
         let same = |a: f64, b: f64| (a - b).abs() <= 1e-12 * a.abs().max(b.abs());
         let order = self.options.predictor_order;
-        let w_pred: Vec<f64> = if order >= 2 && k >= 3 && self.state.dt_hist.len() >= 2
+        let nh = self.state.dt_hist.len();
+        let w_pred: Vec<f64> = if order >= 3 && k >= 4 && nh >= 3 && self.state.dt_hist[nh - 3..].iter().all(|&h| same(h, dt)) {
+            (0..n).map(|i| 4.0 * hist[k - 1][i] - 6.0 * hist[k - 2][i] + 4.0 * hist[k - 3][i] - hist[k - 4][i]).collect()
+        } else if order >= 2 && k >= 3 && self.state.dt_hist.len() >= 2
             && same(self.state.dt_hist[self.state.dt_hist.len() - 1], dt)
             && same(self.state.dt_hist[self.state.dt_hist.len() - 2], dt)
         {
@@ -1380,10 +1386,10 @@ impl<'a> Integrator<'a> {
         st.enhanced = self.asm.enhanced_state();
         st.w_hist.push(w1);
         st.dt_hist.push(dt);
-        if st.w_hist.len() > 3 {
+        if st.w_hist.len() > 4 {
             st.w_hist.remove(0);
         }
-        if st.dt_hist.len() > 2 {
+        if st.dt_hist.len() > 3 {
             st.dt_hist.remove(0);
         }
         self.stats.steps += 1;
