@@ -299,6 +299,7 @@ struct Sums {
     fa_scale: f64,
 }
 
+#[allow(clippy::too_many_arguments)]
 fn integrate(
     geo: &[GpGeom; 8],
     u: &[[f64; 3]; 8],
