@@ -67,6 +67,17 @@ fn main() {
         });
         let t_eval = time(5, || asm.evaluate(&mesh, &mat, &u).unwrap());
         let t_scatter = time(5, || asm.tangent_values());
+        // the dynamics' evaluations: one-step update of the enhanced parameters, with and without tangents
+        // (a force-only pass keeps the enhanced-strain blocks of the last pass with tangents)
+        let mut dyn_asm = Assembler::new(&mesh, &mask, Formulation::Enhanced).unwrap();
+        dyn_asm.set_enhanced_update(true);
+        let t_dyn = time(10, || dyn_asm.evaluate(&mesh, &mat, &u).unwrap());
+        let t_dyn_force = time(10, || dyn_asm.evaluate_force(&mesh, &mat, &u).unwrap());
+        println!(
+            "mesh {div:?}: dynamics evaluation with tangents {:.2} us per element, force only {:.2} us per element",
+            1e6 * t_dyn / mesh.elements.len() as f64,
+            1e6 * t_dyn_force / mesh.elements.len() as f64
+        );
         asm.evaluate(&mesh, &mat, &vec![0.0; mesh.n_dofs()]).unwrap();
         let t_eval0 = time(5, || asm.evaluate(&mesh, &mat, &vec![0.0; mesh.n_dofs()]).unwrap());
         let k = asm.tangent();
