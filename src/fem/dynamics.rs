@@ -491,8 +491,10 @@ const LS_GROWTH: f64 = 1e6;
 
 /// A fresh Newton correction below this fraction of the previous one marks the quadratic phase (used
 /// only to predict that the next iteration will reuse the factorization, so that its evaluation can skip
-/// the element tangents; a wrong guess costs one re-evaluation).
-const QUADRATIC_PHASE: f64 = 0.02;
+/// the element tangents; a wrong guess costs one re-evaluation). Since a force-only evaluation costs ≈ 1/6
+/// of one with tangents, guessing "reuse" pays unless it is wrong most of the time: 0.1 (was 0.02) takes
+/// the [40, 16, 1] bench from 3.10 to 2.90 evaluations with tangents per step at 0.02 more evaluations.
+const QUADRATIC_PHASE: f64 = 0.1;
 
 fn debug() -> bool {
     static D: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
