@@ -244,8 +244,10 @@ impl Assembler {
         self.evaluate_with(mesh, mat, u, true)
     }
 
-    /// [`Self::evaluate`] without the element tangents (forces, energy and enhanced state only; about half
-    /// the cost): for Newton iterations that reuse an earlier factorization.
+    /// [`Self::evaluate`] without the element tangents (forces, energy and enhanced state only; with the
+    /// one-step update and St. Venant–Kirchhoff about a fifth of the cost, condensed with the enhanced-strain
+    /// blocks of the last evaluation with tangents): for Newton iterations that reuse an earlier
+    /// factorization.
     pub fn evaluate_force(&mut self, mesh: &Mesh, mat: &dyn Material, u: &[f64]) -> Result<(), AssemblyError> {
         self.evaluate_with(mesh, mat, u, false)
     }
@@ -318,12 +320,18 @@ impl Assembler {
 
     /// Values of the free-DOF tangent from the last [`Self::evaluate`] (pattern order).
     pub fn tangent_values(&self) -> Vec<f64> {
-        assert!(self.tangent_current, "tangent_values after evaluate_force: evaluate with tangents first");
         let mut v = vec![0.0; self.nnz()];
-        for e in 0..self.n_elem {
-            self.scatter_element(e, &self.slots[e].out.k, &mut v);
-        }
+        self.tangent_values_into(&mut v);
         v
+    }
+
+    /// [`Self::tangent_values`] into `v` (length [`Self::nnz`], overwritten).
+    pub fn tangent_values_into(&self, v: &mut [f64]) {
+        assert!(self.tangent_current, "tangent_values after evaluate_force: evaluate with tangents first");
+        v.iter_mut().for_each(|x| *x = 0.0);
+        for e in 0..self.n_elem {
+            self.scatter_element(e, &self.slots[e].out.k, v);
+        }
     }
 
     /// Free-DOF tangent from the last [`Self::evaluate`].

@@ -42,8 +42,8 @@
 //!
 //! # Solution strategy (cost)
 //! * The sparsity pattern and the symbolic factorization are made once.
-//! * Predictor: the body-frame displacement `w = R_x(α)ᵀ (x − p) − (X − p)` is extrapolated (quadratically
-//!   from the last three steps by default, linearly or constant at the start) and the wing is placed rigidly at the new
+//! * Predictor: the body-frame displacement `w = R_x(α)ᵀ (x − p) − (X − p)` is extrapolated (cubically
+//!   from the last four steps by default, with lower orders at the start and after a change of step) and the wing is placed rigidly at the new
 //!   angle; for a rigid start the first predictor is the exact rigid motion.
 //! * Modified Newton with factorization reuse across iterations and steps. A stored factorization of
 //!   `S` at angle α_F is reused at angle α through the rotation `R_Δ = R_x(α − α_F)`:
@@ -245,8 +245,11 @@ pub struct DynamicsOptions {
     pub reuse_below: f64,
     /// A reused factorization is dropped when an iteration reduces the residual by less than this factor.
     pub reuse_rate: f64,
-    /// Order of the body-frame extrapolation of the predictor: 0 (last deformation), 1 (linear) or 2
-    /// (quadratic, default: 3.75 instead of 4.41 Newton iterations per step in the paper case).
+    /// Order of the body-frame extrapolation of the predictor: 0 (last deformation), 1 (linear), 2
+    /// (quadratic: 3.75 instead of 4.41 Newton iterations per step in the paper case) or 3 (cubic,
+    /// default: 3.48 iterations and 2.63 instead of 2.95 factorizations per step on [40, 16, 1], 2.34
+    /// instead of 2.83 on [40, 16, 4]; validation/dynamics.md). Lower orders are used until the history
+    /// holds enough steps of the same size.
     pub predictor_order: usize,
     /// Newton–Krylov (default, with `reuse_factorization`): every Newton iteration solves with the
     /// freshly assembled tangent, by conjugate gradients (BiCGSTAB when damped) preconditioned with the
@@ -284,7 +287,7 @@ impl Default for DynamicsOptions {
             reuse_rate: 0.2,
             reuse_across_steps: false,
             reuse_below: 1e-3,
-            predictor_order: 2,
+            predictor_order: 3,
             krylov: false,
             krylov_tolerance: 1e-10,
             krylov_forcing: 0.1,
@@ -436,6 +439,8 @@ pub struct Integrator<'a> {
     damping: Damping,
     /// The damping tangent of the last factorization (pattern values).
     c_vals: Vec<f64>,
+    /// The iteration matrix `S` (its values are overwritten at every factorization).
+    s_mat: SparseColMat<usize, f64>,
     /// Equation numbers of every node whose three DOFs are free (the blocks the Newton–Krylov
     /// preconditioner rotates), the node, and its neighbours (nodes sharing an element).
     free_blocks: Vec<[usize; 3]>,
@@ -486,8 +491,10 @@ const LS_GROWTH: f64 = 1e6;
 
 /// A fresh Newton correction below this fraction of the previous one marks the quadratic phase (used
 /// only to predict that the next iteration will reuse the factorization, so that its evaluation can skip
-/// the element tangents; a wrong guess costs one re-evaluation).
-const QUADRATIC_PHASE: f64 = 0.02;
+/// the element tangents; a wrong guess costs one re-evaluation). Since a force-only evaluation costs ≈ 1/6
+/// of one with tangents, guessing "reuse" pays unless it is wrong most of the time: 0.1 (was 0.02) takes
+/// the [40, 16, 1] bench from 3.10 to 2.90 evaluations with tangents per step at 0.02 more evaluations.
+const QUADRATIC_PHASE: f64 = 0.1;
 
 fn debug() -> bool {
     static D: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
@@ -573,6 +580,7 @@ impl<'a> Integrator<'a> {
             w_hist: Vec::new(),
             dt_hist: Vec::new(),
         };
+        let s_mat = SparseColMat::new(asm.pattern().clone(), vec![0.0; asm.nnz()]);
         let mut me = Self {
             mesh,
             material,
@@ -586,6 +594,7 @@ impl<'a> Integrator<'a> {
             m_vals,
             damping,
             c_vals: Vec::new(),
+            s_mat,
             free_blocks,
             block_nodes,
             neighbours,
@@ -1086,7 +1095,10 @@ impl<'a> Integrator<'a> {
         let k = hist.len();
         let same = |a: f64, b: f64| (a - b).abs() <= 1e-12 * a.abs().max(b.abs());
         let order = self.options.predictor_order;
-        let w_pred: Vec<f64> = if order >= 2 && k >= 3 && self.state.dt_hist.len() >= 2
+        let nh = self.state.dt_hist.len();
+        let w_pred: Vec<f64> = if order >= 3 && k >= 4 && nh >= 3 && self.state.dt_hist[nh - 3..].iter().all(|&h| same(h, dt)) {
+            (0..n).map(|i| 4.0 * hist[k - 1][i] - 6.0 * hist[k - 2][i] + 4.0 * hist[k - 3][i] - hist[k - 4][i]).collect()
+        } else if order >= 2 && k >= 3 && self.state.dt_hist.len() >= 2
             && same(self.state.dt_hist[self.state.dt_hist.len() - 1], dt)
             && same(self.state.dt_hist[self.state.dt_hist.len() - 2], dt)
         {
@@ -1175,22 +1187,25 @@ impl<'a> Integrator<'a> {
                 rn = self.residual_norm(&r, scale);
             }
             if need_new {
-                let kv = self.asm.tangent_values();
                 let symmetric = true;
                 if self.damped {
                     // the objective damping's tangent at the current configuration (symmetric)
                     self.damping.tangent_into(self.mesh, &self.asm, &u1, &mut self.c_vals);
                 }
-                let mut sv = Vec::with_capacity(kv.len());
-                for i in 0..kv.len() {
-                    let mut v = (1.0 - af) * kv[i] + ca * self.m_vals[i];
-                    if self.damped {
-                        v += cv * self.c_vals[i];
+                // S assembled in place into the values of the one iteration matrix (no allocation)
+                let n1 = self.iface_direction(fs1.alpha);
+                let sv = self.s_mat.val_mut();
+                self.asm.tangent_values_into(sv);
+                if self.damped {
+                    for ((v, m), c) in sv.iter_mut().zip(&self.m_vals).zip(&self.c_vals) {
+                        *v = (1.0 - af) * *v + ca * m + cv * c;
                     }
-                    sv.push(v);
+                } else {
+                    for (v, m) in sv.iter_mut().zip(&self.m_vals) {
+                        *v = (1.0 - af) * *v + ca * m;
+                    }
                 }
                 if !self.iface_mass.is_empty() {
-                    let n1 = self.iface_direction(fs1.alpha);
                     let cm = (1.0 - af) / (beta * dt * dt);
                     for &(_, m, pos) in &self.iface_mass {
                         for i in 0..3 {
@@ -1200,7 +1215,7 @@ impl<'a> Integrator<'a> {
                         }
                     }
                 }
-                let s = SparseColMat::new(self.asm.pattern().clone(), sv);
+                let s = &self.s_mat;
                 let stale_ok = nk && !self.refactor_next && self.factor.is_some_and(|(_, fdt)| fdt == dt);
                 if stale_ok {
                     // Newton–Krylov: the exact Newton correction, preconditioned by the stored factor
@@ -1212,7 +1227,7 @@ impl<'a> Integrator<'a> {
                     let ts = std::time::Instant::now();
                     let cg = symmetric && self.solver.is_cholesky();
                     let eta = (self.options.krylov_forcing * rn).min(self.options.krylov_forcing_max).max(self.options.krylov_tolerance);
-                    let res = self.solver.krylov_solve(&s, &b, &mut x, rot, cg, eta, self.options.krylov_max_iterations);
+                    let res = self.solver.krylov_solve(s, &b, &mut x, rot, cg, eta, self.options.krylov_max_iterations);
                     self.stats.time_solve_s += ts.elapsed().as_secs_f64();
                     match res {
                         Ok(k) => {
@@ -1236,7 +1251,7 @@ impl<'a> Integrator<'a> {
                 }
                 if krylov_du.is_none() {
                     let tf = std::time::Instant::now();
-                    let res = self.solver.factor(&s, symmetric);
+                    let res = self.solver.factor(s, symmetric);
                     self.stats.time_factor_s += tf.elapsed().as_secs_f64();
                     if !self.solver.is_cholesky() { self.stats.lu_factorizations += 1; }
                     if let Err(e) = res {
@@ -1373,10 +1388,10 @@ impl<'a> Integrator<'a> {
         st.enhanced = self.asm.enhanced_state();
         st.w_hist.push(w1);
         st.dt_hist.push(dt);
-        if st.w_hist.len() > 3 {
+        if st.w_hist.len() > 4 {
             st.w_hist.remove(0);
         }
-        if st.dt_hist.len() > 2 {
+        if st.dt_hist.len() > 3 {
             st.dt_hist.remove(0);
         }
         self.stats.steps += 1;

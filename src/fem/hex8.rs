@@ -37,7 +37,10 @@
 //! ```text
 //!   α ← α − K_αα⁻¹ (f_α + K_αd (u − u_prev)),
 //! ```
-//! then one pass gives `f`, `K` and the new `f_α ≠ 0`. Together with the global correction this is exactly
+//! then one pass gives `f`, `K` and the new `f_α ≠ 0`. (A force-only pass, for a global iteration that
+//! reuses its factorization, keeps the blocks of the last full pass and condenses with them,
+//! `f = f_d − (K_αα⁻¹ K_αd)ᵀ f_α`: modified Newton with the Jacobian the factorization was made from,
+//! ≈ 1/5 of the cost of a pass with the tangent.) Together with the global correction this is exactly
 //! Newton's method on the coupled equations `(f_d, f_α) = 0` (quadratic convergence kept), provided the
 //! caller's convergence test includes `|f_α|` ([`ElementOutput::enhanced_residual`]). The element geometry
 //! (gradients, enhanced gradients, dV per Gauss point) is likewise computed once ([`ElementGeometry`]). `E` is evaluated as `(H + Hᵀ + HᵀH)/2` from `H = F − I`,
@@ -296,6 +299,7 @@ struct Sums {
     fa_scale: f64,
 }
 
+#[allow(clippy::too_many_arguments)]
 fn integrate(
     geo: &[GpGeom; 8],
     u: &[[f64; 3]; 8],
@@ -304,6 +308,7 @@ fn integrate(
     enhanced: bool,
     want_d: bool,
     want_kdd: bool,
+    want_ka: bool,
 ) -> Sums {
     let mut s = Sums {
         fd: ElemVec::zeros(),
@@ -337,9 +342,18 @@ fn integrate(
         let smat = voigt_to_mat(&st);
         let stdv = st * gp.dv;
         let cdv = if lame.is_some() { Tangent::zeros() } else { c * gp.dv };
-        let cmax = c.amax() * gp.dv;
+        // the round-off scale of f_α is only needed by the local iteration (no displacement part)
+        let cmax = if want_d { 0.0 } else { c.amax() * gp.dv };
         let mut ba = SMatrix::<f64, 6, 9>::zeros();
-        if enhanced {
+        if enhanced && !want_ka && want_d && lame.is_some() {
+            // force only (the blocks come from an earlier evaluation): f_α,k = F S G̃_k dV, as f_d below
+            for k in 0..3 {
+                let v = f * (smat * gp.gt[k]) * gp.dv;
+                for i in 0..3 {
+                    s.fa[3 * k + i] += v[i];
+                }
+            }
+        } else if enhanced {
             for k in 0..3 {
                 for i in 0..3 {
                     ba.set_column(3 * k + i, &b_col(&f, i, &gp.gt[k]));
@@ -348,8 +362,10 @@ fn integrate(
             s.fa += ba.transpose() * stdv;
             // round-off scale of f_α: |B_α| (|S| + |ℂ| |H| (1 + |H|)) dV — the second term is the size of
             // the stress round-off when large rotations cancel in E (a rigid rotation has S = 0 exactly)
-            let hm = hgrad.amax();
-            s.fa_scale += ba.amax() * (stdv.amax() + cmax * hm * (1.0 + hm));
+            if !want_d {
+                let hm = hgrad.amax();
+                s.fa_scale += ba.amax() * (stdv.amax() + cmax * hm * (1.0 + hm));
+            }
             if let Some((lam, mu)) = lame {
                 let p: [Vector3<f64>; 3] = std::array::from_fn(|k| f * gp.gt[k]);
                 let ffdv = f * f.transpose() * (mu * gp.dv);
@@ -397,7 +413,7 @@ fn integrate(
                         }
                     }
                 }
-                if enhanced {
+                if enhanced && want_ka {
                     let pt: [Vector3<f64>; 3] = std::array::from_fn(|k| f * gp.gt[k]);
                     for a in 0..8 {
                         for k in 0..3 {
@@ -437,7 +453,7 @@ fn integrate(
                     }
                 }
             }
-            if enhanced {
+            if enhanced && want_ka {
                 s.kda += cbd.transpose() * ba;
                 for a in 0..8 {
                     for k in 0..3 {
@@ -507,7 +523,10 @@ pub fn internal_force_tangent_geo(
 
 /// Condensed internal force (and, if `want_tangent`, the consistent tangent; otherwise `out.k` is left
 /// as it was) with the one-step update of α from the stored linearisation `lin` when it is valid, the
-/// converged local iteration otherwise (module notes). `lin` is updated to the new evaluation.
+/// converged local iteration otherwise (module notes). `lin` is updated to the new evaluation. Without
+/// the tangent (and a valid `lin`, St. Venant–Kirchhoff) the blocks `K_αα⁻¹`, `K_αα⁻¹ K_αd` of the last
+/// full evaluation are kept and used for the condensation (see `force_only`): a global iteration that
+/// reuses a factorization is then modified Newton on the coupled `(u, α)` equations with one Jacobian.
 #[allow(clippy::too_many_arguments)]
 pub fn internal_force_tangent_linearised(
     geo: &ElementGeometry,
@@ -522,7 +541,7 @@ pub fn internal_force_tangent_linearised(
     let geo = &geo.0;
     let enhanced = form == Formulation::Enhanced;
     if !enhanced {
-        let s = integrate(geo, u, alpha, mat, false, true, want_tangent);
+        let s = integrate(geo, u, alpha, mat, false, true, want_tangent, false);
         out.f = s.fd;
         if want_tangent {
             out.k = s.kdd;
@@ -535,6 +554,9 @@ pub fn internal_force_tangent_linearised(
     if lin.valid {
         let du = SVector::<f64, 24>::from_fn(|k, _| u[k / 3][k % 3] - lin.u[k / 3][k % 3]);
         *alpha -= lin.kaa_inv * lin.fa + lin.kaa_inv_kad * du;
+        if !want_tangent && mat.lame().is_some() {
+            return force_only(geo, u, alpha, lin, mat, out);
+        }
         lin.valid = false;
         return condensed(geo, u, alpha, lin, mat, want_tangent, out);
     }
@@ -544,7 +566,7 @@ pub fn internal_force_tangent_linearised(
     let mut converged = false;
     let mut last = f64::INFINITY;
     for _ in 0..30 {
-        let s = integrate(geo, u, alpha, mat, true, false, false);
+        let s = integrate(geo, u, alpha, mat, true, false, false, true);
         let fa = s.fa.amax();
         let scale = s.fa_scale.max(f64::MIN_POSITIVE);
         last = fa / scale;
@@ -585,27 +607,59 @@ fn condensed(
     want_tangent: bool,
     out: &mut ElementOutput,
 ) -> Result<(), ElementError> {
-    let s = integrate(geo, u, alpha, mat, true, true, want_tangent);
+    let s = integrate(geo, u, alpha, mat, true, true, want_tangent, true);
     if !s.fa.iter().all(|x| x.is_finite()) {
         return Err(ElementError::LocalNoConvergence(f64::INFINITY));
     }
     let kaa_inv = s.kaa.try_inverse().ok_or(ElementError::SingularEnhanced)?;
-    let t = s.kda * kaa_inv; // K_dα K_αα⁻¹
-    out.f = s.fd - t * s.fa;
+    // (K_dα K_αα⁻¹)ᵀ = K_αα⁻¹ K_αd (K_αα symmetric), stored column-major: its column i is row i of
+    // K_dα K_αα⁻¹, contiguous for the dot products below
+    let tt = (s.kda * kaa_inv).transpose();
+    out.f = s.fd - tt.tr_mul(&s.fa);
     if want_tangent {
         // K = K_dd − (K_dα K_αα⁻¹) K_αd on the upper triangle, mirrored: exactly symmetric
         let kad = s.kda.transpose();
         for j in 0..24 {
             let col = kad.column(j);
             for i in 0..=j {
-                out.k[(i, j)] = s.kdd[(i, j)] - t.row(i).transpose().dot(&col);
+                out.k[(i, j)] = s.kdd[(i, j)] - tt.column(i).dot(&col);
             }
         }
         mirror_upper(&mut out.k);
     }
     out.energy = s.energy;
     out.enhanced_residual = s.fa.norm_squared();
-    *lin = EnhancedLinearisation { valid: true, u: *u, fa: s.fa, kaa_inv, kaa_inv_kad: t.transpose() };
+    lin.valid = true;
+    lin.u = *u;
+    lin.fa = s.fa;
+    lin.kaa_inv = kaa_inv;
+    lin.kaa_inv_kad = tt;
+    Ok(())
+}
+
+/// A force-only pass at (u, α) that keeps the stored blocks `K_αα⁻¹`, `K_αα⁻¹ K_αd` of the last full
+/// evaluation: the condensed force `f = f_d − (K_αα⁻¹ K_αd)ᵀ f_α` with those blocks, i.e. the residual of
+/// modified Newton on the coupled `(u, α)` equations with the Jacobian of the last tangent evaluation —
+/// the one whose factorization the global iteration is reusing. The point and `f_α` are stored for the
+/// next one-step update. About a fifth of the cost of `condensed`: no `K_dα`, `K_αα` or inverse.
+fn force_only(
+    geo: &[GpGeom; 8],
+    u: &[[f64; 3]; 8],
+    alpha: &Enhanced,
+    lin: &mut EnhancedLinearisation,
+    mat: &dyn Material,
+    out: &mut ElementOutput,
+) -> Result<(), ElementError> {
+    let s = integrate(geo, u, alpha, mat, true, true, false, false);
+    if !s.fa.iter().all(|x| x.is_finite()) {
+        lin.valid = false;
+        return Err(ElementError::LocalNoConvergence(f64::INFINITY));
+    }
+    out.f = s.fd - lin.kaa_inv_kad.tr_mul(&s.fa);
+    out.energy = s.energy;
+    out.enhanced_residual = s.fa.norm_squared();
+    lin.u = *u;
+    lin.fa = s.fa;
     Ok(())
 }
 
