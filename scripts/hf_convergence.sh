@@ -84,8 +84,9 @@ lines = [f"# Convergence of the high-fidelity (FE + {fluid}) peaks (issue 6 acce
          "Δt = 1 ms, HHT(−0.05), IQN-ILS at `fsi.tolerance = 1e-4`. One refinement per row; criterion: the peak "
          "changes by less than 2 % (the issue's tolerance)."
          + (" The coupled UVLM response repeats only to a few per cent from beat to beat (wake encounters), so "
-            "the criterion is applied to the **mean of the per-beat peaks of beats 3–6** (± half their range); "
-            "the last beat's peak is listed too." if model == "uvlm" else ""), ""]
+            "the criterion is applied to the **mean of the per-beat peaks of beats 3–6** (± half their range; a "
+            "beat's peak is its largest |W_tip| sample); the last beat's peak (mean of the up- and downstroke "
+            "extremes of its Fourier fit, `tip.peak_m`) is listed too." if model == "uvlm" else ""), ""]
 
 def beat_peaks(d, f):
     import csv
@@ -95,7 +96,7 @@ def beat_peaks(d, f):
     return [max(abs(x) for x in w[b * n + 1:(b + 1) * n + 1]) for b in range(len(w) // n)]
 
 for f in sorted(os.listdir(root), key=lambda s: -float(s)) if os.path.isdir(root) else []:
-    lines += [f"## {f} Hz", "", "| refinement | peak (cm) | change | mean peak beats 3–{beats} (cm) | change | H1 (cm) | H3 (cm) | last-beat change | s per beat | within 2 % |",
+    lines += [f"## {f} Hz", "", f"| refinement | peak (cm) | change | mean peak beats 3–{beats} (cm) | change | H1 (cm) | H3 (cm) | last-beat change | s per beat | within 2 % |",
               "|---|---|---|---|---|---|---|---|---|---|"]
     mbase = None
     base = None
