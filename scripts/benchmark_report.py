@@ -39,7 +39,7 @@ def main():
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     run(["cargo", "build", "--release", "-q"], cwd=ROOT)
-    exe = ROOT / "target" / "release" / "flapfsi"
+    exe = ROOT / os.environ.get("CARGO_TARGET_DIR", "target") / "release" / "flapfsi"  # cargo resolves it from ROOT too
     if args.peers:
         run([sys.executable, ROOT / "scripts" / "peer_calculix.py"], cwd=ROOT)
         if (ROOT / "scripts" / "peer_pterasoftware.sh").exists():

@@ -16,8 +16,9 @@
 # scripts/hf_convergence.sh (validation/hf_convergence.md). Runs are single-threaded, two at a time.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bin=${FLAPFSI_BIN:-target/release/flapfsi}
-[ -x "$bin" ] || cargo build --release
+cargo build --release --quiet
+bin=${FLAPFSI_BIN:-${CARGO_TARGET_DIR:-target}/release/flapfsi}
+
 uvlm=0
 [ "${1:-}" = "--uvlm" ] && uvlm=1
 root=results/hf_paper

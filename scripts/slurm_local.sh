@@ -14,7 +14,8 @@ if ! command -v slurmctld >/dev/null || ! command -v munged >/dev/null; then
     apt-get update -q >/dev/null && DEBIAN_FRONTEND=noninteractive apt-get install -y -q slurm-wlm munge >/dev/null; }
 fi
 cargo build --release -q
-BIN="$PWD/target/release/flapfsi"
+tdir=${CARGO_TARGET_DIR:-target}; [[ $tdir = /* ]] || tdir=$PWD/$tdir
+BIN="$tdir/release/flapfsi"
 HOST="$(hostname -s)"
 CPUS="$(nproc)"
 MEM="$(( $(awk '/MemTotal/ {print $2}' /proc/meminfo) / 1024 - 1024 ))"

@@ -5,7 +5,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release --quiet
-bin=target/release/flapfsi
+bin=${CARGO_TARGET_DIR:-target}/release/flapfsi
 out=validation/rom
 rm -rf "$out"; mkdir -p "$out"
 $bin paper --out "$out/paper" > /dev/null
