@@ -416,14 +416,16 @@ the two.
 
 **Verdict on the issue's goals.** Forces: met with Ptera's core profile and shed-segment force (0.5% max on
 C_L, 1.0% on C_D); with flapfsi's defaults 5.2% max / 3.7% RMS, for the documented reasons above. Speed:
-**not met**: with direct sums 9.7-10.7x per step in CPU time and 16-22x in wall time, with the tree code
-(theta = 0.5, which changes C_L by 0.07% of its amplitude) 16-20x in CPU time and 24-35x in wall time, over
-the three runs of this script in the session that added the fast sums (the tables above are the last
-run; the machine was shared, so the CPU times are the steadier figure), against 50x asked. Where flapfsi's step goes: ~1.2 M Biot-Savart evaluations (the wake at the collocation
-points and at the ~260 distinct bound-segment midpoints), at ~3.5 ns each in the vectorised kernel (three
-square roots and one division per evaluation, AVX-512); Ptera's step (numba kernels, and the influence
-matrix rebuilt and solved every step) takes 10-20x that. A further 3x would need fewer evaluations
-(a far wake the tree can open less often, e.g. coarsened old rows) rather than a faster kernel.
+**not met**: before the reciprocal-square-root kernel, with direct sums 9.7-10.7x per step in CPU time and
+16-22x in wall time (tree code, theta = 0.5, which changes C_L by 0.07% of its amplitude: 16-20x CPU, 24-35x
+wall) over three runs on a shared machine; with it (the tables above, load 6-8) 18-23x in CPU time and
+11-19x in wall time (the wall figures are the noisier under that load), against 50x asked. Where flapfsi's
+step goes: ~1.2 M Biot-Savart evaluations (the wake at the collocation points and at the ~260 distinct
+bound-segment midpoints), ~74% of the step in the AVX-512 kernel (perf), now at ~2.6 ns per evaluation per
+thread (refined reciprocal square roots instead of three square roots and a division); Ptera's step (numba
+kernels, and the influence matrix rebuilt and solved every step) takes ~20x that. The remaining 2-2.5x would
+need fewer evaluations (a far wake the tree can open less often, e.g. coarsened old rows) rather than a faster
+kernel.
 The `--free` comparison (both free wakes) exists in the script but was not run for this report (Ptera's
 free wake is O(N_wake^2) per step in Python-driven numba calls).
 """
