@@ -22,7 +22,10 @@ use flapfsi::fluid::biot_savart::{direct_sum, Segment};
 use flapfsi::fluid::kernel::SegmentSoa;
 use flapfsi::fluid::lattice::Lattice;
 use flapfsi::fluid::tree::SegmentTree;
-use flapfsi::fluid::uvlm::{squire_growth, Pose, StepInput, Uvlm, UvlmConfig, NU_AIR};
+use flapfsi::app::aero_cmd::uvlm_config;
+use flapfsi::case::{Case, Override};
+use flapfsi::fluid::uvlm::{Pose, StepInput, Uvlm};
+use flapfsi::kinematics::Kinematics;
 use nalgebra::Vector3;
 use std::time::Instant;
 
@@ -65,19 +68,18 @@ fn exponent(x: &[f64], y: &[f64]) -> f64 {
     sxy / sxx
 }
 
-/// The UVLM of the paper's case on an ns x nc lattice; `particles` selects the far-wake particle model.
+/// The UVLM of the paper's case (`cases/paper_10hz.toml`, its default wake: eddy-viscosity core growth,
+/// ring wake of half a period, core-scaled particle cells) on an ns x nc lattice; without `particles` the
+/// whole wake stays rings.
 fn paper_uvlm(ns: usize, nc: usize, particles: bool, theta: f64) -> Uvlm {
-    let lat = Lattice::rectangular(0.05, 0.02, ns, nc, 0.25).unwrap().with_span_inset(0.0, 0.25).unwrap();
-    let mut cfg = UvlmConfig::all_free_edges(1.25, 1e-3);
-    let panel = 0.02 / nc as f64;
-    cfg.core_radius = 0.5 * panel;
-    cfg.bound_core_for_wake = panel;
-    cfg.core_growth = squire_growth(NU_AIR, 1.0);
-    cfg.theta = theta;
-    if particles {
-        cfg.ring_rows = Some(50);
-        cfg.particle_cell = 0.25 * 0.02;
-        cfg.particle_lifetime = Some(0.2);
+    let sets = [format!("fluid.panels=[{ns}, {nc}]"), format!("fluid.tree_opening={theta}")];
+    let ov: Vec<Override> = sets.iter().map(|s| Override::parse(s).unwrap()).collect();
+    let case = Case::load(std::path::Path::new("cases/paper_10hz.toml"), &ov).unwrap();
+    let kin = Kinematics::from_spec(&case.kinematics, &case.base_dir).unwrap();
+    let lat = Lattice::rectangular(case.wing.length, case.wing.chord, ns, nc, 0.25).unwrap().with_span_inset(0.0, 0.25).unwrap();
+    let mut cfg = uvlm_config(&case, &kin);
+    if !particles {
+        cfg.ring_rows = None;
     }
     Uvlm::new(lat, cfg).unwrap()
 }
