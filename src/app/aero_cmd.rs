@@ -186,6 +186,7 @@ pub fn run(case: &Case, out: &OutputDir) -> Result<AeroRun> {
         FluidModel::Uvlm => "uvlm",
         _ => "quasi-steady",
     };
+    let cfg = uvlm_config(case, &kin);
     let summary = json!({
         "case": case.name,
         "model": "aero",
@@ -203,7 +204,7 @@ pub fn run(case: &Case, out: &OutputDir) -> Result<AeroRun> {
             "peak_root_moment_nm": r.peak_root_moment_nm,
             "panels": case.fluid.panels,
             "shedding": case.fluid.shedding,
-            "core_radius_m": uvlm_config(case, &kin).core_radius,
+            "core_radius_m": cfg.core_radius,
             "wake_eddy_factor": case.wake_eddy_factor(kin.peak_rate()),
             "wake_truncation": case.fluid.wake_truncation,
             "tree_opening": case.fluid.tree_opening,
@@ -211,7 +212,7 @@ pub fn run(case: &Case, out: &OutputDir) -> Result<AeroRun> {
             "core_model": case.fluid.core_model,
             "wake_ring_rows": case.wake_ring_rows(kin.period()).unwrap_or(0),
             "wake_coarsening": case.fluid.wake_coarsening,
-            "wake_cell_m": uvlm_config(case, &kin).particle_cell,
+            "wake_cell_m": cfg.particle_cell,
             "wake_cell_per_core": case.fluid.wake_cell_per_core,
             "wake_lifetime_periods": case.fluid.wake_lifetime,
             "wake_points": r.wake_points,

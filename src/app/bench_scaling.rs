@@ -92,7 +92,7 @@ fn flapping_uvlm(c: &Case, ns: usize, nc: usize) -> Result<Uvlm> {
         }
     }
     let lat = Lattice::from_grid(g, ns, nc, 0.25)?.with_span_inset(0.0, 0.25)?;
-    let kin = crate::kinematics::Kinematics::from_spec(&c.kinematics, &c.base_dir)?;
+    let kin = Kinematics::from_spec(&c.kinematics, &c.base_dir)?;
     Ok(Uvlm::new(lat, uvlm_config(c, &kin))?)
 }
 

@@ -54,18 +54,20 @@ impl HfRun {
         if self.tip.steady {
             return Vec::new();
         }
-        vec![format!(
+        let mut w = format!(
             "case {}: W_tip changed by {:.2e} of its peak between the last two of {} beats (tolerance {:.1e}); \
-             the response is not yet periodic — raise run.beats or run.max_beats; the peaks of beats 3–{} \
-             average {:.4} cm (±{:.1} %)",
-            case.name,
-            self.tip.steady_change,
-            self.beats,
-            case.run.steady_tolerance,
-            self.beats,
-            100.0 * self.tip.settled_peak_m,
-            100.0 * self.tip.settled_scatter
-        )]
+             the response is not yet periodic — raise run.beats or run.max_beats",
+            case.name, self.tip.steady_change, self.beats, case.run.steady_tolerance
+        );
+        if self.beats >= 3 {
+            w += &format!(
+                "; the peaks of beats 3–{} average {:.4} cm (±{:.1} %)",
+                self.beats,
+                100.0 * self.tip.settled_peak_m,
+                100.0 * self.tip.settled_scatter
+            );
+        }
+        vec![w]
     }
 }
 
