@@ -19,7 +19,7 @@
 //! Each figure is the best of `FLUID_BENCH_REPEAT` (default 3) repeats: the machine is shared.
 
 use flapfsi::fluid::biot_savart::{direct_sum, Segment};
-use flapfsi::fluid::kernel::SegmentSoa;
+use flapfsi::fluid::kernel::{KernelPrecision, SegmentSoa};
 use flapfsi::fluid::lattice::Lattice;
 use flapfsi::fluid::tree::SegmentTree;
 use flapfsi::app::aero_cmd::uvlm_config;
@@ -115,6 +115,15 @@ fn main() {
         let umax = us.iter().map(|u| u.norm()).fold(0.0, f64::max);
         let diff = us.iter().zip(&uv).map(|(a, b)| (a - b).norm()).fold(0.0, f64::max) / umax;
         println!("  scalar {:.2} ns/evaluation, SoA vectorised {:.2} ns/evaluation ({:.1}x; max difference {diff:.1e} of the largest velocity)", 1e9 * ts / evals, 1e9 * tv / evals, ts / tv);
+        let mut soa32 = soa.clone();
+        soa32.set_precision(KernelPrecision::Single);
+        if soa32.is_single() {
+            let (t32, u32s) = best_of(rep, || pool.install(|| soa32.velocities(&targets)));
+            let d32 = uv.iter().zip(&u32s).map(|(a, b)| (a - b).norm()).fold(0.0, f64::max) / umax;
+            println!("  single precision (fluid.kernel_precision = \"single\") {:.2} ns/evaluation ({:.1}x the f64 SoA; max difference {d32:.1e} of the largest velocity)", 1e9 * t32 / evals, tv / t32);
+        } else {
+            println!("  single precision: not available on this CPU (no AVX-512F/DQ)");
+        }
     }
     if parts.contains('1') {
         println!("# 1. wake sums: all wake points (one per segment) as targets, best of {rep}");

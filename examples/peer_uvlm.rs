@@ -27,6 +27,7 @@
 
 use clap::{Parser, ValueEnum};
 use flapfsi::fluid::biot_savart::{direct_sum_with, CoreModel};
+use flapfsi::fluid::kernel::KernelPrecision;
 use flapfsi::fluid::lattice::Lattice;
 use flapfsi::fluid::uvlm::{squire_growth, steady, Pose, StepInput, Uvlm, UvlmConfig, WakeConvection};
 use nalgebra::{Matrix3, Vector3};
@@ -46,6 +47,12 @@ enum Wake {
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum Precision {
+    Single,
+    Double,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
 enum Core {
     Vatistas,
     Scully,
@@ -123,6 +130,10 @@ struct Args {
     /// Vortex-core profile of all segments (`scully`: Ptera's n = 1 core on bound and wake filaments).
     #[arg(long, value_enum, default_value = "vatistas")]
     core_model: Core,
+    /// Arithmetic of the velocity sums (`single`: f32 terms in f64 runs where the CPU has AVX-512,
+    /// flapfsi's production setting; `double`: f64).
+    #[arg(long, value_enum, default_value = "double")]
+    precision: Precision,
     /// CSV history output.
     #[arg(long)]
     out: Option<std::path::PathBuf>,
@@ -174,6 +185,10 @@ fn config(a: &Args, dt: f64) -> UvlmConfig {
     cfg.core_model = match a.core_model {
         Core::Vatistas => CoreModel::Vatistas,
         Core::Scully => CoreModel::Scully,
+    };
+    cfg.kernel_precision = match a.precision {
+        Precision::Single => KernelPrecision::Single,
+        Precision::Double => KernelPrecision::Double,
     };
     cfg.wake_convection = match a.wake {
         Wake::Prescribed => WakeConvection::Freestream,

@@ -208,7 +208,10 @@ def main():
                 ("flapfsi_prescribed_scully", ["--wake", "prescribed", "--kinematics", "backward", "--core-model", "scully"]),
                 ("flapfsi_prescribed_scully_te_force", ["--wake", "prescribed", "--kinematics", "backward", "--core-model", "scully", "--te-force"]),
                 # speed: the tree code (theta 0.5) on the velocity sums
-                ("flapfsi_prescribed_tree", ["--wake", "prescribed", "--kinematics", "backward", "--theta", "0.5"])]
+                ("flapfsi_prescribed_tree", ["--wake", "prescribed", "--kinematics", "backward", "--theta", "0.5"]),
+                # speed: single-precision velocity sums (fluid.kernel_precision = "single", the case default)
+                ("flapfsi_prescribed_single", ["--wake", "prescribed", "--kinematics", "backward", "--precision", "single"]),
+                ("flapfsi_prescribed_scully_te_force_single", ["--wake", "prescribed", "--kinematics", "backward", "--core-model", "scully", "--te-force", "--precision", "single"])]
     if c.free:
         fsteps = int(round(c.free_cycles / (c.freq * c.dt)))
         t, cl, cd, t_run, t_setup = ptera_unsteady(ps, c, fsteps, c.amp, prescribed=False)
@@ -216,7 +219,7 @@ def main():
         variants.append(("flapfsi_free_short", ["--wake", "free", "--kinematics", "backward", "--steps", fsteps]))
     for name, extra in variants:
         best = None
-        for _ in range(3 if name in ("flapfsi_prescribed", "flapfsi_prescribed_tree") else 1):  # shared machine: timing runs best of three
+        for _ in range(3 if name in ("flapfsi_prescribed", "flapfsi_prescribed_tree", "flapfsi_prescribed_single") else 1):  # shared machine: timing runs best of three
             s = flapfsi(exe, c, ["--steps", steps] + extra, out_csv=c.out / f"{name}.csv")
             if best is None or s["wall_per_step_s"] < best["wall_per_step_s"]:
                 best = s
@@ -230,7 +233,9 @@ def main():
              ("flapfsi_prescribed_tip_inset", "ptera_prescribed"), ("flapfsi_free", "ptera_prescribed"),
              ("flapfsi_prescribed_te_force", "ptera_prescribed"), ("flapfsi_prescribed_scully", "ptera_prescribed"),
              ("flapfsi_prescribed_scully_te_force", "ptera_prescribed"), ("flapfsi_prescribed_tree", "ptera_prescribed"),
-             ("flapfsi_free", "flapfsi_prescribed"), ("flapfsi_prescribed_tree", "flapfsi_prescribed")]
+             ("flapfsi_prescribed_single", "ptera_prescribed"), ("flapfsi_prescribed_scully_te_force_single", "ptera_prescribed"),
+             ("flapfsi_free", "flapfsi_prescribed"), ("flapfsi_prescribed_tree", "flapfsi_prescribed"),
+             ("flapfsi_prescribed_single", "flapfsi_prescribed")]
     if c.free:
         pairs.append(("flapfsi_free_short", "ptera_free"))
     for a, b in pairs:
@@ -294,7 +299,7 @@ def write_report(c, res, runs, steps):
              "builds `examples/peer_uvlm.rs`, runs both, writes this file and the PNG). Generated "
              f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())} on {os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f} at the end "
              "(machine shared with other sessions: "
-             "wall times are noisy; flapfsi_prescribed best of two runs).\n")
+             "wall times are noisy; flapfsi_prescribed, _tree and _single best of three runs).\n")
     L.append("## Case\n")
     L.append(f"Rigid flat rectangular wing, chord {c.chord} m, span {c.span} m (root to tip, free wing: AR {c.span / c.chord:g}), "
              f"{c.nc} chordwise x {c.ns} spanwise uniform panels, freestream U = {c.speed} m/s along the chord, rho = {c.rho}, "

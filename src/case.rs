@@ -225,6 +225,12 @@ pub struct Fluid {
     /// profile PteraSoftware applies to bound and wake filaments; for peer comparisons).
     #[serde(default)]
     pub core_model: crate::fluid::biot_savart::CoreModel,
+    /// Arithmetic of the UVLM's velocity sums: `single` (the default: f32 terms summed in f64 runs, ≈ 2×
+    /// faster, ≈ 1e-6 relative; used where the CPU has AVX-512, f64 elsewhere) or `double`. The paper case's
+    /// free wake amplifies any perturbation into a ≈ 2 % per-beat scatter of the loads, whatever its size;
+    /// single and double give the same ensemble (validation/uvlm_wake_study.md).
+    #[serde(default = "default_kernel_precision")]
+    pub kernel_precision: crate::fluid::kernel::KernelPrecision,
     /// Steps between VTK outputs of the lattice and wake (`flapfsi aero`); 0 = none.
     #[serde(default = "default_output_interval")]
     pub output_interval: usize,
@@ -270,6 +276,9 @@ fn default_wake_lifetime() -> f64 {
 fn default_blowup_factor() -> f64 {
     crate::fluid::uvlm::DEFAULT_BLOWUP_FACTOR
 }
+fn default_kernel_precision() -> crate::fluid::kernel::KernelPrecision {
+    crate::fluid::kernel::KernelPrecision::Single
+}
 fn default_output_interval() -> usize {
     10
 }
@@ -301,6 +310,7 @@ impl Default for Fluid {
             blowup_factor: default_blowup_factor(),
             wake_convection: Default::default(),
             core_model: Default::default(),
+            kernel_precision: default_kernel_precision(),
             output_interval: default_output_interval(),
         }
     }

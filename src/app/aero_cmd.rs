@@ -84,6 +84,7 @@ pub fn uvlm_config(case: &Case, kin: &Kinematics) -> UvlmConfig {
     cfg.blowup_factor = f.blowup_factor;
     cfg.wake_convection = f.wake_convection;
     cfg.core_model = f.core_model;
+    cfg.kernel_precision = f.kernel_precision;
     cfg.particle_lifetime = (f.wake_lifetime > 0.0).then(|| f.wake_lifetime / case.kinematics.frequency);
     cfg
 }

@@ -37,6 +37,22 @@ pub struct SegmentSoa {
     rc4l4: Vec<f64>,
     model: CoreModel,
     gamma: Vec<f64>,
+    /// The single-precision copy of the AVX-512 fast path, when requested ([`SegmentSoa::set_precision`]).
+    single: Option<Box<single::Single>>,
+}
+
+/// Arithmetic of the wake velocity sums.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum KernelPrecision {
+    /// f64 terms and sums (the reference).
+    #[default]
+    Double,
+    /// f32 terms in scaled coordinates, summed in f32 over runs of at most 128 segments and in f64 across
+    /// runs: ≈ 2× faster on AVX-512 (16 lanes), relative error ≈ 1e-6 of the sum of the terms' magnitudes
+    /// ([`single`]). Used only where the CPU has AVX-512F/DQ and every segment has a positive core (a
+    /// singular kernel needs the f64 cut-offs); elsewhere the f64 kernel runs.
+    Single,
 }
 
 impl SegmentSoa {
@@ -48,14 +64,33 @@ impl SegmentSoa {
     /// The set of `segs` with global core radius `rc` and core profile `model`.
     pub fn new_with(segs: &[Segment], rc: f64, model: CoreModel) -> SegmentSoa {
         let mut s = SegmentSoa { model, ..SegmentSoa::default() };
+        let n = segs.len();
+        for d in 0..3 {
+            s.a[d].reserve_exact(n);
+            s.b[d].reserve_exact(n);
+            s.r0[d].reserve_exact(n);
+        }
+        s.l2.reserve_exact(n);
+        s.rc4l4.reserve_exact(n);
+        s.gamma.reserve_exact(n);
         for seg in segs {
-            s.push(seg, rc);
+            s.push_f64(seg, rc);
         }
         s
     }
 
-    /// Appends a segment (global core radius `rc`).
+    /// Appends a segment (global core radius `rc`), to the single-precision copy too (which is dropped if
+    /// the segment's core term does not fit f32).
     pub fn push(&mut self, s: &Segment, rc: f64) {
+        self.push_f64(s, rc);
+        if let Some(mut sp) = self.single.take() {
+            if sp.push_from(self, self.len() - 1) {
+                self.single = Some(sp);
+            }
+        }
+    }
+
+    fn push_f64(&mut self, s: &Segment, rc: f64) {
         let r0 = s.b - s.a;
         for d in 0..3 {
             self.a[d].push(s.a[d]);
@@ -73,6 +108,30 @@ impl SegmentSoa {
         self.gamma.len()
     }
 
+    /// Selects the arithmetic of the sums. `Single` builds the scaled f32 copy if the CPU has the fast
+    /// path and every segment's effective core is positive; otherwise the sums stay in f64.
+    pub fn set_precision(&mut self, precision: KernelPrecision) {
+        self.single = match precision {
+            KernelPrecision::Single if single::available() => single::Single::new(self).map(Box::new),
+            _ => None,
+        };
+    }
+
+    /// The core profile.
+    pub fn model(&self) -> CoreModel {
+        self.model
+    }
+
+    /// Whether the sums run in single precision.
+    pub fn is_single(&self) -> bool {
+        self.single.is_some()
+    }
+
+    /// The single-precision copy, if the sums run in single precision.
+    pub(in crate::fluid) fn single(&self) -> Option<&single::Single> {
+        self.single.as_deref()
+    }
+
     /// Whether the set is empty.
     pub fn is_empty(&self) -> bool {
         self.gamma.is_empty()
@@ -82,6 +141,11 @@ impl SegmentSoa {
     pub fn accumulate(&self, range: std::ops::Range<usize>, x: &Block, u: &mut Block) {
         #[cfg(target_arch = "x86_64")]
         {
+            if let Some(sp) = &self.single {
+                let x32 = sp.block(x);
+                // SAFETY: `single` exists only where the CPU has AVX-512F and DQ (`single::available`).
+                return unsafe { single::accumulate(sp, range, &x32, u) };
+            }
             if std::arch::is_x86_feature_detected!("avx512f") {
                 // SAFETY: the CPU supports AVX-512F (checked above).
                 return unsafe { avx512::accumulate(self, range, x, u) };
@@ -96,11 +160,16 @@ impl SegmentSoa {
 
     /// Velocities induced by all segments at `targets` (direct sum, rayon-parallel over target blocks).
     pub fn velocities(&self, targets: &[Vector3<f64>]) -> Vec<Vector3<f64>> {
+        self.velocities_of(0..self.len(), targets)
+    }
+
+    /// Velocities induced by the segments `range` at `targets` (as [`SegmentSoa::velocities`]).
+    pub fn velocities_of(&self, range: std::ops::Range<usize>, targets: &[Vector3<f64>]) -> Vec<Vector3<f64>> {
         let mut out = vec![Vector3::zeros(); targets.len()];
         out.par_chunks_mut(LANES).zip(targets.par_chunks(LANES)).for_each(|(o, t)| {
             let x = load_block(t);
             let mut u = [[0.0; LANES]; 3];
-            self.accumulate(0..self.len(), &x, &mut u);
+            self.accumulate(range.clone(), &x, &mut u);
             store_block(&u, o);
         });
         out
@@ -221,6 +290,262 @@ pub(in crate::fluid) mod avx512 {
     }
 }
 
+/// The single-precision kernel ([`KernelPrecision::Single`]). Coordinates are shifted to the centre of the
+/// segments' bounding box and scaled by its half side L (so they are O(1) and the core terms stay far from
+/// f32's under- and overflow), Γ is stored as Γ/L (the scaled kernel is L times the true one, so the sums
+/// are velocities in m/s directly). The cross product is formed as r₀ × r₁ (no cancellation for distant
+/// targets; r₁ × r₂ = r₀ × r₁). One 16-lane register holds the eight targets of a block twice: even lanes
+/// with segment j, odd lanes with segment j + 1, so the block interface ([`Block`]) is the f64 one. Each
+/// run of at most `2 RUN_PAIRS` segments is summed in f32, its two halves added in f64 and then added to
+/// the f64 velocity: the error of a sum is ≈ (a few f32 ulps per term) × (the distance-to-length
+/// cancellation of the far terms) × Σ|terms|, ≈ 1e-6 on a wake (test
+/// `single_precision_sum_matches_the_double_sum`), and does not depend on the thread count.
+pub(in crate::fluid) mod single {
+    use super::{Block, SegmentSoa, LANES};
+    use crate::fluid::biot_savart::{CoreModel, INV_4PI};
+    use nalgebra::Vector3;
+
+    /// Segment pairs per f32 run.
+    const RUN_PAIRS: usize = 64;
+
+    /// A block of targets in scaled f32 coordinates, each lane duplicated (`[x, y, z][2 lane + {0, 1}]`).
+    pub type Block32 = [[f32; 2 * LANES]; 3];
+
+    /// Scaled f32 copy of a segment set, with one zero segment of padding at the end.
+    #[derive(Debug, Clone)]
+    pub struct Single {
+        origin: Vector3<f64>,
+        inv_scale: f64,
+        /// L⁻⁸ (Vatistas) or L⁻⁴ (Scully): the scaling of the core term.
+        term_scale: f64,
+        a: [Vec<f32>; 3],
+        b: [Vec<f32>; 3],
+        r0: [Vec<f32>; 3],
+        l2: Vec<f32>,
+        term: Vec<f32>,
+        gamma: Vec<f32>,
+        vatistas: bool,
+    }
+
+    /// Whether this CPU runs the single-precision kernel (AVX-512F and DQ).
+    pub fn available() -> bool {
+        #[cfg(target_arch = "x86_64")]
+        {
+            std::arch::is_x86_feature_detected!("avx512f") && std::arch::is_x86_feature_detected!("avx512dq")
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            false
+        }
+    }
+
+    impl Single {
+        /// The scaled copy of `s`, or None when a segment of positive length has no (or an f32-subnormal)
+        /// core term: the singular kernel's cut-offs need f64.
+        pub fn new(s: &SegmentSoa) -> Option<Single> {
+            let n = s.len();
+            if n == 0 {
+                return None;
+            }
+            let mut lo = Vector3::repeat(f64::INFINITY);
+            let mut hi = Vector3::repeat(f64::NEG_INFINITY);
+            for j in 0..n {
+                for d in 0..3 {
+                    let (a, b) = (s.a[d][j], s.b[d][j]);
+                    lo[d] = lo[d].min(a.min(b));
+                    hi[d] = hi[d].max(a.max(b));
+                }
+            }
+            let origin = 0.5 * (lo + hi);
+            let half = 0.5 * (hi - lo).max();
+            let scale = if half > 0.0 && half.is_finite() { half } else { 1.0 };
+            let inv_scale = 1.0 / scale;
+            let vatistas = s.model == CoreModel::Vatistas;
+            let term_scale = if vatistas { inv_scale.powi(8) } else { inv_scale.powi(4) };
+            let cap = n + n / 4 + 1;
+            let arr = || [Vec::with_capacity(cap), Vec::with_capacity(cap), Vec::with_capacity(cap)];
+            let mut sp = Single {
+                origin,
+                inv_scale,
+                term_scale,
+                a: arr(),
+                b: arr(),
+                r0: arr(),
+                l2: Vec::with_capacity(cap),
+                term: Vec::with_capacity(cap),
+                gamma: Vec::with_capacity(cap),
+                vatistas,
+            };
+            for j in 0..n {
+                if !sp.append(s, j) {
+                    return None;
+                }
+            }
+            sp.pad();
+            Some(sp)
+        }
+
+        /// Appends segment `j` of `s` (after the set's segments, before the padding); false when its core
+        /// term is not a normal f32 (the copy must then be dropped).
+        pub fn push_from(&mut self, s: &SegmentSoa, j: usize) -> bool {
+            self.unpad();
+            let ok = self.append(s, j);
+            self.pad();
+            ok
+        }
+
+        fn append(&mut self, s: &SegmentSoa, j: usize) -> bool {
+            let mut r = [0.0f32; 3];
+            for d in 0..3 {
+                self.a[d].push(((s.a[d][j] - self.origin[d]) * self.inv_scale) as f32);
+                self.b[d].push(((s.b[d][j] - self.origin[d]) * self.inv_scale) as f32);
+                r[d] = (s.r0[d][j] * self.inv_scale) as f32;
+                self.r0[d].push(r[d]);
+            }
+            let l2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
+            let term = (s.rc4l4[j] * self.term_scale) as f32;
+            self.l2.push(if s.l2[j] > 0.0 { l2 } else { 0.0 });
+            self.term.push(term);
+            self.gamma.push((s.gamma[j] * self.inv_scale) as f32);
+            !(s.l2[j] > 0.0) || (term >= f32::MIN_POSITIVE && term.is_finite())
+        }
+
+        /// The zero segment after the last one (read as the partner of an odd range's last segment).
+        fn pad(&mut self) {
+            for d in 0..3 {
+                self.a[d].push(0.0);
+                self.b[d].push(0.0);
+                self.r0[d].push(0.0);
+            }
+            self.l2.push(0.0);
+            self.term.push(0.0);
+            self.gamma.push(0.0);
+        }
+
+        fn unpad(&mut self) {
+            for d in 0..3 {
+                self.a[d].pop();
+                self.b[d].pop();
+                self.r0[d].pop();
+            }
+            self.l2.pop();
+            self.term.pop();
+            self.gamma.pop();
+        }
+
+        /// A block of f64 targets in this set's scaled coordinates.
+        pub fn block(&self, x: &Block) -> Block32 {
+            let mut out = [[0.0f32; 2 * LANES]; 3];
+            for d in 0..3 {
+                for l in 0..LANES {
+                    let v = ((x[d][l] - self.origin[d]) * self.inv_scale) as f32;
+                    out[d][2 * l] = v;
+                    out[d][2 * l + 1] = v;
+                }
+            }
+            out
+        }
+    }
+
+    /// Adds to `u` the velocity the segments `range` induce at the targets `x`.
+    ///
+    /// # Safety
+    /// The CPU must support AVX-512F and AVX-512DQ ([`available`]).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx512dq")]
+    pub unsafe fn accumulate(s: &Single, range: std::ops::Range<usize>, x: &Block32, u: &mut Block) {
+        use std::arch::x86_64::*;
+        let (xx, xy, xz) = (_mm512_loadu_ps(x[0].as_ptr()), _mm512_loadu_ps(x[1].as_ptr()), _mm512_loadu_ps(x[2].as_ptr()));
+        let (mut ux, mut uy, mut uz) = (_mm512_loadu_pd(u[0].as_ptr()), _mm512_loadu_pd(u[1].as_ptr()), _mm512_loadu_pd(u[2].as_ptr()));
+        let zero = _mm512_setzero_ps();
+        let half = _mm512_set1_ps(0.5);
+        let three_halves = _mm512_set1_ps(1.5);
+        let two = _mm512_set1_ps(2.0);
+        let inv4pi = _mm512_set1_ps(INV_4PI as f32);
+        let tiny = _mm512_set1_ps(1e-24);
+        let even = _mm512_setr_epi64(0, 2, 4, 6, 8, 10, 12, 14);
+        let odd = _mm512_setr_epi64(1, 3, 5, 7, 9, 11, 13, 15);
+        // 1/√v from the 14-bit estimate and one Newton step (error ≈ 1e-8, below an f32 ulp)
+        let rsqrt = |v: __m512| {
+            let y = _mm512_rsqrt14_ps(v);
+            _mm512_mul_ps(y, _mm512_fnmadd_ps(_mm512_mul_ps(half, v), _mm512_mul_ps(y, y), three_halves))
+        };
+        // segments j and j + 1 of an array in the even and odd lanes (the padding makes j + 1 valid)
+        let pair = |v: &[f32], j: usize| {
+            let bits = std::ptr::read_unaligned(v.as_ptr().add(j) as *const i64);
+            _mm512_broadcast_f32x2(_mm_castsi128_ps(_mm_cvtsi64_si128(bits)))
+        };
+        let mut j = range.start;
+        let end = range.end;
+        debug_assert!(end < s.gamma.len());
+        while j < end {
+            let run_end = (j + 2 * RUN_PAIRS).min(end);
+            let (mut sx, mut sy, mut sz) = (zero, zero, zero);
+            while j < run_end {
+                let lanes: __mmask16 = if j + 1 < run_end { 0xFFFF } else { 0x5555 };
+                let r1x = _mm512_sub_ps(xx, pair(&s.a[0], j));
+                let r1y = _mm512_sub_ps(xy, pair(&s.a[1], j));
+                let r1z = _mm512_sub_ps(xz, pair(&s.a[2], j));
+                let (r0x, r0y, r0z) = (pair(&s.r0[0], j), pair(&s.r0[1], j), pair(&s.r0[2], j));
+                // x − b, not r₁ − r₀: a target on an end point (every wake point is one of its own
+                // segments' ends) then gets exactly r₂ = 0 and the f64 kernel's zero term
+                let r2x = _mm512_sub_ps(xx, pair(&s.b[0], j));
+                let r2y = _mm512_sub_ps(xy, pair(&s.b[1], j));
+                let r2z = _mm512_sub_ps(xz, pair(&s.b[2], j));
+                let q1 = _mm512_fmadd_ps(r1z, r1z, _mm512_fmadd_ps(r1y, r1y, _mm512_mul_ps(r1x, r1x)));
+                let q2 = _mm512_fmadd_ps(r2z, r2z, _mm512_fmadd_ps(r2y, r2y, _mm512_mul_ps(r2x, r2x)));
+                let cx = _mm512_fmsub_ps(r0y, r1z, _mm512_mul_ps(r0z, r1y));
+                let cy = _mm512_fmsub_ps(r0z, r1x, _mm512_mul_ps(r0x, r1z));
+                let cz = _mm512_fmsub_ps(r0x, r1y, _mm512_mul_ps(r0y, r1x));
+                let c2 = _mm512_fmadd_ps(cz, cz, _mm512_fmadd_ps(cy, cy, _mm512_mul_ps(cx, cx)));
+                let d1 = _mm512_fmadd_ps(r0z, r1z, _mm512_fmadd_ps(r0y, r1y, _mm512_mul_ps(r0x, r1x)));
+                let d2 = _mm512_fmadd_ps(r0z, r2z, _mm512_fmadd_ps(r0y, r2y, _mm512_mul_ps(r0x, r2x)));
+                let term = pair(&s.term, j);
+                let (t, iden) = if s.vatistas {
+                    let t = _mm512_fmadd_ps(c2, c2, term);
+                    (t, rsqrt(t))
+                } else {
+                    let t = _mm512_add_ps(c2, term);
+                    let y = _mm512_rcp14_ps(t);
+                    (t, _mm512_mul_ps(y, _mm512_fnmadd_ps(t, y, two)))
+                };
+                let f = _mm512_mul_ps(inv4pi, _mm512_mul_ps(_mm512_fmsub_ps(d1, rsqrt(q1), _mm512_mul_ps(d2, rsqrt(q2))), iden));
+                // the f64 kernel's cut-offs: zero length, a target on an end point or on the segment's line
+                let l2 = pair(&s.l2, j);
+                let keep = lanes
+                    & _mm512_cmp_ps_mask::<_CMP_GT_OQ>(t, zero)
+                    & _mm512_cmp_ps_mask::<_CMP_GT_OQ>(l2, zero)
+                    & _mm512_cmp_ps_mask::<_CMP_NEQ_UQ>(q1, zero)
+                    & _mm512_cmp_ps_mask::<_CMP_NEQ_UQ>(q2, zero)
+                    & _mm512_cmp_ps_mask::<_CMP_NLE_UQ>(c2, _mm512_mul_ps(tiny, _mm512_mul_ps(l2, l2)));
+                let gf = _mm512_maskz_mul_ps(keep, pair(&s.gamma, j), f);
+                sx = _mm512_fmadd_ps(gf, cx, sx);
+                sy = _mm512_fmadd_ps(gf, cy, sy);
+                sz = _mm512_fmadd_ps(gf, cz, sz);
+                j += 2;
+            }
+            // the run's sums in f64: target k's two lanes (segments j and j + 1) added, then to u
+            let widen = |v: __m512| {
+                let lo = _mm512_cvtps_pd(_mm512_castps512_ps256(v));
+                let hi = _mm512_cvtps_pd(_mm512_extractf32x8_ps::<1>(v));
+                _mm512_add_pd(_mm512_permutex2var_pd(lo, even, hi), _mm512_permutex2var_pd(lo, odd, hi))
+            };
+            ux = _mm512_add_pd(ux, widen(sx));
+            uy = _mm512_add_pd(uy, widen(sy));
+            uz = _mm512_add_pd(uz, widen(sz));
+        }
+        _mm512_storeu_pd(u[0].as_mut_ptr(), ux);
+        _mm512_storeu_pd(u[1].as_mut_ptr(), uy);
+        _mm512_storeu_pd(u[2].as_mut_ptr(), uz);
+    }
+
+    /// Not reached: [`available`] is false off x86_64.
+    #[cfg(not(target_arch = "x86_64"))]
+    pub unsafe fn accumulate(_: &Single, _: std::ops::Range<usize>, _: &Block32, _: &mut Block) {
+        unreachable!("the single-precision kernel exists only on x86_64")
+    }
+}
+
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn accumulate_avx2(s: &SegmentSoa, range: std::ops::Range<usize>, x: &Block, u: &mut Block) {
@@ -320,4 +645,64 @@ mod tests {
             assert_eq!(v[0], Vector3::zeros());
         }
     }
+
+    /// The single-precision kernel against the f64 sum, both core profiles, on a random set whose
+    /// distances reach ≈ 30 segment lengths (the cancellation of r₀·(r₁/|r₁| − r₂/|r₂|) costs ≈ log₂ 30 of
+    /// f32's 24 bits), targets on end points and on a segment's line included: within 1e-5 of the sum of
+    /// the terms' magnitudes (f32 rounding ≈ 6e-8 per operation × ≈ 10 operations × that cancellation);
+    /// measured 1.2e-6. A set with a zero core keeps the f64 sums.
+    #[test]
+    fn single_precision_sum_matches_the_double_sum() {
+        if !single::available() {
+            eprintln!("no AVX-512F/DQ on this CPU: the single-precision kernel is not used here");
+            return;
+        }
+        let mut s = 11u64;
+        let mut rnd = || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut segs = Vec::new();
+        for k in 0..301 {
+            let a = Vector3::new(0.3 + rnd(), rnd() - 0.2, 0.2 * rnd());
+            let b = a + 0.05 * Vector3::new(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5);
+            segs.push(Segment { a, b, gamma: rnd() - 0.5, core: if k % 3 == 0 { 2e-3 * rnd() } else { 0.0 } });
+        }
+        segs.push(Segment { a: Vector3::zeros(), b: Vector3::zeros(), gamma: 1.0, core: 0.0 }); // degenerate
+        let mut targets: Vec<Vector3<f64>> = (0..61).map(|_| Vector3::new(0.3 + rnd(), rnd() - 0.2, 0.2 * rnd())).collect();
+        targets.push(segs[5].a);
+        targets.push(segs[9].b);
+        targets.push(segs[7].a + 2.0 * (segs[7].b - segs[7].a));
+        let mut worst = 0.0f64;
+        for model in [CoreModel::Vatistas, CoreModel::Scully] {
+            let double = SegmentSoa::new_with(&segs, 1e-3, model);
+            let mut single = double.clone();
+            single.set_precision(KernelPrecision::Single);
+            assert!(single.is_single());
+            let (u64s, u32s) = (double.velocities(&targets), single.velocities(&targets));
+            for (x, (v, w)) in targets.iter().zip(u64s.iter().zip(&u32s)) {
+                let scale: f64 = segs.iter().map(|s| (s.gamma * segment_with(x, &s.a, &s.b, s.core.max(1e-3), model)).norm()).sum();
+                let err = (v - w).norm() / scale;
+                worst = worst.max(err);
+                assert!(err <= 1e-5, "{model:?} at {x:?}: {v:?} vs {w:?} (scale {scale:e})");
+            }
+            // a sub-range that starts on an odd segment and has an odd length (the masked last pair)
+            let x = load_block(&targets[..LANES]);
+            let (mut a, mut b) = ([[0.0; LANES]; 3], [[0.0; LANES]; 3]);
+            double.accumulate(3..104, &x, &mut a);
+            single.accumulate(3..104, &x, &mut b);
+            for l in 0..LANES {
+                let p = targets[l];
+                let scale: f64 = segs[3..104].iter().map(|s| (s.gamma * segment_with(&p, &s.a, &s.b, s.core.max(1e-3), model)).norm()).sum();
+                let d = Vector3::new(a[0][l] - b[0][l], a[1][l] - b[1][l], a[2][l] - b[2][l]).norm();
+                assert!(d <= 1e-5 * scale, "{model:?} sub-range, lane {l}: {d:e} vs scale {scale:e}");
+            }
+        }
+        eprintln!("single vs double: worst {worst:.2e} of the sum of the terms' magnitudes");
+        // no core: the f64 kernel's exact cut-offs are needed
+        let mut bare = SegmentSoa::new(&segs, 0.0);
+        bare.set_precision(KernelPrecision::Single);
+        assert!(!bare.is_single());
+    }
+
 }

@@ -31,7 +31,7 @@
 //! at any θ < 1 (`SegmentTree::work`; validation/fluid.md).
 
 use super::biot_savart::{CoreModel, Segment, INV_4PI};
-use super::kernel::{accumulate_lanes, load_block, store_block, Block, SegmentSoa, LANES};
+use super::kernel::{accumulate_lanes, load_block, store_block, Block, KernelPrecision, SegmentSoa, LANES};
 use nalgebra::Vector3;
 use rayon::prelude::*;
 
@@ -106,6 +106,13 @@ impl SegmentTree {
         }
         t.soa = SegmentSoa::new_with(&t.segs, rc, model);
         t
+    }
+
+    /// Selects the arithmetic of the near-field sums ([`KernelPrecision`]; the far-field expansions stay
+    /// in f64).
+    pub fn with_precision(mut self, precision: KernelPrecision) -> SegmentTree {
+        self.soa.set_precision(precision);
+        self
     }
 
     /// Number of segments.
@@ -187,6 +194,24 @@ impl SegmentTree {
         out
     }
 
+    /// Adds segments to the set: appended to the direct sum (θ = 0: the result is bitwise that of a set
+    /// built with them), a rebuilt tree otherwise.
+    pub fn extend(&mut self, more: &[Segment]) {
+        if self.theta == 0.0 {
+            for s in more {
+                self.soa.push(s, self.rc);
+            }
+            self.segs.extend_from_slice(more);
+        } else {
+            let single = self.soa.is_single();
+            let mut all = std::mem::take(&mut self.segs);
+            all.extend_from_slice(more);
+            let model = self.soa.model();
+            *self = SegmentTree::build_with(&all, self.theta, self.rc, model)
+                .with_precision(if single { KernelPrecision::Single } else { KernelPrecision::Double });
+        }
+    }
+
     /// Work of a sweep over `targets` (the same grouping as [`SegmentTree::velocities`]): segment–target
     /// kernel evaluations and box–target expansion evaluations (a load-independent cost measure).
     pub fn work(&self, targets: &[Vector3<f64>]) -> (usize, usize) {
@@ -265,6 +290,20 @@ impl SegmentTree {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
 unsafe fn eval_avx512(t: &SegmentTree, list: &[Interaction], x: &Block, u: &mut Block) {
+    if let Some(sp) = t.soa.single() {
+        let x32 = sp.block(x);
+        for it in list {
+            match *it {
+                // SAFETY: the single-precision copy exists only where the CPU has AVX-512F and DQ.
+                Interaction::Near(s, e) => unsafe { super::kernel::single::accumulate(sp, s..e, &x32, u) },
+                Interaction::Far(id) => {
+                    let nd = &t.nodes[id];
+                    far_lanes(&nd.centre, &nd.mom, x, u);
+                }
+            }
+        }
+        return;
+    }
     for it in list {
         match *it {
             // SAFETY: this function is only called on CPUs with AVX-512F.

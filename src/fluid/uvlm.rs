@@ -54,6 +54,7 @@ use super::biot_savart::{ring_with, CoreModel, Segment};
 use super::lattice::{Edge, Lattice, LatticeError};
 use super::loads::{assemble, vector_area, Loads, SegmentLoadInput};
 use super::particles::{amalgamate, Particle};
+use super::kernel::KernelPrecision;
 use super::tree::SegmentTree;
 use faer::linalg::solvers::{PartialPivLu, Solve};
 use faer::Mat;
@@ -142,6 +143,9 @@ pub struct UvlmConfig {
     /// Vortex-core profile of every segment, bound and wake (Vatistas n = 2, flapfsi's model, or Scully,
     /// PteraSoftware's).
     pub core_model: CoreModel,
+    /// Arithmetic of the velocity sums over the wake (the rhs, the loads and the convection): f64, or f32
+    /// terms with f64 run sums where the CPU has AVX-512 ([`KernelPrecision`]).
+    pub kernel_precision: KernelPrecision,
 }
 
 /// Wake convection model.
@@ -192,6 +196,7 @@ impl UvlmConfig {
             blowup_factor: DEFAULT_BLOWUP_FACTOR,
             wake_convection: WakeConvection::Free,
             core_model: CoreModel::Vatistas,
+            kernel_precision: KernelPrecision::Double,
         }
     }
     /// All free edges (leading, tip, trailing) shed.
@@ -668,9 +673,10 @@ impl Uvlm {
         let colloc_v = l.colloc_field(input.grid_velocity);
         let prof = std::env::var_os("FLAPFSI_PROFILE").is_some();
         let tp = std::time::Instant::now();
-        let wake = self.wake_segments();
-        let wtree = SegmentTree::build_with(&wake, self.config.theta, rc, self.config.core_model);
-        let u_wake = wtree.velocities(&self.colloc_inertial);
+        // the wake's segments for the right-hand side; the bound ones (with the new Γ) are added for the loads
+        let mut tree = SegmentTree::build_with(&self.wake_segments(), self.config.theta, rc, self.config.core_model)
+            .with_precision(self.config.kernel_precision);
+        let u_wake = tree.velocities(&self.colloc_inertial);
         let rhs: Vec<f64> = (0..n).map(|k| -(u_wake[k] - colloc_v[k]).dot(&self.normals_inertial[k])).collect();
         let gamma = solve(self.lu.as_ref().expect("factorised above"), &rhs);
         let t_rhs = tp.elapsed().as_secs_f64();
@@ -686,9 +692,8 @@ impl Uvlm {
         self.gamma_prev = std::mem::replace(&mut self.gamma, gamma);
 
         // loads
-        let mut all = wake;
-        all.extend(self.bound_segments());
-        let tree = SegmentTree::build_with(&all, self.config.theta, rc, self.config.core_model);
+        let n_wake = tree.len();
+        tree.extend(&self.bound_segments());
         let l = &self.lattice;
         // (ring, l, midpoint, segment velocity, index of the midpoint among the distinct ones): neighbouring
         // rings share a segment, whose midpoint is evaluated once
@@ -739,7 +744,7 @@ impl Uvlm {
         }
         self.impulse_at_solve = self.impulse();
         if prof {
-            eprintln!("step {step}: rhs+solve {:.2} ms, loads {:.2} ms ({} wake segments)", 1e3 * t_rhs, 1e3 * (tp.elapsed().as_secs_f64() - t_rhs), all.len() - 4 * n);
+            eprintln!("step {step}: rhs+solve {:.2} ms, loads {:.2} ms ({n_wake} wake segments)", 1e3 * t_rhs, 1e3 * (tp.elapsed().as_secs_f64() - t_rhs));
         }
         Ok(())
     }
@@ -766,7 +771,7 @@ impl Uvlm {
                     s.core = bound_core;
                     s
                 }));
-                SegmentTree::build_with(&all, self.config.theta, rc, self.config.core_model).velocities(&pts)
+                SegmentTree::build_with(&all, self.config.theta, rc, self.config.core_model).with_precision(self.config.kernel_precision).velocities(&pts)
             }
             WakeConvection::Freestream => vec![Vector3::zeros(); pts.len()],
         };

@@ -1,0 +1,95 @@
+#!/usr/bin/env bash
+# Sensitivity of the UVLM loads on the paper's flapping case (rigid wing, 10 Hz, five beats) to
+# perturbations of round-off size: an ensemble of runs whose wake core radius differs from the default
+# (1.25 mm) by 1e-10 .. 1e-6 of itself (a physical change below 1e-7 of the loads), with the f64 and the
+# f32 velocity sums. The free wake re-meets the plate every stroke and amplifies any perturbation; the
+# ensemble's spread is the resolution of every per-beat comparison in validation/uvlm_wake_study.md.
+# Writes validation/uvlm_ensemble.md.
+#
+# usage: scripts/uvlm_ensemble.sh        (16 runs of `flapfsi aero`, ≈ 3-5 min on 2 idle cores)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+cargo build --release --quiet
+bin=${CARGO_TARGET_DIR:-target}/release/flapfsi
+out=${STUDY_DIR:-results/uvlm_ensemble}
+mkdir -p "$out"
+case=cases/paper_10hz.toml
+radii=(0.00125 0.001250000001 0.001249999999 0.00125000001 0.00124999999 0.0012500001 0.0012499999 0.001250001)
+dirs=()
+for p in double single; do
+  for rc in "${radii[@]}"; do
+    dir="$out/${p}_$rc"
+    "$bin" aero "$case" --set fluid.core_radius="$rc" --set fluid.kernel_precision="$p" --set fluid.output_interval=0 --out "$dir" > "$dir.log" 2>&1
+    dirs+=("$p=$rc=$dir")
+  done
+done
+{
+  echo "# UVLM ensemble: the paper's case under round-off-size perturbations (generated)"
+  echo
+  echo "\`scripts/uvlm_ensemble.sh\` on $(date -u +%Y-%m-%d), commit $(git rev-parse --short HEAD), $(nproc) cores."
+  echo "Default settings (16 x 8 lattice, dt = 1 ms, eddy factor 80.4, ring wake half a period); each member"
+  echo "changes only the wake core radius, by the relative amount given, and the arithmetic of the velocity"
+  echo "sums (\`fluid.kernel_precision\`: \`double\` f64; \`single\` f32 terms summed in f64 runs, AVX-512)."
+  echo
+  python3 - "${dirs[@]}" <<'PY'
+import csv, math, statistics as st, sys
+f = 10.0
+def beats(path):
+    rows = list(csv.DictReader(open(path)))
+    t = [float(r["t"]) for r in rows]
+    fn = [float(r["normal_force"]) for r in rows]
+    m = [float(r["root_moment"]) for r in rows]
+    n = int(round(1.0 / f / (t[1] - t[0])))
+    out = []
+    for b in range(len(t) // n):
+        s = slice(b * n, (b + 1) * n)
+        def h1(x):
+            c = sum(v * math.cos(2 * math.pi * f * tt) for v, tt in zip(x[s], t[s]))
+            d = sum(v * math.sin(2 * math.pi * f * tt) for v, tt in zip(x[s], t[s]))
+            return 2 * math.hypot(c, d) / n
+        out.append((1e3 * h1(fn), 1e3 * h1(m), 1e3 * max(abs(v) for v in fn[s])))
+    return out
+groups = {}
+print("| arithmetic | core radius change | per beat \\|F1\\| (mN) | beats 3-5 mean \\|F1\\| / \\|M1\\| (N mm) / peak \\|F_n\\| (mN) |")
+print("|---|---|---|---|")
+for arg in sys.argv[1:]:
+    p, rc, d = arg.split("=", 2)
+    b = beats(d + "/forces.csv")
+    if len(b) < 5:
+        print(f"| {p} | {float(rc) / 0.00125 - 1:+.0e} | stopped after {len(b)} beats | |")
+        continue
+    m = [st.mean(x[k] for x in b[2:5]) for k in range(3)]
+    groups.setdefault(p, []).append((m, [x[0] for x in b[2:5]]))
+    print(f"| {p} | {float(rc) / 0.00125 - 1:+.0e} | " + " / ".join(f"{x[0]:.3f}" for x in b) + f" | {m[0]:.3f} / {m[1]:.4f} / {m[2]:.2f} |")
+print()
+print("| arithmetic | members | mean \\|F1\\| beats 3-5 (mN) | sd of the 3-beat mean | range | sd of one beat's \\|F1\\| | mean \\|M1\\| (N mm), sd | mean peak \\|F_n\\| (mN), sd |")
+print("|---|---|---|---|---|---|---|---|")
+for p, g in groups.items():
+    F = [x[0][0] for x in g]; M = [x[0][1] for x in g]; P = [x[0][2] for x in g]
+    one = [v for x in g for v in x[1]]
+    print(f"| {p} | {len(g)} | {st.mean(F):.3f} | {100 * st.stdev(F) / st.mean(F):.2f} % | {min(F):.3f}-{max(F):.3f} | "
+          f"{100 * st.stdev(one) / st.mean(one):.2f} % | {st.mean(M):.4f}, {100 * st.stdev(M) / st.mean(M):.2f} % | {st.mean(P):.2f}, {100 * st.stdev(P) / st.mean(P):.1f} % |")
+if len(groups) == 2:
+    (a, ga), (b, gb) = groups.items()
+    Fa = [x[0][0] for x in ga]; Fb = [x[0][0] for x in gb]
+    se = math.sqrt(st.variance(Fa) / len(Fa) + st.variance(Fb) / len(Fb))
+    print()
+    print(f"Mean \\|F1\\| {b} vs {a}: {100 * (st.mean(Fb) / st.mean(Fa) - 1):+.2f} % (standard error of the difference "
+          f"{100 * se / st.mean(Fa):.2f} %).")
+PY
+  echo
+  cat <<'TXT'
+**Reading.** Beat 1 is the same in every member to 1e-5; from beat 2 the histories part spike by spike
+(vortices cut by the plate at slightly different places) and the per-beat loads scatter by ≈ 2 % (one
+standard deviation), whatever the size of the perturbation (1e-10 to 1e-6) and whichever arithmetic. That
+scatter is a property of the free wake in still air, not of the kernel: the f32 sums (≈ 1e-6 relative
+error per sum) give the same ensemble as the f64 ones. Consequences: (1) a per-beat figure of this case is
+known to ≈ ±4 % (2 sd) and a mean over beats 3-5 to ≈ ±1.6-3 %; the difference of two single runs'
+3-beat means has an sd of ≈ 1.1-2 %, so the changes of ≲ 2 % in validation/uvlm_wake_study.md (lattice
+24 x 12, dt 0.5 → 0.25 ms, particle lifetime, eddy viscosity x0.5) are within this noise: those settings
+are converged to the resolution the wake allows, not to the figure quoted; (2) results depend on the
+arithmetic at that level: a CPU without AVX-512 (f64 kernel only) gives another member of the same
+ensemble, not the same numbers.
+TXT
+} > validation/uvlm_ensemble.md
+echo "wrote validation/uvlm_ensemble.md"
