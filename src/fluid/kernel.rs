@@ -322,7 +322,10 @@ pub(in crate::fluid) mod single {
         b: [Vec<f32>; 3],
         r0: [Vec<f32>; 3],
         l2: Vec<f32>,
+        /// The on-line cut-off 1e-24 l⁴ of |r₁ × r₂|² (scaled).
+        lim: Vec<f32>,
         term: Vec<f32>,
+        /// Γ / (4π L).
         gamma: Vec<f32>,
         vatistas: bool,
     }
@@ -372,6 +375,7 @@ pub(in crate::fluid) mod single {
                 b: arr(),
                 r0: arr(),
                 l2: Vec::with_capacity(cap),
+                lim: Vec::with_capacity(cap),
                 term: Vec::with_capacity(cap),
                 gamma: Vec::with_capacity(cap),
                 vatistas,
@@ -405,8 +409,9 @@ pub(in crate::fluid) mod single {
             let l2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
             let term = (s.rc4l4[j] * self.term_scale) as f32;
             self.l2.push(if s.l2[j] > 0.0 { l2 } else { 0.0 });
+            self.lim.push(1e-24 * l2 * l2);
             self.term.push(term);
-            self.gamma.push((s.gamma[j] * self.inv_scale) as f32);
+            self.gamma.push((s.gamma[j] * INV_4PI * self.inv_scale) as f32);
             !(s.l2[j] > 0.0) || (term >= f32::MIN_POSITIVE && term.is_finite())
         }
 
@@ -418,6 +423,7 @@ pub(in crate::fluid) mod single {
                 self.r0[d].push(0.0);
             }
             self.l2.push(0.0);
+            self.lim.push(0.0);
             self.term.push(0.0);
             self.gamma.push(0.0);
         }
@@ -429,6 +435,7 @@ pub(in crate::fluid) mod single {
                 self.r0[d].pop();
             }
             self.l2.pop();
+            self.lim.pop();
             self.term.pop();
             self.gamma.pop();
         }
@@ -461,8 +468,6 @@ pub(in crate::fluid) mod single {
         let half = _mm512_set1_ps(0.5);
         let three_halves = _mm512_set1_ps(1.5);
         let two = _mm512_set1_ps(2.0);
-        let inv4pi = _mm512_set1_ps(INV_4PI as f32);
-        let tiny = _mm512_set1_ps(1e-24);
         let even = _mm512_setr_epi64(0, 2, 4, 6, 8, 10, 12, 14);
         let odd = _mm512_setr_epi64(1, 3, 5, 7, 9, 11, 13, 15);
         // 1/√v from the 14-bit estimate and one Newton step (error ≈ 1e-8, below an f32 ulp)
@@ -501,23 +506,22 @@ pub(in crate::fluid) mod single {
                 let d1 = _mm512_fmadd_ps(r0z, r1z, _mm512_fmadd_ps(r0y, r1y, _mm512_mul_ps(r0x, r1x)));
                 let d2 = _mm512_fmadd_ps(r0z, r2z, _mm512_fmadd_ps(r0y, r2y, _mm512_mul_ps(r0x, r2x)));
                 let term = pair(&s.term, j);
-                let (t, iden) = if s.vatistas {
-                    let t = _mm512_fmadd_ps(c2, c2, term);
-                    (t, rsqrt(t))
+                // the regularised denominator is positive: every segment of positive length has a normal
+                // f32 core term (`Single::new`); zero-length ones are masked below
+                let iden = if s.vatistas {
+                    rsqrt(_mm512_fmadd_ps(c2, c2, term))
                 } else {
                     let t = _mm512_add_ps(c2, term);
                     let y = _mm512_rcp14_ps(t);
-                    (t, _mm512_mul_ps(y, _mm512_fnmadd_ps(t, y, two)))
+                    _mm512_mul_ps(y, _mm512_fnmadd_ps(t, y, two))
                 };
-                let f = _mm512_mul_ps(inv4pi, _mm512_mul_ps(_mm512_fmsub_ps(d1, rsqrt(q1), _mm512_mul_ps(d2, rsqrt(q2))), iden));
+                let f = _mm512_mul_ps(_mm512_fmsub_ps(d1, rsqrt(q1), _mm512_mul_ps(d2, rsqrt(q2))), iden);
                 // the f64 kernel's cut-offs: zero length, a target on an end point or on the segment's line
-                let l2 = pair(&s.l2, j);
                 let keep = lanes
-                    & _mm512_cmp_ps_mask::<_CMP_GT_OQ>(t, zero)
-                    & _mm512_cmp_ps_mask::<_CMP_GT_OQ>(l2, zero)
+                    & _mm512_cmp_ps_mask::<_CMP_GT_OQ>(pair(&s.l2, j), zero)
                     & _mm512_cmp_ps_mask::<_CMP_NEQ_UQ>(q1, zero)
                     & _mm512_cmp_ps_mask::<_CMP_NEQ_UQ>(q2, zero)
-                    & _mm512_cmp_ps_mask::<_CMP_NLE_UQ>(c2, _mm512_mul_ps(tiny, _mm512_mul_ps(l2, l2)));
+                    & _mm512_cmp_ps_mask::<_CMP_NLE_UQ>(c2, pair(&s.lim, j));
                 let gf = _mm512_maskz_mul_ps(keep, pair(&s.gamma, j), f);
                 sx = _mm512_fmadd_ps(gf, cx, sx);
                 sy = _mm512_fmadd_ps(gf, cy, sy);
