@@ -476,5 +476,19 @@ mod tests {
             assert_eq!(w.map(f64::to_bits), v.map(f64::to_bits));
             assert!((direct_sum(x, &direct.segs, 1e-3) - v).norm() < 1e-13 * mag);
         }
+        // the single-precision near field (where the CPU has it) adds ≈ 1e-6 of the sum of the terms'
+        // magnitudes, which on these ring sheets (neighbouring segments cancel) is ≈ 10× the velocity: the
+        // two trees agree within 5e-5 of the largest velocity (measured 1.1e-5), and extending a direct set by segments gives
+        // bitwise the set built with them (f64)
+        let single = SegmentTree::build(&segs, 0.3, 1e-3).with_precision(KernelPrecision::Single);
+        let us = single.velocities(&targets);
+        let d = ut.iter().zip(&us).map(|(a, b)| (a - b).norm()).fold(0.0, f64::max);
+        assert!(d < 5e-5 * mag, "single vs double tree: {d:e} vs max |u| {mag:e}");
+        let mut part = SegmentTree::build(&segs[..500], 0.0, 1e-3);
+        part.extend(&segs[500..]);
+        let whole = SegmentTree::build(&segs, 0.0, 1e-3);
+        for (a, b) in part.velocities(&targets).iter().zip(whole.velocities(&targets)) {
+            assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits));
+        }
     }
 }
