@@ -14,6 +14,7 @@ bin=${CARGO_TARGET_DIR:-target}/release/flapfsi
 out=${STUDY_DIR:-results/uvlm_ensemble}
 mkdir -p "$out"
 case=cases/paper_10hz.toml
+commit=$(git rev-parse --short HEAD)$(git diff --quiet HEAD -- src || echo "+changes")
 radii=(0.00125 0.001250000001 0.001249999999 0.00125000001 0.00124999999 0.0012500001 0.0012499999 0.001250001)
 dirs=()
 for p in double single; do
@@ -26,7 +27,7 @@ done
 {
   echo "# UVLM ensemble: the paper's case under round-off-size perturbations (generated)"
   echo
-  echo "\`scripts/uvlm_ensemble.sh\` on $(date -u +%Y-%m-%d), commit $(git rev-parse --short HEAD), $(nproc) cores."
+  echo "\`scripts/uvlm_ensemble.sh\` on $(date -u +%Y-%m-%d), commit $commit, $(nproc) cores."
   echo "Default settings (16 x 8 lattice, dt = 1 ms, eddy factor 80.4, ring wake half a period); each member"
   echo "changes only the wake core radius, by the relative amount given, and the arithmetic of the velocity"
   echo "sums (\`fluid.kernel_precision\`: \`double\` f64; \`single\` f32 terms summed in f64 runs, AVX-512)."
