@@ -6,7 +6,7 @@
 # ensemble's spread is the resolution of every per-beat comparison in validation/uvlm_wake_study.md.
 # Writes validation/uvlm_ensemble.md.
 #
-# usage: scripts/uvlm_ensemble.sh        (16 runs of `flapfsi aero`, ≈ 3-5 min on 2 idle cores)
+# usage: scripts/uvlm_ensemble.sh        (32 runs of `flapfsi aero`, ≈ 5-8 min on 2 idle cores)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release --quiet
@@ -16,21 +16,31 @@ mkdir -p "$out"
 case=cases/paper_10hz.toml
 commit=$(git rev-parse --short HEAD)$(git diff --quiet HEAD -- src || echo "+changes")
 radii=(0.00125 0.001250000001 0.001249999999 0.00125000001 0.00124999999 0.0012500001 0.0012499999 0.001250001)
+# groups: label=options (half-period ring wake with f64 and f32 sums; then the f32 default at shorter ring wakes)
+groups=(
+  "double, ring wake 0.5 period=--set fluid.kernel_precision=double --set fluid.wake_ring_rows=50"
+  "single, ring wake 0.5 period=--set fluid.kernel_precision=single --set fluid.wake_ring_rows=50"
+  "single, ring wake 0.35 period (default)=--set fluid.kernel_precision=single --set fluid.wake_ring_rows=35"
+  "single, ring wake 0.25 period=--set fluid.kernel_precision=single --set fluid.wake_ring_rows=25"
+)
 dirs=()
-for p in double single; do
+for g in "${groups[@]}"; do
+  label=${g%%=*}; opts=${g#*=}
   for rc in "${radii[@]}"; do
-    dir="$out/${p}_$rc"
-    "$bin" aero "$case" --set fluid.core_radius="$rc" --set fluid.kernel_precision="$p" --set fluid.output_interval=0 --out "$dir" > "$dir.log" 2>&1
-    dirs+=("$p=$rc=$dir")
+    dir="$out/$(echo "$label" | tr -c 'a-zA-Z0-9.\n' '_')_$rc"
+    # shellcheck disable=SC2086
+    "$bin" aero "$case" --set fluid.core_radius="$rc" $opts --set fluid.output_interval=0 --out "$dir" > "$dir.log" 2>&1
+    dirs+=("$label=$rc=$dir")
   done
 done
 {
   echo "# UVLM ensemble: the paper's case under round-off-size perturbations (generated)"
   echo
   echo "\`scripts/uvlm_ensemble.sh\` on $(date -u +%Y-%m-%d), commit $commit, $(nproc) cores."
-  echo "Default settings (16 x 8 lattice, dt = 1 ms, eddy factor 80.4, ring wake half a period); each member"
-  echo "changes only the wake core radius, by the relative amount given, and the arithmetic of the velocity"
-  echo "sums (\`fluid.kernel_precision\`: \`double\` f64; \`single\` f32 terms summed in f64 runs, AVX-512)."
+  echo "Default settings (16 x 8 lattice, dt = 1 ms, eddy factor 80.4) except the group's: the arithmetic of the"
+  echo "velocity sums (\`fluid.kernel_precision\`: \`double\` f64; \`single\` f32 terms summed in f64 runs, AVX-512)"
+  echo "and the age of the ring wake (\`fluid.wake_ring_rows\`, rows of 1 ms); each member changes the wake core"
+  echo "radius by the relative amount given."
   echo
   python3 - "${dirs[@]}" <<'PY'
 import csv, math, statistics as st, sys
@@ -51,7 +61,8 @@ def beats(path):
         out.append((1e3 * h1(fn), 1e3 * h1(m), 1e3 * max(abs(v) for v in fn[s])))
     return out
 groups = {}
-print("| arithmetic | core radius change | per beat \\|F1\\| (mN) | beats 3-5 mean \\|F1\\| / \\|M1\\| (N mm) / peak \\|F_n\\| (mN) |")
+beats_b1 = {}
+print("| group | core radius change | per beat \\|F1\\| (mN) | beats 3-5 mean \\|F1\\| / \\|M1\\| (N mm) / peak \\|F_n\\| (mN) |")
 print("|---|---|---|---|")
 for arg in sys.argv[1:]:
     p, rc, d = arg.split("=", 2)
@@ -61,22 +72,27 @@ for arg in sys.argv[1:]:
         continue
     m = [st.mean(x[k] for x in b[2:5]) for k in range(3)]
     groups.setdefault(p, []).append((m, [x[0] for x in b[2:5]]))
+    beats_b1.setdefault(p, []).append(b[0][0])
     print(f"| {p} | {float(rc) / 0.00125 - 1:+.0e} | " + " / ".join(f"{x[0]:.3f}" for x in b) + f" | {m[0]:.3f} / {m[1]:.4f} / {m[2]:.2f} |")
 print()
-print("| arithmetic | members | mean \\|F1\\| beats 3-5 (mN) | sd of the 3-beat mean | range | sd of one beat's \\|F1\\| | mean \\|M1\\| (N mm), sd | mean peak \\|F_n\\| (mN), sd |")
+print("| group | members | mean \\|F1\\| beats 3-5 (mN) | sd of the 3-beat mean | range | sd of one beat's \\|F1\\| | mean \\|M1\\| (N mm), sd | mean peak \\|F_n\\| (mN), sd |")
 print("|---|---|---|---|---|---|---|---|")
 for p, g in groups.items():
     F = [x[0][0] for x in g]; M = [x[0][1] for x in g]; P = [x[0][2] for x in g]
     one = [v for x in g for v in x[1]]
     print(f"| {p} | {len(g)} | {st.mean(F):.3f} | {100 * st.stdev(F) / st.mean(F):.2f} % | {min(F):.3f}-{max(F):.3f} | "
           f"{100 * st.stdev(one) / st.mean(one):.2f} % | {st.mean(M):.4f}, {100 * st.stdev(M) / st.mean(M):.2f} % | {st.mean(P):.2f}, {100 * st.stdev(P) / st.mean(P):.1f} % |")
-if len(groups) == 2:
-    (a, ga), (b, gb) = groups.items()
-    Fa = [x[0][0] for x in ga]; Fb = [x[0][0] for x in gb]
-    se = math.sqrt(st.variance(Fa) / len(Fa) + st.variance(Fb) / len(Fb))
-    print()
-    print(f"Mean \\|F1\\| {b} vs {a}: {100 * (st.mean(Fb) / st.mean(Fa) - 1):+.2f} % (standard error of the difference "
-          f"{100 * se / st.mean(Fa):.2f} %).")
+names = list(groups)
+ref = names[0]
+def mean_se(p):
+    F = [x[0][0] for x in groups[p]]
+    return st.mean(F), st.variance(F) / len(F)
+print()
+for p in names[1:]:
+    (ma, va), (mb, vb) = mean_se(ref), mean_se(p)
+    b1 = st.mean(beats_b1[p]) / st.mean(beats_b1[ref]) - 1
+    print(f"- {p} vs {ref}: mean \\|F1\\| beats 3-5 {100 * (mb / ma - 1):+.2f} % (standard error of the difference "
+          f"{100 * math.sqrt(va + vb) / ma:.2f} %); beat 1 (deterministic) {100 * b1:+.2f} %")
 PY
   echo
   cat <<'TXT'
@@ -90,7 +106,10 @@ known to ≈ ±4 % (2 sd) and a mean over beats 3-5 to ≈ ±1.6-3 %; the differ
 24 x 12, dt 0.5 → 0.25 ms, particle lifetime, eddy viscosity x0.5) are within this noise: those settings
 are converged to the resolution the wake allows, not to the figure quoted; (2) results depend on the
 arithmetic at that level: a CPU without AVX-512 (f64 kernel only) gives another member of the same
-ensemble, not the same numbers.
+ensemble, not the same numbers; (3) the age at which ring rows become particles moves the loads by less
+than that scatter between 0.35 and 0.5 of a period (and beat 1, which has no scatter, by 0.3 %): the
+default is 0.35 (`flapfsi::case::WAKE_RING_PERIODS`), which halves the cost of the wake convection; 0.25
+shifts beat 1 by ≈ 2 %.
 TXT
 } > validation/uvlm_ensemble.md
 echo "wrote validation/uvlm_ensemble.md"

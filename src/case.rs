@@ -147,6 +147,13 @@ pub struct KinematicsSpec {
     pub table: Option<String>,
 }
 
+/// Default age of the UVLM's ring wake, in flap periods: older rings become amalgamated vortex particles.
+/// 0.35 (35 rows at 10 Hz and 1 ms) instead of 0.5 halves the cost of the wake convection; on the paper's
+/// case the loads do not move beyond the free wake's own scatter: |F₁| over beats 3–5 +0.25 % against the
+/// half-period ensemble (standard error of the difference ≈ 0.8 %), beat 1 (before the scatter sets in)
+/// −0.3 %; 0.25 gives +1.2 % and −1.8 % (validation/uvlm_ensemble.md).
+pub const WAKE_RING_PERIODS: f64 = 0.35;
+
 /// ν_T / (U c) of the default wake eddy viscosity ([`Case::wake_eddy_factor`]).
 pub const WAKE_EDDY_VISCOSITY_COEFFICIENT: f64 = 0.02;
 
@@ -194,8 +201,8 @@ pub struct Fluid {
     #[serde(default = "default_tree_opening")]
     pub tree_opening: f64,
     /// Wake rows (time steps) per edge kept as vortex rings; older rings become amalgamated vortex
-    /// particles (the far wake); 0 keeps the whole wake as rings (the reference). Default: half a flap
-    /// period of steps (the wing sweeps back through the previous half-stroke's wake, which stays rings).
+    /// particles (the far wake); 0 keeps the whole wake as rings (the reference). Default: 0.35 of a flap
+    /// period of steps ([`WAKE_RING_PERIODS`]).
     #[serde(default)]
     pub wake_ring_rows: Option<usize>,
     /// Hierarchical coarsening of the ring wake: keep at most this many rows of each age width (1, 2, 4, …
@@ -256,7 +263,7 @@ fn default_tree_opening() -> f64 {
     // 1.8x faster, and with it the free wake trips the blow-up detector in beat 1 (validation/fluid.md)
     0.0
 }
-// far wake as amalgamated particles after half a period, cells of a quarter chord (coarser for fat
+// far wake as amalgamated particles after 0.35 of a period, cells of a quarter chord (coarser for fat
 // cores), dropped after two periods: validation/fluid.md measures the effect of each
 fn default_wake_coarsening() -> usize {
     0
@@ -741,9 +748,9 @@ impl Case {
     }
 
     /// Wake rows kept as vortex rings by the UVLM: `fluid.wake_ring_rows` if given (0: the whole wake),
-    /// else half a flap period of time steps. `None` = the whole wake.
+    /// else [`WAKE_RING_PERIODS`] of a flap period of time steps. `None` = the whole wake.
     pub fn wake_ring_rows(&self, period: f64) -> Option<usize> {
-        let rows = self.fluid.wake_ring_rows.unwrap_or_else(|| ((0.5 * period / self.hf.time_step).round() as usize).max(1));
+        let rows = self.fluid.wake_ring_rows.unwrap_or_else(|| ((WAKE_RING_PERIODS * period / self.hf.time_step).round() as usize).max(1));
         (rows > 0).then_some(rows)
     }
 

@@ -76,18 +76,19 @@ fn paper_case_first_reversals_without_blow_up() {
 
 /// The default wake eddy viscosity of the paper's case: ν_T = 0.02 U c with the peak tip speed
 /// U = 0.96 · 2π · 10 Hz · 0.05 m = 3.016 m/s and c = 0.02 m, i.e. δ = ν_T/ν = 80.42 (ν = 1.5e-5 m²/s);
-/// it scales with the frequency, and an explicit `fluid.core_growth` wins. Ring rows: half a period.
+/// it scales with the frequency, and an explicit `fluid.core_growth` wins. Ring rows: 0.35 of a period
+/// (`flapfsi::case::WAKE_RING_PERIODS`), rounded.
 #[test]
 fn default_wake_eddy_factor_and_ring_rows_follow_the_case() {
     let c = paper_case(&[]);
     let kin = Kinematics::from_spec(&c.kinematics, &c.base_dir).unwrap();
     let d = c.wake_eddy_factor(kin.peak_rate());
     assert!((d - 0.02 * 0.96 * 2.0 * std::f64::consts::PI * 10.0 * 0.05 * 0.02 / 1.5e-5).abs() < 1e-9 && (d - 80.42).abs() < 0.01, "{d}");
-    assert_eq!(c.wake_ring_rows(kin.period()), Some(50));
+    assert_eq!(c.wake_ring_rows(kin.period()), Some(35));
     let c12 = paper_case(&["kinematics.frequency=12.0", "hf.time_step=5e-4"]);
     let k12 = Kinematics::from_spec(&c12.kinematics, &c12.base_dir).unwrap();
     assert!((c12.wake_eddy_factor(k12.peak_rate()) / d - 1.2).abs() < 1e-12);
-    assert_eq!(c12.wake_ring_rows(k12.period()), Some(83));
+    assert_eq!(c12.wake_ring_rows(k12.period()), Some(58));
     let set = paper_case(&["fluid.core_growth=1.0", "fluid.wake_ring_rows=0"]);
     assert_eq!(set.wake_eddy_factor(kin.peak_rate()), 1.0);
     assert_eq!(set.wake_ring_rows(kin.period()), None);
