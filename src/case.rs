@@ -238,6 +238,14 @@ pub struct Fluid {
     /// single and double give the same ensemble (validation/uvlm_wake_study.md).
     #[serde(default = "default_kernel_precision")]
     pub kernel_precision: crate::fluid::kernel::KernelPrecision,
+    /// Fluid steps per structural step (`hf.time_step`): the UVLM advances with `hf.time_step / substeps`,
+    /// the structure's motion interpolated within the step (cubic Hermite in position and velocity), and
+    /// returns the loads at the step's end; `flapfsi aero` runs at the fluid's step. The UVLM's loads on the
+    /// paper case converge once the fluid step is ≤ 0.5 ms while the structure is converged at 1 ms
+    /// (validation/hf_convergence_uvlm.md): 2 at the default 1 ms gives the converged fluid for a quarter of
+    /// the structural cost of halving both.
+    #[serde(default = "default_substeps")]
+    pub substeps: usize,
     /// Steps between VTK outputs of the lattice and wake (`flapfsi aero`); 0 = none.
     #[serde(default = "default_output_interval")]
     pub output_interval: usize,
@@ -283,6 +291,9 @@ fn default_wake_lifetime() -> f64 {
 fn default_blowup_factor() -> f64 {
     crate::fluid::uvlm::DEFAULT_BLOWUP_FACTOR
 }
+fn default_substeps() -> usize {
+    1
+}
 fn default_kernel_precision() -> crate::fluid::kernel::KernelPrecision {
     crate::fluid::kernel::KernelPrecision::Single
 }
@@ -318,6 +329,7 @@ impl Default for Fluid {
             wake_convection: Default::default(),
             core_model: Default::default(),
             kernel_precision: default_kernel_precision(),
+            substeps: default_substeps(),
             output_interval: default_output_interval(),
         }
     }
@@ -750,8 +762,18 @@ impl Case {
     /// Wake rows kept as vortex rings by the UVLM: `fluid.wake_ring_rows` if given (0: the whole wake),
     /// else [`WAKE_RING_PERIODS`] of a flap period of time steps. `None` = the whole wake.
     pub fn wake_ring_rows(&self, period: f64) -> Option<usize> {
-        let rows = self.fluid.wake_ring_rows.unwrap_or_else(|| ((WAKE_RING_PERIODS * period / self.hf.time_step).round() as usize).max(1));
+        self.wake_ring_rows_at(period, self.fluid_time_step())
+    }
+
+    /// [`Case::wake_ring_rows`] for a fluid time step `dt` (s).
+    pub fn wake_ring_rows_at(&self, period: f64, dt: f64) -> Option<usize> {
+        let rows = self.fluid.wake_ring_rows.unwrap_or_else(|| ((WAKE_RING_PERIODS * period / dt).round() as usize).max(1));
         (rows > 0).then_some(rows)
+    }
+
+    /// The fluid's own time step: `hf.time_step / fluid.substeps` (s).
+    pub fn fluid_time_step(&self) -> f64 {
+        self.hf.time_step / self.fluid.substeps.max(1) as f64
     }
 
     /// Reads a case file, applies overrides, and validates it.
@@ -932,6 +954,13 @@ impl Case {
 
         non_negative("fluid.density", self.fluid.density)?;
         non_negative("fluid.drag_coefficient", self.fluid.drag_coefficient)?;
+        if !(1..=64).contains(&self.fluid.substeps) {
+            return Err(Violation::new(
+                "fluid.substeps",
+                self.fluid.substeps as f64,
+                "the fluid steps per structural step must lie between 1 and 64",
+            ));
+        }
         for (axis, n) in ["span", "chord"].iter().zip(self.fluid.panels) {
             if !(1..=200).contains(&n) {
                 return Err(Violation::text(

@@ -311,3 +311,77 @@ fn auto_extension_stops_when_the_change_stalls() {
     assert_eq!(r.tip.beat_peaks_m.len(), r.beats);
     assert!((r.tip.settled_peak_m - mean).abs() < 1e-15 && (r.tip.beat_peaks_m[r.beats - 1] - r.tip.peak_m).abs() < 1e-15);
 }
+
+/// Fluid sub-stepping (`fluid.substeps`, `FluidModel::Uvlm { substeps }`): a UVLM advanced in two steps of
+/// h/2 per coupled step of h, through the grid motion interpolated between the step's ends (cubic Hermite in
+/// position and velocity), must reproduce the plain UVLM stepped at h/2 with the exact motion. Reference:
+/// the plain UVLM itself. Rigid flapping of the paper's plate (0.96 rad at 10 Hz, 8 × 4 panels, all free
+/// edges shedding, 30 ms, before the free wake's perturbation growth of beat 2). The Hermite velocity error
+/// is O(h³) (≈ (α̇h)³/100 ≈ 2e-6 of the tip speed at h = 1 ms), which the dΓ/dt term of the loads carries:
+/// tolerance 1e-5 of the peak force at h = 1 ms (measured 6.0e-6) and an observed order ≥ 2.5 from h = 1 ms
+/// to 0.5 ms (measured 3.1). Each coupled step makes two trial evaluations (a perturbed one, then the exact
+/// one) before the final one, as the coupling iterations do: the final evaluation accepts the copy of the
+/// matching trial, so the trials must leave no trace.
+#[test]
+fn substepped_fluid_matches_the_fine_fluid_step() {
+    let e1 = substep_error(1e-3, 30);
+    let e2 = substep_error(5e-4, 60);
+    let order = (e1 / e2).log2();
+    eprintln!("sub-stepped vs fine-step UVLM force: {e1:.2e} (h = 1 ms), {e2:.2e} (0.5 ms) of the peak, order {order:.2}");
+    assert!(e1 <= 1e-5, "sub-stepped vs fine-step UVLM at h = 1 ms: {e1:e} of the peak");
+    assert!(order >= 2.5, "the interpolation error should fall as h^3: {e1:e} -> {e2:e} (order {order:.2})");
+}
+
+/// Max |F(sub-stepped) − F(plain at h/2)| / peak |F| over `steps` coupled steps of `h` (double-precision sums).
+fn substep_error(h: f64, steps: usize) -> f64 {
+    use flapfsi::fluid::uvlm::{Uvlm, UvlmConfig};
+    use flapfsi::fsi::{FluidModel, GridMotion, GridStart};
+    let (f, amp) = (10.0, 0.96);
+    let lat = Lattice::rectangular(0.05, 0.02, 8, 4, 0.25).unwrap();
+    let reference_grid = lat.grid.clone();
+    let mut cfg = UvlmConfig::all_free_edges(1.25, 0.5 * h);
+    cfg.core_radius = 1.25e-3;
+    cfg.core_growth = flapfsi::fluid::uvlm::squire_growth(1.5e-5, 80.0);
+    let motion = move |t: f64| {
+        let w = 2.0 * std::f64::consts::PI * f;
+        FlapState { alpha: amp * (w * t).sin(), alpha_dot: amp * w * (w * t).cos(), alpha_ddot: -amp * w * w * (w * t).sin() }
+    };
+    let grid_at = |t: f64, scale: f64| -> (Vec<Vector3<f64>>, Vec<Vector3<f64>>) {
+        let s = motion(t);
+        let (c, sn) = (s.alpha.cos(), s.alpha.sin());
+        let x: Vec<Vector3<f64>> = reference_grid.iter().map(|p| Vector3::new(p.x, c * p.y - sn * p.z, sn * p.y + c * p.z) * scale).collect();
+        let v = x.iter().map(|p| Vector3::new(s.alpha_dot, 0.0, 0.0).cross(p)).collect();
+        (x, v)
+    };
+    let zeros = vec![Vector3::zeros(); reference_grid.len()];
+    let mut plain = FluidModel::new_uvlm(Uvlm::new(lat.clone(), cfg.clone()).unwrap(), 1);
+    let mut sub = FluidModel::new_uvlm(Uvlm::new(lat, cfg).unwrap(), 2);
+    let pts = plain.load_points().unwrap();
+    let (mut peak, mut worst) = (0.0f64, 0.0f64);
+    for n in 1..=steps {
+        let (t0, t1) = ((n - 1) as f64 * h, n as f64 * h);
+        let mut f_plain = Vector3::zeros();
+        for k in 1..=2 {
+            let t = t0 + 0.5 * h * k as f64;
+            let (x, v) = grid_at(t, 1.0);
+            let m = GridMotion { t, flap: motion(t), axis: Vector3::zeros(), x: &x, v: &v, a: &zeros, start: None, motion: None };
+            let l = plain.evaluate(&m, &pts, false).unwrap();
+            f_plain = l.forces.iter().sum();
+        }
+        let (x0, v0) = grid_at(t0, 1.0);
+        let start = GridStart { t: t0, x: &x0, v: &v0 };
+        let (x1, v1) = grid_at(t1, 1.0);
+        let (xp, vp) = grid_at(t1, 1.0 + 1e-3);
+        for (x, v, trial) in [(&xp, &vp, true), (&x1, &v1, true), (&x1, &v1, false)] {
+            let m = GridMotion { t: t1, flap: motion(t1), axis: Vector3::zeros(), x, v, a: &zeros, start: Some(start), motion: Some(&motion) };
+            let l = sub.evaluate(&m, &pts, trial).unwrap();
+            if !trial {
+                let f_sub: Vector3<f64> = l.forces.iter().sum();
+                peak = peak.max(f_plain.norm());
+                worst = worst.max((f_sub - f_plain).norm());
+            }
+        }
+    }
+    assert_eq!(sub.uvlm().unwrap().step, 2 * steps, "two fluid steps per coupled step");
+    worst / peak
+}

@@ -67,7 +67,7 @@ pub fn rigid_flap_motion(kin: &Kinematics, t: f64, axis: Vector3<f64>, grid: &[V
 /// The UVLM settings a case asks for (its kinematics set the default wake eddy viscosity and ring rows).
 pub fn uvlm_config(case: &Case, kin: &Kinematics) -> UvlmConfig {
     let f = &case.fluid;
-    let dt = case.hf.time_step;
+    let dt = case.fluid_time_step();
     let mut cfg = match f.shedding {
         Shedding::AllFreeEdges => UvlmConfig::all_free_edges(f.density, dt),
         Shedding::TrailingEdge => UvlmConfig::trailing_edge(f.density, dt),
@@ -98,7 +98,8 @@ pub fn run(case: &Case, out: &OutputDir) -> Result<AeroRun> {
         bail!("case {}: `flapfsi aero` needs fluid.density > 0, got {}", case.name, case.fluid.density);
     }
     let kin = Kinematics::from_spec(&case.kinematics, &case.base_dir).with_context(|| format!("case {}: kinematics", case.name))?;
-    let dt = case.hf.time_step;
+    // the fluid alone runs at its own step (hf.time_step / fluid.substeps)
+    let dt = case.fluid_time_step();
     let period = kin.period();
     let beats = case.run.beats.max(1);
     let steps = ((beats as f64 * period) / dt).round() as usize;

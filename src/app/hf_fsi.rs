@@ -56,9 +56,12 @@ pub fn fluid_model(case: &Case, kin: &crate::kinematics::Kinematics, dt: f64) ->
     Ok(match case.fluid.model {
         CaseFluid::Uvlm => {
             let lat = Lattice::from_grid(planform_grid(case), ns, nc, 0.25)?.with_span_inset(0.0, 0.25)?;
+            // the fluid's own step: the structural one over `fluid.substeps`
+            let substeps = case.fluid.substeps.max(1);
             let mut cfg = uvlm_config(case, kin);
-            cfg.dt = dt;
-            FluidModel::Uvlm { committed: Box::new(Uvlm::new(lat, cfg)?) }
+            cfg.dt = dt / substeps as f64;
+            cfg.ring_rows = case.wake_ring_rows_at(kin.period(), cfg.dt);
+            FluidModel::new_uvlm(Uvlm::new(lat, cfg)?, substeps)
         }
         CaseFluid::QuasiSteady => {
             let lat = added_mass_lattice(planform_grid(case), ns, nc)?;

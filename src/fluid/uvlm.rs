@@ -366,7 +366,9 @@ impl WakeSheet {
     }
 }
 
-/// The UVLM state: lattice, factorised influence matrix, circulations, wake and the last loads.
+/// The UVLM state: lattice, factorised influence matrix, circulations, wake and the last loads (cloned by a
+/// sub-stepped coupling, which advances a copy until the coupling converges).
+#[derive(Clone)]
 pub struct Uvlm {
     pub lattice: Lattice,
     pub config: UvlmConfig,

@@ -10,6 +10,12 @@
 //!   the tolerance; then the committed fluid takes its full step (wake shed and convected once) with the
 //!   converged motion.
 //!
+//! With `substeps` = s > 1 the UVLM advances s steps of Δt/s per structural step: a copy of the committed
+//! state takes s − 1 full steps through the structure's motion interpolated within the step (cubic Hermite
+//! in the grid points' positions and velocities at the step's two ends) and a trial solve at its end; the
+//! copy of the converged iteration becomes the committed state. The loads handed to the structure are the
+//! end-of-step ones, as without sub-steps.
+//!
 //! The fluid sees the body-frame shape of the mapped mid-surface (`R(α)ᵀ (x − p) + p`, p on the rotation
 //! axis) and the inertial velocities of the grid points; the quasi-steady model also their normal
 //! accelerations. Forces are inertial.
@@ -50,8 +56,9 @@ pub enum FsiError {
 
 /// The fluid side of the coupling.
 pub enum FluidModel {
-    /// Unsteady vortex lattice (the committed state; trials are undone by the next solve).
-    Uvlm { committed: Box<Uvlm> },
+    /// Unsteady vortex lattice (the committed state; trials are undone by the next solve), advanced in
+    /// `substeps` fluid steps per structural step; `pending` holds the sub-stepped copy of the last trial.
+    Uvlm { committed: Box<Uvlm>, substeps: usize, pending: Option<Box<PendingFluid>> },
     /// Quasi-steady drag + 3-D added mass (stateless); the lattice is reshaped to the deformed mid-surface
     /// for the normals (the added-mass operator is that of the undeformed plate).
     QuasiSteady { model: Box<QuasiSteady>, shape: Lattice },
@@ -77,6 +84,37 @@ pub struct GridMotion<'a> {
     pub x: &'a [Vector3<f64>],
     pub v: &'a [Vector3<f64>],
     pub a: &'a [Vector3<f64>],
+    /// The grid at the start of the step (needed by a sub-stepped fluid).
+    pub start: Option<GridStart<'a>>,
+    /// The flap state at any time of the step (for the sub-steps' poses).
+    pub motion: Option<&'a (dyn Fn(f64) -> FlapState + Sync)>,
+}
+
+/// Inertial positions and velocities of the grid points at the start of a step.
+#[derive(Clone, Copy)]
+pub struct GridStart<'a> {
+    pub t: f64,
+    pub x: &'a [Vector3<f64>],
+    pub v: &'a [Vector3<f64>],
+}
+
+/// A sub-stepped UVLM copy advanced through a trial motion, kept until the coupling accepts it.
+pub struct PendingFluid {
+    /// The end-of-step grid positions and velocities of the trial (the final evaluation must match).
+    x: Vec<Vector3<f64>>,
+    v: Vec<Vector3<f64>>,
+    state: Uvlm,
+}
+
+/// Cubic Hermite interpolation of grid positions and velocities between the step's ends at the fraction
+/// `tau` ∈ [0, 1] of a step of length `h`.
+fn hermite(x0: &[Vector3<f64>], v0: &[Vector3<f64>], x1: &[Vector3<f64>], v1: &[Vector3<f64>], h: f64, tau: f64) -> (Vec<Vector3<f64>>, Vec<Vector3<f64>>) {
+    let (t2, t3) = (tau * tau, tau * tau * tau);
+    let (h00, h10, h01, h11) = (2.0 * t3 - 3.0 * t2 + 1.0, t3 - 2.0 * t2 + tau, -2.0 * t3 + 3.0 * t2, t3 - t2);
+    let (d00, d10, d01, d11) = (6.0 * t2 - 6.0 * tau, 3.0 * t2 - 4.0 * tau + 1.0, -6.0 * t2 + 6.0 * tau, 3.0 * t2 - 2.0 * tau);
+    let x = (0..x0.len()).map(|i| h00 * x0[i] + (h10 * h) * v0[i] + h01 * x1[i] + (h11 * h) * v1[i]).collect();
+    let v = (0..x0.len()).map(|i| (d00 / h) * x0[i] + d10 * v0[i] + (d01 / h) * x1[i] + d11 * v1[i]).collect();
+    (x, v)
 }
 
 impl FluidModel {
@@ -86,6 +124,11 @@ impl FluidModel {
             FluidModel::Uvlm { committed, .. } => &committed.lattice,
             FluidModel::QuasiSteady { shape, .. } => shape,
         }
+    }
+
+    /// A UVLM fluid advanced `substeps` fluid steps per structural step (the config's Δt is the fluid's).
+    pub fn new_uvlm(committed: Uvlm, substeps: usize) -> FluidModel {
+        FluidModel::Uvlm { committed: Box::new(committed), substeps: substeps.max(1), pending: None }
     }
 
     /// The load points of this model's forces on its lattice.
@@ -104,7 +147,46 @@ impl FluidModel {
         let body: Vec<Vector3<f64>> = m.x.iter().map(|p| pose.rot.transpose() * (p - pose.trans)).collect();
         let velocities = pts.at_points(m.v);
         match self {
-            FluidModel::Uvlm { committed } => {
+            FluidModel::Uvlm { committed, substeps, pending } if *substeps > 1 => {
+                let s = *substeps;
+                let start = m.start.ok_or_else(|| UvlmError::Config("a sub-stepped UVLM needs the grid at the start of the step".into()))?;
+                let motion = m.motion.ok_or_else(|| UvlmError::Config("a sub-stepped UVLM needs the flap motion within the step".into()))?;
+                let body_of = |x: &[Vector3<f64>], pose: &Pose| -> Vec<Vector3<f64>> { x.iter().map(|p| pose.rot.transpose() * (p - pose.trans)).collect() };
+                let input = StepInput { t: m.t, pose, grid_velocity: m.v, moment_point: m.axis };
+                // the final evaluation of the motion of the last trial: accept that trial's copy
+                if !trial {
+                    if let Some(p) = pending.take() {
+                        if p.x == m.x && p.v == m.v {
+                            let mut state = p.state;
+                            state.accept()?;
+                            **committed = state;
+                            let l = &committed.loads;
+                            return Ok(FluidLoads { forces: l.panel_force.clone(), velocities, pressure: l.pressure.clone() });
+                        }
+                    }
+                }
+                *pending = None;
+                let mut w: Uvlm = (**committed).clone();
+                let h = m.t - start.t;
+                for k in 1..s {
+                    let tau = k as f64 / s as f64;
+                    let tk = start.t + tau * h;
+                    let (xk, vk) = hermite(start.x, start.v, m.x, m.v, h, tau);
+                    let pk = Pose::flap(motion(tk).alpha, m.axis);
+                    w.set_shape(body_of(&xk, &pk))?;
+                    w.step(&StepInput { t: tk, pose: pk, grid_velocity: &vk, moment_point: m.axis })?;
+                }
+                w.set_shape(body)?;
+                let out = if trial { w.solve_trial(&input)? } else { w.step(&input)? };
+                let loads = FluidLoads { forces: out.panel_force.clone(), velocities, pressure: out.pressure.clone() };
+                if trial {
+                    *pending = Some(Box::new(PendingFluid { x: m.x.to_vec(), v: m.v.to_vec(), state: w }));
+                } else {
+                    **committed = w;
+                }
+                Ok(loads)
+            }
+            FluidModel::Uvlm { committed, .. } => {
                 let input = StepInput { t: m.t, pose, grid_velocity: m.v, moment_point: m.axis };
                 if trial {
                     // the UVLM's trial solve: provisional shedding, no convection; the next trial or the
@@ -196,6 +278,8 @@ pub struct Coupler<'a> {
     /// Lumped added mass moved into the structure (kg per node, body-frame normal e_z), empty = none
     /// ([`Coupler::partition_added_mass`]).
     node_added_mass: Vec<f64>,
+    /// Time and grid positions and velocities at the start of the current step (sub-stepped fluid only).
+    step_start: Option<(f64, Vec<Vector3<f64>>, Vec<Vector3<f64>>)>,
 }
 
 impl<'a> Coupler<'a> {
@@ -239,6 +323,7 @@ impl<'a> Coupler<'a> {
             powers: Some((0.0, 0.0)),
             scale: 0.0,
             node_added_mass: Vec::new(),
+            step_start: None,
         })
     }
 
@@ -323,7 +408,8 @@ impl<'a> Coupler<'a> {
         let a = self.iface.mapping.to_grid(&self.integ.state.a);
         let mut coupling = tc.elapsed().as_secs_f64();
         let tf = Instant::now();
-        let m = GridMotion { t, flap: (self.motion)(t), axis: self.axis, x: &x, v: &v, a: &a };
+        let start = self.step_start.as_ref().map(|(t, x, v)| GridStart { t: *t, x, v });
+        let m = GridMotion { t, flap: (self.motion)(t), axis: self.axis, x: &x, v: &v, a: &a, start, motion: Some(self.motion) };
         let loads = self.fluid.evaluate(&m, &self.iface.points, trial).map_err(|source| FsiError::Fluid { step, t, error: source })?;
         self.stats.time_fluid_s += tf.elapsed().as_secs_f64();
         let tc = Instant::now();
@@ -344,6 +430,10 @@ impl<'a> Coupler<'a> {
         let opts = self.acc.options;
         let t0 = self.integ.state.t;
         let saved = self.integ.state.clone();
+        if matches!(self.fluid, FluidModel::Uvlm { substeps, .. } if substeps > 1) {
+            let mesh = self.integ.mesh();
+            self.step_start = Some((t0, self.iface.mapping.grid_positions(mesh, &saved.u), self.iface.mapping.to_grid(&saved.v)));
+        }
         let ext0 = self.integ.external_force_start().to_vec();
         let ext0 = if ext0.is_empty() { vec![0.0; self.integ.mesh().n_dofs()] } else { ext0 };
         let n = self.dofs.len();
