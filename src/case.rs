@@ -149,9 +149,10 @@ pub struct KinematicsSpec {
 
 /// Default age of the UVLM's ring wake, in flap periods: older rings become amalgamated vortex particles.
 /// 0.35 (35 rows at 10 Hz and 1 ms) instead of 0.5 halves the cost of the wake convection; on the paper's
-/// case the loads do not move beyond the free wake's own scatter: |F₁| over beats 3–5 +0.25 % against the
-/// half-period ensemble (standard error of the difference ≈ 0.8 %), beat 1 (before the scatter sets in)
-/// −0.3 %; 0.25 gives +1.2 % and −1.8 % (validation/uvlm_ensemble.md).
+/// case the loads do not move beyond the free wake's own scatter: |F₁| over beats 3–5 +0.10 % against the
+/// half-period ensemble (standard error of the difference 0.57 %), beat 1 (before the scatter sets in)
+/// −0.31 %; 0.25 gives +1.55 % (significant) and −1.89 % (validation/uvlm_ensemble.md, 8 members each).
+/// The wake-strike spikes (peak |F_n|, not converged in Δt) grow by 13 %.
 pub const WAKE_RING_PERIODS: f64 = 0.35;
 
 /// ν_T / (U c) of the default wake eddy viscosity ([`Case::wake_eddy_factor`]).
