@@ -320,6 +320,9 @@ pub fn run(case: &Case, out: &OutputDir, restart: Option<&Path>) -> Result<(HfRu
             "structure_s_per_beat": fsum.structure_s_per_beat,
             "fluid_s_per_beat": fsum.fluid_s_per_beat,
             "coupling_s_per_beat": fsum.coupling_s_per_beat,
+            "fluid_substeps": case.fluid.substeps.max(1),
+            "fluid_time_step_s": dt / case.fluid.substeps.max(1) as f64,
+            "kernel_precision": case.fluid.kernel_precision,
         },
         "hf": {
             "integrator": format!("{:?}", options.scheme),
