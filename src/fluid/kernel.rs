@@ -79,6 +79,28 @@ impl SegmentSoa {
         s
     }
 
+    /// Replaces the set by `segs` (global core radius `rc`, profile `model`, arithmetic `precision`),
+    /// reusing the allocations (a UVLM rebuilds its sets every step).
+    pub fn refill(&mut self, segs: &[Segment], rc: f64, model: CoreModel, precision: KernelPrecision) {
+        let old = self.single.take();
+        for d in 0..3 {
+            self.a[d].clear();
+            self.b[d].clear();
+            self.r0[d].clear();
+        }
+        self.l2.clear();
+        self.rc4l4.clear();
+        self.gamma.clear();
+        self.model = model;
+        for seg in segs {
+            self.push_f64(seg, rc);
+        }
+        self.single = match precision {
+            KernelPrecision::Single if single::available() => single::Single::rebuild(old, self),
+            _ => None,
+        };
+    }
+
     /// Appends a segment (global core radius `rc`), to the single-precision copy too (which is dropped if
     /// the segment's core term does not fit f32).
     pub fn push(&mut self, s: &Segment, rc: f64) {
@@ -112,7 +134,7 @@ impl SegmentSoa {
     /// path and every segment's effective core is positive; otherwise the sums stay in f64.
     pub fn set_precision(&mut self, precision: KernelPrecision) {
         self.single = match precision {
-            KernelPrecision::Single if single::available() => single::Single::new(self).map(Box::new),
+            KernelPrecision::Single if single::available() => single::Single::rebuild(None, self),
             _ => None,
         };
     }
@@ -343,9 +365,9 @@ pub(in crate::fluid) mod single {
     }
 
     impl Single {
-        /// The scaled copy of `s`, or None when a segment of positive length has no (or an f32-subnormal)
-        /// core term: the singular kernel's cut-offs need f64.
-        pub fn new(s: &SegmentSoa) -> Option<Single> {
+        /// The scaled copy of `s` (reusing the buffers of `old` if given), or None when a segment of
+        /// positive length has no (or an f32-subnormal) core term: the singular kernel's cut-offs need f64.
+        pub fn rebuild(old: Option<Box<Single>>, s: &SegmentSoa) -> Option<Box<Single>> {
             let n = s.len();
             if n == 0 {
                 return None;
@@ -365,20 +387,40 @@ pub(in crate::fluid) mod single {
             let inv_scale = 1.0 / scale;
             let vatistas = s.model == CoreModel::Vatistas;
             let term_scale = if vatistas { inv_scale.powi(8) } else { inv_scale.powi(4) };
-            let cap = n + n / 4 + 1;
-            let arr = || [Vec::with_capacity(cap), Vec::with_capacity(cap), Vec::with_capacity(cap)];
-            let mut sp = Single {
-                origin,
-                inv_scale,
-                term_scale,
-                a: arr(),
-                b: arr(),
-                r0: arr(),
-                l2: Vec::with_capacity(cap),
-                lim: Vec::with_capacity(cap),
-                term: Vec::with_capacity(cap),
-                gamma: Vec::with_capacity(cap),
-                vatistas,
+            let mut sp = match old {
+                Some(mut o) => {
+                    for d in 0..3 {
+                        o.a[d].clear();
+                        o.b[d].clear();
+                        o.r0[d].clear();
+                    }
+                    o.l2.clear();
+                    o.lim.clear();
+                    o.term.clear();
+                    o.gamma.clear();
+                    o.origin = origin;
+                    o.inv_scale = inv_scale;
+                    o.term_scale = term_scale;
+                    o.vatistas = vatistas;
+                    o
+                }
+                None => {
+                    let cap = n + n / 4 + 1;
+                    let arr = || [Vec::with_capacity(cap), Vec::with_capacity(cap), Vec::with_capacity(cap)];
+                    Box::new(Single {
+                        origin,
+                        inv_scale,
+                        term_scale,
+                        a: arr(),
+                        b: arr(),
+                        r0: arr(),
+                        l2: Vec::with_capacity(cap),
+                        lim: Vec::with_capacity(cap),
+                        term: Vec::with_capacity(cap),
+                        gamma: Vec::with_capacity(cap),
+                        vatistas,
+                    })
+                }
             };
             for j in 0..n {
                 if !sp.append(s, j) {

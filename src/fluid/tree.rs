@@ -108,6 +108,32 @@ impl SegmentTree {
         t
     }
 
+    /// An empty direct set (a buffer for [`SegmentTree::rebuild`]).
+    pub fn empty() -> SegmentTree {
+        SegmentTree { segs: Vec::new(), soa: SegmentSoa::default(), nodes: Vec::new(), theta: 0.0, rc: 0.0, clearance: CORE_CLEARANCE }
+    }
+
+    /// [`SegmentTree::build_with`] and [`SegmentTree::with_precision`] into this tree's allocations: the
+    /// same set, bitwise the same velocities.
+    pub fn rebuild(&mut self, segs: &[Segment], theta: f64, rc: f64, model: CoreModel, precision: KernelPrecision) {
+        self.clearance = match model {
+            CoreModel::Vatistas => CORE_CLEARANCE,
+            CoreModel::Scully => 10.0 * CORE_CLEARANCE,
+        };
+        self.theta = theta;
+        self.rc = rc;
+        self.segs.clear();
+        self.segs.extend_from_slice(segs);
+        self.nodes.clear();
+        if !self.segs.is_empty() && theta > 0.0 {
+            let n = self.segs.len();
+            self.build_node(0, n, 0);
+        }
+        let mut soa = std::mem::take(&mut self.soa);
+        soa.refill(&self.segs, rc, model, precision);
+        self.soa = soa;
+    }
+
     /// Selects the arithmetic of the near-field sums ([`KernelPrecision`]; the far-field expansions stay
     /// in f64).
     pub fn with_precision(mut self, precision: KernelPrecision) -> SegmentTree {

@@ -402,6 +402,16 @@ pub struct Uvlm {
     pub wing_speed_max: f64,
     /// A trial solve awaiting `accept`.
     trial: Option<Trial>,
+    /// Reused allocations of the per-step velocity sums.
+    scratch: Scratch,
+}
+
+/// Buffers of the segment sets a step rebuilds (kept to avoid reallocating ~1 MB twice per step).
+#[derive(Clone, Default)]
+struct Scratch {
+    segments: Vec<Segment>,
+    solve: Option<SegmentTree>,
+    convection: Option<SegmentTree>,
 }
 
 /// What the caller hands the UVLM at each step.
@@ -499,6 +509,7 @@ impl Uvlm {
             wake_speed_max: 0.0,
             wing_speed_max: 0.0,
             trial: None,
+            scratch: Scratch::default(),
         })
     }
 
@@ -513,12 +524,18 @@ impl Uvlm {
     /// All wake segments (inertial, merged net strengths), the far-wake particles as short segments.
     pub fn wake_segments(&self) -> Vec<Segment> {
         let mut out = Vec::new();
+        self.wake_segments_into(&mut out);
+        out
+    }
+
+    /// [`Uvlm::wake_segments`] into `out` (cleared first).
+    fn wake_segments_into(&self, out: &mut Vec<Segment>) {
+        out.clear();
         let c = &self.config;
         for s in &self.sheets {
-            s.segments(&mut out, c.core_radius, c.core_growth, c.dt);
+            s.segments(out, c.core_radius, c.core_growth, c.dt);
         }
         out.extend(self.particles.iter().filter_map(|p| p.as_segment()));
-        out
     }
 
     /// Number of wake points (ring-sheet points and particles) and wake rings.
@@ -676,8 +693,11 @@ impl Uvlm {
         let prof = std::env::var_os("FLAPFSI_PROFILE").is_some();
         let tp = std::time::Instant::now();
         // the wake's segments for the right-hand side; the bound ones (with the new Γ) are added for the loads
-        let mut tree = SegmentTree::build_with(&self.wake_segments(), self.config.theta, rc, self.config.core_model)
-            .with_precision(self.config.kernel_precision);
+        let mut segs = std::mem::take(&mut self.scratch.segments);
+        self.wake_segments_into(&mut segs);
+        let mut tree = self.scratch.solve.take().unwrap_or_else(SegmentTree::empty);
+        tree.rebuild(&segs, self.config.theta, rc, self.config.core_model, self.config.kernel_precision);
+        self.scratch.segments = segs;
         let u_wake = tree.velocities(&self.colloc_inertial);
         let rhs: Vec<f64> = (0..n).map(|k| -(u_wake[k] - colloc_v[k]).dot(&self.normals_inertial[k])).collect();
         let gamma = solve(self.lu.as_ref().expect("factorised above"), &rhs);
@@ -748,6 +768,7 @@ impl Uvlm {
         if prof {
             eprintln!("step {step}: rhs+solve {:.2} ms, loads {:.2} ms ({n_wake} wake segments)", 1e3 * t_rhs, 1e3 * (tp.elapsed().as_secs_f64() - t_rhs));
         }
+        self.scratch.solve = Some(tree);
         Ok(())
     }
 
@@ -767,13 +788,19 @@ impl Uvlm {
         let pts: Vec<Vector3<f64>> = self.sheets.iter().flat_map(|s| s.rows.iter().flatten().copied()).chain(self.particles.iter().map(|p| p.x)).collect();
         let vel = match self.config.wake_convection {
             WakeConvection::Free => {
-                let mut all = self.wake_segments();
+                let mut all = std::mem::take(&mut self.scratch.segments);
+                self.wake_segments_into(&mut all);
                 let bound_core = self.config.bound_core_for_wake.max(rc);
                 all.extend(self.bound_segments().into_iter().map(|mut s| {
                     s.core = bound_core;
                     s
                 }));
-                SegmentTree::build_with(&all, self.config.theta, rc, self.config.core_model).with_precision(self.config.kernel_precision).velocities(&pts)
+                let mut tree = self.scratch.convection.take().unwrap_or_else(SegmentTree::empty);
+                tree.rebuild(&all, self.config.theta, rc, self.config.core_model, self.config.kernel_precision);
+                let v = tree.velocities(&pts);
+                self.scratch.convection = Some(tree);
+                self.scratch.segments = all;
+                v
             }
             WakeConvection::Freestream => vec![Vector3::zeros(); pts.len()],
         };
