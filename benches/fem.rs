@@ -19,6 +19,18 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
+/// Best of `reps` timings (after a warm-up): the least noisy figure on a shared machine.
+fn best<T>(reps: usize, mut f: impl FnMut() -> T) -> f64 {
+    let _ = f();
+    (0..reps)
+        .map(|_| {
+            let t = Instant::now();
+            std::hint::black_box(f());
+            t.elapsed().as_secs_f64()
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
 fn time<T>(reps: usize, mut f: impl FnMut() -> T) -> f64 {
     let _ = f(); // warm-up
     median(
@@ -78,6 +90,27 @@ fn main() {
             1e6 * t_dyn / mesh.elements.len() as f64,
             1e6 * t_dyn_force / mesh.elements.len() as f64
         );
+        let b_dyn = best(20, || dyn_asm.evaluate(&mesh, &mat, &u).unwrap());
+        let b_force = best(20, || dyn_asm.evaluate_force(&mesh, &mat, &u).unwrap());
+        dyn_asm.evaluate(&mesh, &mat, &u).unwrap();
+        let mut sv = vec![0.0; dyn_asm.nnz()];
+        let b_scatter = best(20, || dyn_asm.tangent_values_into(&mut sv));
+        println!(
+            "mesh {div:?}: best of 20: dynamics evaluation with tangents {:.2} us per element, force only {:.2} us per element; tangent_values_into {:.2} ms",
+            1e6 * b_dyn / mesh.elements.len() as f64,
+            1e6 * b_force / mesh.elements.len() as f64,
+            1e3 * b_scatter
+        );
+        if std::env::var("FLAPFSI_BENCH_FEM_OPS").as_deref() == Ok("1") {
+            // the per-operation figures of the dynamics only (factorization below)
+            let k = { asm.evaluate(&mesh, &mat, &vec![0.0; mesh.n_dofs()]).unwrap(); asm.tangent() };
+            let mut nd = SparseSolver::new(asm.pattern());
+            nd.set_ordering(flapfsi::fem::ordering::nested_dissection(&mesh, &asm.dofs.eq));
+            nd.factor_spd(&k).unwrap();
+            let b_fact = best(20, || nd.factor_spd(&k).unwrap());
+            println!("mesh {div:?}: best of 20: numeric Cholesky {:.2} ms", 1e3 * b_fact);
+            continue;
+        }
         asm.evaluate(&mesh, &mat, &vec![0.0; mesh.n_dofs()]).unwrap();
         let t_eval0 = time(5, || asm.evaluate(&mesh, &mat, &vec![0.0; mesh.n_dofs()]).unwrap());
         let k = asm.tangent();

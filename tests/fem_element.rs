@@ -288,3 +288,66 @@ fn distorted_patch_test_is_exact_to_round_off() {
         }
     }
 }
+
+/// The assembler evaluates the elements in SIMD batches of `hex8::LANES` (the element-batched kernel,
+/// one element per lane); the per-element API runs the same kernel with one lane. Every lane performs
+/// the same IEEE operations (no fused multiply-add), so the two must agree bitwise — forces, tangents,
+/// energy and enhanced parameters — for a mesh whose element count (15) leaves a partial batch, through a
+/// locally converged evaluation, a one-step update with tangents and a force-only pass. Reference: the
+/// per-element path summed in element order as the assembler does; tolerance: none (bitwise).
+#[test]
+fn batched_kernel_equals_the_single_element_path() {
+    use flapfsi::fem::hex8::{ElementGeometry, EnhancedLinearisation};
+    let mesh = Mesh::wing(0.05, 0.02, 1.7e-4, [5, 3, 1]).unwrap();
+    assert!(mesh.elements.len() % hex8::LANES != 0, "the test needs a partial batch");
+    let material = StVenantKirchhoff::new(9.085e9, 0.3, 1200.0).unwrap();
+    let root = mesh.node_set("root").unwrap().to_vec();
+    let mut asm = Assembler::new(&mesh, &mesh.clamp_mask(&root), Formulation::Enhanced).unwrap();
+    asm.set_enhanced_update(true);
+    let mut rng = Lcg(3);
+    // bending (2 mm tip) plus a random 0.02 mm field: strains ~1e-3, every element different
+    let states: Vec<Vec<f64>> = (0..3)
+        .map(|s| {
+            (0..mesh.n_dofs())
+                .map(|d| {
+                    let y = mesh.nodes[d / 3][1] / 0.05;
+                    (if d % 3 == 2 { (2e-3 + 1e-4 * s as f64) * y * y } else { 0.0 }) + 2e-5 * rng.next()
+                })
+                .collect()
+        })
+        .collect();
+    let n_el = mesh.elements.len();
+    let geo: Vec<ElementGeometry> = (0..n_el).map(|e| ElementGeometry::new(&mesh.element_coords(e)).unwrap()).collect();
+    let mut alpha = vec![Enhanced::zeros(); n_el];
+    let mut lin = vec![EnhancedLinearisation::default(); n_el];
+    let mut out = vec![ElementOutput::default(); n_el];
+    for (pass, (u, tangent)) in states.iter().zip([true, true, false]).enumerate() {
+        if tangent {
+            asm.evaluate(&mesh, &material, u).unwrap();
+        } else {
+            asm.evaluate_force(&mesh, &material, u).unwrap();
+        }
+        let mut f = vec![0.0; mesh.n_dofs()];
+        let mut k = vec![0.0; asm.nnz()];
+        let mut energy = 0.0;
+        for e in 0..n_el {
+            let c = mesh.elements[e];
+            let ue: [[f64; 3]; 8] = std::array::from_fn(|a| [u[3 * c[a]], u[3 * c[a] + 1], u[3 * c[a] + 2]]);
+            hex8::internal_force_tangent_linearised(&geo[e], &ue, &mut alpha[e], &mut lin[e], &material, Formulation::Enhanced, tangent, &mut out[e])
+                .unwrap();
+            for a in 0..8 {
+                for i in 0..3 {
+                    f[3 * c[a] + i] += out[e].f[3 * a + i];
+                }
+            }
+            asm.scatter_element(e, &out[e].k, &mut k);
+            energy += out[e].energy;
+            assert_eq!(asm.alpha(e), &alpha[e], "pass {pass}, element {e}: enhanced parameters differ");
+        }
+        assert_eq!(asm.internal_force(&mesh), f, "pass {pass}: internal forces differ");
+        assert_eq!(asm.energy(), energy, "pass {pass}: energies differ");
+        if tangent {
+            assert_eq!(asm.tangent_values(), k, "pass {pass}: tangents differ");
+        }
+    }
+}

@@ -21,7 +21,7 @@
 //! Newton-driven analysis to the one-step update (see [`hex8::internal_force_tangent_linearised`]), and
 //! [`Assembler::evaluate_force`] skips the 24 × 24 tangents for iterations that reuse a factorization.
 
-use super::hex8::{self, ElemMat, ElementError, ElementGeometry, ElementOutput, Enhanced, EnhancedLinearisation, Formulation};
+use super::hex8::{self, ElemMat, ElementError, ElementGeometry, ElementOutput, Enhanced, EnhancedLinearisation, Formulation, Prepared};
 use super::material::Material;
 use super::mesh::{Mesh, MeshError};
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
@@ -256,18 +256,54 @@ impl Assembler {
         let form = self.formulation;
         let one_step = self.one_step_update;
         let geometry = &self.geometry;
-        // chunks of elements per task: enough to amortise rayon's scheduling, small enough to balance
-        self.slots.par_iter_mut().enumerate().with_min_len(16).for_each(|(e, slot)| {
-            let c = &mesh.elements[e];
-            let ue: [[f64; 3]; 8] = std::array::from_fn(|a| [u[3 * c[a]], u[3 * c[a] + 1], u[3 * c[a] + 2]]);
-            if !one_step {
-                slot.lin.invalidate();
+        let lame = mat.lame();
+        // batches of LANES consecutive elements (the SIMD kernel's width), two per task at least to
+        // amortise rayon's scheduling; every element's result is independent of its batch and task
+        self.slots.par_chunks_mut(hex8::LANES).enumerate().with_min_len(2).for_each(|(ci, chunk)| {
+            let e0 = ci * hex8::LANES;
+            let mut ue = [[[0.0; 3]; 8]; hex8::LANES];
+            let mut pending = [false; hex8::LANES];
+            for (k, slot) in chunk.iter_mut().enumerate() {
+                let c = &mesh.elements[e0 + k];
+                ue[k] = std::array::from_fn(|a| [u[3 * c[a]], u[3 * c[a] + 1], u[3 * c[a] + 2]]);
+                if !one_step {
+                    slot.lin.invalidate();
+                }
+                slot.err = match &geometry[e0 + k] {
+                    Err(err) => Some(err.clone()),
+                    Ok(geo) => match hex8::prepare(geo, &ue[k], &mut slot.alpha, &mut slot.lin, mat, form, want_tangent, &mut slot.out) {
+                        Prepared::Done(r) => r.err(),
+                        Prepared::Condense => {
+                            pending[k] = true;
+                            None
+                        }
+                    },
+                };
             }
-            slot.err = match &geometry[e] {
-                Err(err) => Some(err.clone()),
-                Ok(geo) => hex8::internal_force_tangent_linearised(geo, &ue, &mut slot.alpha, &mut slot.lin, mat, form, want_tangent, &mut slot.out).err(),
-            };
-            if slot.err.is_some() {
+            if let Some(lame) = lame {
+                let (mut lanes, mut lins, mut outs, mut idx) = (Vec::with_capacity(hex8::LANES), Vec::with_capacity(hex8::LANES), Vec::with_capacity(hex8::LANES), Vec::with_capacity(hex8::LANES));
+                for (k, slot) in chunk.iter_mut().enumerate().filter(|(k, _)| pending[*k]) {
+                    let geo = geometry[e0 + k].as_ref().expect("pending elements have a geometry");
+                    lanes.push(hex8::Lane { geo, u: ue[k], alpha: slot.alpha });
+                    lins.push(&mut slot.lin);
+                    outs.push(&mut slot.out);
+                    idx.push(k);
+                }
+                if !lanes.is_empty() {
+                    let mut res = vec![Ok(()); lanes.len()];
+                    hex8::condensed_batch(&lanes, lame, want_tangent, &mut lins, &mut outs, &mut res);
+                    drop((lins, outs));
+                    for (k, r) in idx.into_iter().zip(res) {
+                        chunk[k].err = r.err();
+                    }
+                }
+            } else {
+                for (k, slot) in chunk.iter_mut().enumerate().filter(|(k, _)| pending[*k]) {
+                    let geo = geometry[e0 + k].as_ref().expect("pending elements have a geometry");
+                    slot.err = hex8::condensed(geo, &ue[k], &slot.alpha, &mut slot.lin, mat, want_tangent, &mut slot.out).err();
+                }
+            }
+            for slot in chunk.iter_mut().filter(|s| s.err.is_some()) {
                 slot.lin.invalidate();
             }
         });

@@ -64,6 +64,10 @@ use super::material::{Material, Tangent, Voigt};
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 use thiserror::Error;
 
+mod batch;
+pub use batch::LANES;
+pub(crate) use batch::{condensed_batch, Lane};
+
 /// Reference coordinates `ξ` of the eight nodes (Abaqus / VTK / Gmsh order).
 pub const NODE_XI: [[f64; 3]; 8] = [
     [-1.0, -1.0, -1.0],
@@ -538,6 +542,34 @@ pub fn internal_force_tangent_linearised(
     want_tangent: bool,
     out: &mut ElementOutput,
 ) -> Result<(), ElementError> {
+    match prepare(geo, u, alpha, lin, mat, form, want_tangent, out) {
+        Prepared::Done(r) => r,
+        Prepared::Condense => condensed(geo, u, alpha, lin, mat, want_tangent, out),
+    }
+}
+
+/// What an evaluation still needs after [`prepare`].
+pub(crate) enum Prepared {
+    /// Finished (force-only pass, plain brick, or failed).
+    Done(Result<(), ElementError>),
+    /// α is set (one-step update or converged local iteration): the condensed pass at (u, α) remains,
+    /// [`condensed`] or, batched, [`condensed_batch`].
+    Condense,
+}
+
+/// The first part of [`internal_force_tangent_linearised`]: the update of α, and the whole evaluation
+/// when no condensed pass with `K_αα⁻¹` is needed.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn prepare(
+    geo: &ElementGeometry,
+    u: &[[f64; 3]; 8],
+    alpha: &mut Enhanced,
+    lin: &mut EnhancedLinearisation,
+    mat: &dyn Material,
+    form: Formulation,
+    want_tangent: bool,
+    out: &mut ElementOutput,
+) -> Prepared {
     let geo = &geo.0;
     let enhanced = form == Formulation::Enhanced;
     if !enhanced {
@@ -549,16 +581,16 @@ pub fn internal_force_tangent_linearised(
         }
         out.energy = s.energy;
         out.enhanced_residual = 0.0;
-        return Ok(());
+        return Prepared::Done(Ok(()));
     }
     if lin.valid {
         let du = SVector::<f64, 24>::from_fn(|k, _| u[k / 3][k % 3] - lin.u[k / 3][k % 3]);
         *alpha -= lin.kaa_inv * lin.fa + lin.kaa_inv_kad * du;
         if !want_tangent && mat.lame().is_some() {
-            return force_only(geo, u, alpha, lin, mat, out);
+            return Prepared::Done(force_only(geo, u, alpha, lin, mat, out));
         }
         lin.valid = false;
-        return condensed(geo, u, alpha, lin, mat, want_tangent, out);
+        return Prepared::Condense;
     }
     // local Newton on f_α(u, α) = 0: converged when |f_α| reaches round-off of the terms it sums, or
     // when it stops decreasing at a level far below them
@@ -575,16 +607,18 @@ pub fn internal_force_tangent_linearised(
             break;
         }
         if !fa.is_finite() {
-            return Err(ElementError::LocalNoConvergence(fa));
+            return Prepared::Done(Err(ElementError::LocalNoConvergence(fa)));
         }
         prev = fa;
-        let da = s.kaa.lu().solve(&s.fa).ok_or(ElementError::SingularEnhanced)?;
-        *alpha -= da;
+        match s.kaa.lu().solve(&s.fa) {
+            Some(da) => *alpha -= da,
+            None => return Prepared::Done(Err(ElementError::SingularEnhanced)),
+        }
     }
     if !converged {
-        return Err(ElementError::LocalNoConvergence(last));
+        return Prepared::Done(Err(ElementError::LocalNoConvergence(last)));
     }
-    condensed(geo, u, alpha, lin, mat, want_tangent, out)
+    Prepared::Condense
 }
 
 /// Copies the upper triangle of `k` into the lower one.
@@ -598,8 +632,10 @@ fn mirror_upper(k: &mut ElemMat) {
 }
 
 /// One full pass at (u, α): the condensed force (and tangent), and the linearisation for the next update.
-fn condensed(
-    geo: &[GpGeom; 8],
+/// St. Venant–Kirchhoff: the element-batched kernel with one lane ([`batch`]); other materials: the
+/// general `Bᵀ ℂ B` path.
+pub(crate) fn condensed(
+    geo: &ElementGeometry,
     u: &[[f64; 3]; 8],
     alpha: &Enhanced,
     lin: &mut EnhancedLinearisation,
@@ -607,7 +643,10 @@ fn condensed(
     want_tangent: bool,
     out: &mut ElementOutput,
 ) -> Result<(), ElementError> {
-    let s = integrate(geo, u, alpha, mat, true, true, want_tangent, true);
+    if let Some(lame) = mat.lame() {
+        return batch::condensed_one(Lane { geo, u: *u, alpha: *alpha }, lame, want_tangent, lin, out);
+    }
+    let s = integrate(&geo.0, u, alpha, mat, true, true, want_tangent, true);
     if !s.fa.iter().all(|x| x.is_finite()) {
         return Err(ElementError::LocalNoConvergence(f64::INFINITY));
     }
