@@ -370,6 +370,46 @@ impl Assembler {
         }
     }
 
+    /// The scatter map of the element tangents into a lower-triangle value array: for every element the
+    /// 300 entries of its upper triangle (column by column, `i ≤ j`) mapped through `positions` (for each
+    /// pattern entry, the slot of its value or its transpose's, e.g.
+    /// [`super::linsolve::SparseSolver::prepermuted_positions`]); `u32::MAX` for a prescribed DOF.
+    pub fn lower_scatter(&self, positions: &[usize]) -> Vec<u32> {
+        assert_eq!(positions.len(), self.nnz(), "positions must cover the pattern");
+        let mut map = Vec::with_capacity(300 * self.n_elem);
+        for e in 0..self.n_elem {
+            let s = &self.scatter[576 * e..576 * (e + 1)];
+            for j in 0..24 {
+                for i in 0..=j {
+                    let p = s[24 * j + i];
+                    map.push(if p == PRESCRIBED { u32::MAX } else { u32::try_from(positions[p]).expect("fewer than 2³² entries") });
+                }
+            }
+        }
+        map
+    }
+
+    /// The free-DOF tangent of the last [`Self::evaluate`] summed, element by element in index order,
+    /// into the lower-triangle array `v` through `map` ([`Self::lower_scatter`]): each symmetric pair is
+    /// added once, so `v` holds exactly the values the full pattern would (the factorization's input,
+    /// without the full matrix and its gather).
+    pub fn tangent_lower_into(&self, map: &[u32], v: &mut [f64]) {
+        assert!(self.tangent_current, "tangent_lower_into after evaluate_force: evaluate with tangents first");
+        v.iter_mut().for_each(|x| *x = 0.0);
+        for (slot, m) in self.slots.iter().zip(map.chunks_exact(300)) {
+            let mut q = 0;
+            for j in 0..24 {
+                for i in 0..=j {
+                    let p = m[q];
+                    if p != u32::MAX {
+                        v[p as usize] += slot.out.k[(i, j)];
+                    }
+                    q += 1;
+                }
+            }
+        }
+    }
+
     /// Free-DOF tangent from the last [`Self::evaluate`].
     pub fn tangent(&self) -> SparseColMat<usize, f64> {
         SparseColMat::new(self.symbolic.clone(), self.tangent_values())

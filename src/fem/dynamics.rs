@@ -439,8 +439,10 @@ pub struct Integrator<'a> {
     damping: Damping,
     /// The damping tangent of the last factorization (pattern values).
     c_vals: Vec<f64>,
-    /// The iteration matrix `S` (its values are overwritten at every factorization).
+    /// The iteration matrix `S` (its values are overwritten at every factorization; not used when `S` is
+    /// assembled straight into the factorization's permuted lower triangle, `lower`).
     s_mat: SparseColMat<usize, f64>,
+    lower: Option<LowerAssembly>,
     /// Equation numbers of every node whose three DOFs are free (the blocks the Newton–Krylov
     /// preconditioner rotates), the node, and its neighbours (nodes sharing an element).
     free_blocks: Vec<[usize; 3]>,
@@ -471,6 +473,28 @@ pub struct Integrator<'a> {
     /// along the body-frame direction `iface_dir`, with the pattern positions of its 3 × 3 node block.
     iface_mass: Vec<(usize, f64, [usize; 9])>,
     iface_dir: [f64; 3],
+}
+
+/// The assembly of `S` straight into the lower triangle of `P S Pᵀ` that the supernodal factorization
+/// reads ([`SparseSolver::prepermuted_values_mut`]): no full matrix, no gather (validation/dynamics.md,
+/// "Cost"). The values are bitwise those the full assembly would give.
+struct LowerAssembly {
+    /// Element upper triangles → lower slots ([`Assembler::lower_scatter`]).
+    elem_map: Vec<u32>,
+    /// The mass matrix in the lower layout.
+    m_low: Vec<f64>,
+    /// For each lower slot, its position in the full pattern (to gather the damping tangent).
+    src: Vec<usize>,
+    /// For each full-pattern position, its lower slot if it is the lower entry of its pair.
+    from_full: Vec<Option<usize>>,
+}
+
+impl LowerAssembly {
+    fn new(asm: &Assembler, solver: &SparseSolver, m_vals: &[f64]) -> Option<Self> {
+        let (pos, src) = (solver.prepermuted_positions()?, solver.prepermuted_sources()?);
+        let from_full = pos.iter().enumerate().map(|(p, &q)| (src[q] == p).then_some(q)).collect();
+        Some(Self { elem_map: asm.lower_scatter(pos), m_low: src.iter().map(|&p| m_vals[p]).collect(), src: src.to_vec(), from_full })
+    }
 }
 
 #[inline]
@@ -549,6 +573,8 @@ impl<'a> Integrator<'a> {
         let damping = Damping::new(mesh, material, options.formulation, &mass, [0.0, -root_offset, 0.0], a0, a1)?;
         let mut solver = SparseSolver::new(asm.pattern());
         solver.set_ordering(super::ordering::nested_dissection(mesh, &asm.dofs.eq));
+        solver.analyze()?;
+        let lower = LowerAssembly::new(&asm, &solver, &m_vals);
         let nf = asm.dofs.n_free();
         let block_nodes: Vec<usize> = (0..mesh.n_nodes()).filter(|&nd| (0..3).all(|i| asm.dofs.eq[3 * nd + i] != PRESCRIBED)).collect();
         let free_blocks: Vec<[usize; 3]> = block_nodes.iter().map(|&nd| std::array::from_fn(|i| asm.dofs.eq[3 * nd + i])).collect();
@@ -595,6 +621,7 @@ impl<'a> Integrator<'a> {
             damping,
             c_vals: Vec::new(),
             s_mat,
+            lower,
             free_blocks,
             block_nodes,
             neighbours,
@@ -1192,21 +1219,44 @@ impl<'a> Integrator<'a> {
                     // the objective damping's tangent at the current configuration (symmetric)
                     self.damping.tangent_into(self.mesh, &self.asm, &u1, &mut self.c_vals);
                 }
-                // S assembled in place into the values of the one iteration matrix (no allocation)
                 let n1 = self.iface_direction(fs1.alpha);
-                let sv = self.s_mat.val_mut();
-                self.asm.tangent_values_into(sv);
-                if self.damped {
-                    for ((v, m), c) in sv.iter_mut().zip(&self.m_vals).zip(&self.c_vals) {
-                        *v = (1.0 - af) * *v + ca * m + cv * c;
+                let cm = (1.0 - af) / (beta * dt * dt);
+                let direct = !nk && self.lower.is_some();
+                if direct {
+                    // S assembled straight into the factorization's permuted lower triangle
+                    let low = self.lower.as_ref().unwrap();
+                    let sv = self.solver.prepermuted_values_mut().expect("pre-permuted path");
+                    self.asm.tangent_lower_into(&low.elem_map, sv);
+                    if self.damped {
+                        for ((v, m), &p) in sv.iter_mut().zip(&low.m_low).zip(&low.src) {
+                            *v = (1.0 - af) * *v + ca * m + cv * self.c_vals[p];
+                        }
+                    } else {
+                        for (v, m) in sv.iter_mut().zip(&low.m_low) {
+                            *v = (1.0 - af) * *v + ca * m;
+                        }
+                    }
+                    for &(_, m, pos) in &self.iface_mass {
+                        for j in 0..3 {
+                            for i in 0..3 {
+                                if let Some(q) = low.from_full[pos[3 * j + i]] {
+                                    sv[q] += cm * m * n1[i] * n1[j];
+                                }
+                            }
+                        }
                     }
                 } else {
-                    for (v, m) in sv.iter_mut().zip(&self.m_vals) {
-                        *v = (1.0 - af) * *v + ca * m;
+                    let sv = self.s_mat.val_mut();
+                    self.asm.tangent_values_into(sv);
+                    if self.damped {
+                        for ((v, m), c) in sv.iter_mut().zip(&self.m_vals).zip(&self.c_vals) {
+                            *v = (1.0 - af) * *v + ca * m + cv * c;
+                        }
+                    } else {
+                        for (v, m) in sv.iter_mut().zip(&self.m_vals) {
+                            *v = (1.0 - af) * *v + ca * m;
+                        }
                     }
-                }
-                if !self.iface_mass.is_empty() {
-                    let cm = (1.0 - af) / (beta * dt * dt);
                     for &(_, m, pos) in &self.iface_mass {
                         for i in 0..3 {
                             for j in 0..3 {
@@ -1251,7 +1301,7 @@ impl<'a> Integrator<'a> {
                 }
                 if krylov_du.is_none() {
                     let tf = std::time::Instant::now();
-                    let res = self.solver.factor(s, symmetric);
+                    let res = if direct { self.solver.factor_prepermuted() } else { self.solver.factor(s, symmetric) };
                     self.stats.time_factor_s += tf.elapsed().as_secs_f64();
                     if !self.solver.is_cholesky() { self.stats.lu_factorizations += 1; }
                     if let Err(e) = res {

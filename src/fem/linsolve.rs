@@ -151,6 +151,8 @@ struct Prepermuted {
     full: SymbolicSparseColMat<usize>,
     lower: SymbolicSparseColMat<usize>,
     src: Vec<usize>,
+    /// For each entry of `A`'s pattern, the lower entry holding its value or its transpose's.
+    sym_src: Vec<usize>,
     values: Vec<f64>,
 }
 
@@ -176,12 +178,41 @@ impl Prepermuted {
             lcp.push(lri.len());
         }
         let values = vec![0.0; src.len()];
+        const NONE: usize = usize::MAX;
+        let mut sym_src = vec![NONE; ri.len()];
+        src.iter().enumerate().for_each(|(q, &p)| sym_src[p] = q);
+        for jo in 0..n {
+            for p in cp[jo]..cp[jo + 1] {
+                if sym_src[p] == NONE {
+                    // an upper entry of P A Pᵀ: its transpose (row jo of column ri[p]) is a lower one
+                    let io = ri[p];
+                    let at = ri[cp[io]..cp[io + 1]].binary_search(&jo).expect("the pattern is structurally symmetric");
+                    sym_src[p] = sym_src[cp[io] + at];
+                }
+            }
+        }
         Self {
             fwd,
             full: SymbolicSparseColMat::new_checked(n, n, fcp, None, fri),
             lower: SymbolicSparseColMat::new_checked(n, n, lcp, None, lri),
             src,
+            sym_src,
             values,
+        }
+    }
+
+    /// `y = Ã x` for the symmetric matrix `Ã = P A Pᵀ` stored as its lower triangle (permuted ordering).
+    fn sym_spmv(&self, x: &[f64], y: &mut [f64]) {
+        y.iter_mut().for_each(|v| *v = 0.0);
+        let (cp, ri) = (self.lower.col_ptr(), self.lower.row_idx());
+        for j in 0..self.fwd.len() {
+            for p in cp[j]..cp[j + 1] {
+                let (i, v) = (ri[p], self.values[p]);
+                y[i] += v * x[j];
+                if i != j {
+                    y[j] += v * x[i];
+                }
+            }
         }
     }
 
@@ -202,6 +233,50 @@ struct CholeskyStore {
     factor_work: MemBuffer,
     /// `L B Lᵀ` extras (on first use).
     lblt: Option<LbltStore>,
+}
+
+impl CholeskyStore {
+    /// Numeric Cholesky of `a` (gathered into the factor ordering when pre-permuted), or, with `None`, of
+    /// the pre-permuted values as they are; false if the matrix is not positive definite.
+    fn numeric_llt(&mut self, a: Option<&SparseColMat<usize, f64>>, par: Par) -> bool {
+        let a_ref = match (&mut self.pre, a) {
+            (Some(p), Some(a)) => p.gather(a),
+            (Some(p), None) => SparseColMatRef::new(p.lower.as_ref(), &p.values),
+            (None, Some(a)) => a.as_ref(),
+            (None, None) => return false,
+        };
+        self.symbolic
+            .factorize_numeric_llt::<f64>(&mut self.values, a_ref, Side::Lower, Default::default(), par, MemStack::new(&mut self.factor_work), Default::default())
+            .is_ok()
+    }
+
+    /// Numeric `L B Lᵀ` (as [`Self::numeric_llt`]); false if it produced non-finite values.
+    fn numeric_lblt(&mut self, a: Option<&SparseColMat<usize, f64>>, par: Par) -> bool {
+        let n = self.symbolic.nrows();
+        if self.lblt.is_none() {
+            let work = MemBuffer::new(self.symbolic.factorize_numeric_intranode_lblt_scratch::<f64>(par, Default::default()));
+            self.lblt = Some((vec![0.0; n], vec![0; n], vec![0; n], work));
+        }
+        let (subdiag, fwd, inv, work) = self.lblt.as_mut().unwrap();
+        let a_ref = match (&mut self.pre, a) {
+            (Some(p), Some(a)) => p.gather(a),
+            (Some(p), None) => SparseColMatRef::new(p.lower.as_ref(), &p.values),
+            (None, Some(a)) => a.as_ref(),
+            (None, None) => return false,
+        };
+        self.symbolic.factorize_numeric_intranode_lblt::<f64>(
+            &mut self.values,
+            subdiag,
+            fwd,
+            inv,
+            a_ref,
+            Side::Lower,
+            par,
+            MemStack::new(work),
+            Default::default(),
+        );
+        self.values.iter().chain(subdiag.iter()).all(|v| v.is_finite())
+    }
 }
 
 /// A reusable sparse direct solver for one sparsity pattern.
@@ -250,68 +325,127 @@ impl SparseSolver {
         self.llt.as_ref().map(|st| st.symbolic.len_val())
     }
 
+    /// Makes the Cholesky symbolic analysis (and the pre-permuted pattern) now if it was not made yet;
+    /// otherwise the first factorization does it.
+    pub fn analyze(&mut self) -> Result<(), SolveError> {
+        if self.llt.is_some() {
+            return Ok(());
+        }
+        let par = self.par;
+        let mut symbolic = factorize_symbolic_cholesky(self.pattern.as_ref(), Side::Lower, Default::default(), Default::default())
+            .map_err(|e| SolveError::Symbolic(format!("{e:?}")))?;
+        if let Some(order) = &self.ordering {
+            let mut inv = vec![0; order.len()];
+            order.iter().enumerate().for_each(|(new, &old)| inv[old] = new);
+            let perm = faer::perm::Perm::new_checked(order.clone().into_boxed_slice(), inv.into_boxed_slice(), order.len());
+            let ord = faer::sparse::linalg::cholesky::SymmetricOrdering::Custom(perm.as_ref());
+            if let Ok(custom) = factorize_symbolic_cholesky(self.pattern.as_ref(), Side::Lower, ord, Default::default()) {
+                if custom.len_val() < symbolic.len_val() {
+                    symbolic = custom;
+                }
+            }
+        }
+        // the same analysis of the pre-permuted matrix, used if its factor is the same
+        let mut pre = None;
+        if let Some(perm) = symbolic.perm() {
+            let p = Prepermuted::new(&self.pattern, perm.arrays().0.to_vec());
+            let ident = faer::sparse::linalg::cholesky::SymmetricOrdering::Identity;
+            if let Ok(s2) = factorize_symbolic_cholesky(p.full.as_ref(), Side::Lower, ident, Default::default()) {
+                let supernodal = matches!(s2.raw(), faer::sparse::linalg::cholesky::SymbolicCholeskyRaw::Supernodal(_));
+                if supernodal && s2.len_val() == symbolic.len_val() {
+                    symbolic = s2;
+                    pre = Some(p);
+                }
+            }
+        }
+        let values = vec![0.0; symbolic.len_val()];
+        let factor_work = MemBuffer::new(symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default()));
+        self.llt = Some(CholeskyStore { symbolic, pre, values, factor_work, lblt: None });
+        Ok(())
+    }
+
     /// Cholesky factorization of an SPD matrix.
     pub fn factor_spd(&mut self, a: &SparseColMat<usize, f64>) -> Result<(), SolveError> {
-        let par = self.par;
-        if self.llt.is_none() {
-            let mut symbolic = factorize_symbolic_cholesky(self.pattern.as_ref(), Side::Lower, Default::default(), Default::default())
-                .map_err(|e| SolveError::Symbolic(format!("{e:?}")))?;
-            if let Some(order) = &self.ordering {
-                let mut inv = vec![0; order.len()];
-                order.iter().enumerate().for_each(|(new, &old)| inv[old] = new);
-                let perm = faer::perm::Perm::new_checked(order.clone().into_boxed_slice(), inv.into_boxed_slice(), order.len());
-                let ord = faer::sparse::linalg::cholesky::SymmetricOrdering::Custom(perm.as_ref());
-                if let Ok(custom) = factorize_symbolic_cholesky(self.pattern.as_ref(), Side::Lower, ord, Default::default()) {
-                    if custom.len_val() < symbolic.len_val() {
-                        symbolic = custom;
-                    }
-                }
-            }
-            // the same analysis of the pre-permuted matrix, used if its factor is the same
-            let mut pre = None;
-            if let Some(perm) = symbolic.perm() {
-                let p = Prepermuted::new(&self.pattern, perm.arrays().0.to_vec());
-                let ident = faer::sparse::linalg::cholesky::SymmetricOrdering::Identity;
-                if let Ok(s2) = factorize_symbolic_cholesky(p.full.as_ref(), Side::Lower, ident, Default::default()) {
-                    let supernodal = matches!(s2.raw(), faer::sparse::linalg::cholesky::SymbolicCholeskyRaw::Supernodal(_));
-                    if supernodal && s2.len_val() == symbolic.len_val() {
-                        symbolic = s2;
-                        pre = Some(p);
-                    }
-                }
-            }
-            let values = vec![0.0; symbolic.len_val()];
-            let factor_work = MemBuffer::new(symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default()));
-            self.llt = Some(CholeskyStore { symbolic, pre, values, factor_work, lblt: None });
-        }
+        self.analyze()?;
         if a.val().len() != self.pattern.row_idx().len() {
             return Err(SolveError::Symbolic("the matrix does not have the solver's sparsity pattern".into()));
         }
-        let st = self.llt.as_mut().unwrap();
         self.n_factorizations += 1;
-        let a_ref = match &mut st.pre {
-            Some(p) => p.gather(a),
-            None => a.as_ref(),
-        };
-        let res = st.symbolic.factorize_numeric_llt::<f64>(
-            &mut st.values,
-            a_ref,
-            Side::Lower,
-            Default::default(),
-            par,
-            MemStack::new(&mut st.factor_work),
-            Default::default(),
-        );
-        match res {
-            Ok(_) => {
-                self.factor = Factor::Llt;
-                Ok(())
-            }
-            Err(_) => {
-                self.factor = Factor::None;
-                Err(SolveError::NotPositiveDefinite)
+        let par = self.par;
+        let ok = self.llt.as_mut().unwrap().numeric_llt(Some(a), par);
+        self.factor = if ok { Factor::Llt } else { Factor::None };
+        if ok {
+            Ok(())
+        } else {
+            Err(SolveError::NotPositiveDefinite)
+        }
+    }
+
+    /// For the pre-permuted supernodal path (after [`Self::analyze`]; `None` without it): for each stored
+    /// entry of the solver's pattern, the index in [`Self::prepermuted_values_mut`] of its value — of the
+    /// entry itself if it falls in the lower triangle of `P A Pᵀ`, of its transpose otherwise. An assembly
+    /// that adds each symmetric pair once (e.g. an element's upper triangle) can write the lower triangle
+    /// the factorization reads directly, without the full matrix.
+    pub fn prepermuted_positions(&self) -> Option<&[usize]> {
+        self.llt.as_ref()?.pre.as_ref().map(|p| p.sym_src.as_slice())
+    }
+
+    /// For the pre-permuted supernodal path: for each entry of the lower triangle of `P A Pᵀ`, the
+    /// position of its value in the solver's pattern (what [`Self::factor_spd`] gathers).
+    pub fn prepermuted_sources(&self) -> Option<&[usize]> {
+        self.llt.as_ref()?.pre.as_ref().map(|p| p.src.as_slice())
+    }
+
+    /// The values of the lower triangle of `P A Pᵀ` that [`Self::factor_prepermuted`] factorizes
+    /// (`None` without the pre-permuted path).
+    pub fn prepermuted_values_mut(&mut self) -> Option<&mut [f64]> {
+        self.llt.as_mut()?.pre.as_mut().map(|p| p.values.as_mut_slice())
+    }
+
+    /// Factorizes the symmetric matrix whose permuted lower triangle is in
+    /// [`Self::prepermuted_values_mut`], as [`Self::factor`] does for a symmetric matrix: Cholesky; if it is
+    /// not positive definite, `L B Lᵀ` checked by a test solve (in the permuted ordering); if that is
+    /// unstable, LU of the full matrix rebuilt from the lower triangle.
+    pub fn factor_prepermuted(&mut self) -> Result<(), SolveError> {
+        let par = self.par;
+        let st = self.llt.as_mut().ok_or(SolveError::NotFactored)?;
+        if st.pre.is_none() {
+            return Err(SolveError::NotFactored);
+        }
+        self.n_factorizations += 1;
+        if st.numeric_llt(None, par) {
+            self.factor = Factor::Llt;
+            return Ok(());
+        }
+        self.n_factorizations += 1;
+        if st.numeric_lblt(None, par) {
+            self.factor = Factor::Lblt;
+            if self.prepermuted_backward_stable() {
+                return Ok(());
             }
         }
+        self.factor = Factor::None;
+        let st = self.llt.as_ref().unwrap();
+        let pre = st.pre.as_ref().unwrap();
+        let full: Vec<f64> = pre.sym_src.iter().map(|&q| pre.values[q]).collect();
+        let a = SparseColMat::new(self.pattern.clone(), full);
+        self.factor_general(&a)
+    }
+
+    /// [`Self::backward_stable`] for the factor of the pre-permuted lower triangle, in its ordering.
+    fn prepermuted_backward_stable(&self) -> bool {
+        let pre = self.llt.as_ref().and_then(|st| st.pre.as_ref()).expect("pre-permuted path");
+        let n = pre.fwd.len();
+        let mut b = vec![0.0; n];
+        pre.sym_spmv(&vec![1.0; n], &mut b);
+        let mut x = b.clone();
+        if self.solve_factor_in_place(&mut x).is_err() {
+            return false;
+        }
+        let mut r = vec![0.0; n];
+        pre.sym_spmv(&x, &mut r);
+        let (rn, bn) = r.iter().zip(&b).fold((0.0, 0.0), |(rn, bn), (r, b)| (rn + (r - b) * (r - b), bn + b * b));
+        rn.sqrt() <= LBLT_RESIDUAL * bn.sqrt()
     }
 
     /// LU factorization of a general square matrix.
@@ -339,36 +473,11 @@ impl SparseSolver {
     /// within the supernodes) on the symbolic structure of the Cholesky factorization: the cost of a
     /// Cholesky, several times less than LU, for a symmetric matrix that is not positive definite.
     pub fn factor_symmetric_indefinite(&mut self, a: &SparseColMat<usize, f64>) -> Result<(), SolveError> {
-        if self.llt.is_none() {
-            // the symbolic analysis is shared with the Cholesky one
-            let _ = self.factor_spd(a);
-            self.n_factorizations -= 1;
-        }
+        // the symbolic analysis is shared with the Cholesky one
+        self.analyze()?;
         let par = self.par;
-        let st = self.llt.as_mut().ok_or(SolveError::NotFactored)?;
-        let n = a.nrows();
-        if st.lblt.is_none() {
-            let work = MemBuffer::new(st.symbolic.factorize_numeric_intranode_lblt_scratch::<f64>(par, Default::default()));
-            st.lblt = Some((vec![0.0; n], vec![0; n], vec![0; n], work));
-        }
-        let (subdiag, fwd, inv, work) = st.lblt.as_mut().unwrap();
         self.n_factorizations += 1;
-        let a_ref = match &mut st.pre {
-            Some(p) => p.gather(a),
-            None => a.as_ref(),
-        };
-        st.symbolic.factorize_numeric_intranode_lblt::<f64>(
-            &mut st.values,
-            subdiag,
-            fwd,
-            inv,
-            a_ref,
-            Side::Lower,
-            par,
-            MemStack::new(work),
-            Default::default(),
-        );
-        if st.values.iter().chain(subdiag.iter()).all(|v| v.is_finite()) {
+        if self.llt.as_mut().unwrap().numeric_lblt(Some(a), par) {
             self.factor = Factor::Lblt;
             Ok(())
         } else {
