@@ -21,7 +21,7 @@
 //! Newton-driven analysis to the one-step update (see [`hex8::internal_force_tangent_linearised`]), and
 //! [`Assembler::evaluate_force`] skips the 24 × 24 tangents for iterations that reuse a factorization.
 
-use super::hex8::{self, ElemMat, ElementError, ElementGeometry, ElementOutput, Enhanced, EnhancedLinearisation, Formulation, Prepared};
+use super::hex8::{self, ElemMat, ElementError, ElementGeometry, ElementOutput, Enhanced, EnhancedLinearisation, Formulation, PackedTangent, Prepared};
 use super::material::Material;
 use super::mesh::{Mesh, MeshError};
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
@@ -98,6 +98,10 @@ impl DofMap {
 
 struct Slot {
     out: ElementOutput,
+    /// The tangent as its packed upper triangle when the batched kernel computed it (`packed`), else in
+    /// `out.k`.
+    kp: Box<PackedTangent>,
+    packed: bool,
     alpha: Enhanced,
     lin: EnhancedLinearisation,
     err: Option<ElementError>,
@@ -168,7 +172,7 @@ impl Assembler {
         }
         let symbolic = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
         let slots = (0..mesh.elements.len())
-            .map(|_| Slot { out: ElementOutput::default(), alpha: Enhanced::zeros(), lin: EnhancedLinearisation::default(), err: None })
+            .map(|_| Slot { out: ElementOutput::default(), kp: Box::new([0.0; hex8::PACKED_LEN]), packed: false, alpha: Enhanced::zeros(), lin: EnhancedLinearisation::default(), err: None })
             .collect();
         // an invalid element is reported when it is first evaluated, as before the cache
         let geometry = (0..mesh.elements.len()).into_par_iter().map(|e| ElementGeometry::new(&mesh.element_coords(e))).collect();
@@ -269,6 +273,9 @@ impl Assembler {
                 if !one_step {
                     slot.lin.invalidate();
                 }
+                if want_tangent {
+                    slot.packed = false;
+                }
                 slot.err = match &geometry[e0 + k] {
                     Err(err) => Some(err.clone()),
                     Ok(geo) => match hex8::prepare(geo, &ue[k], &mut slot.alpha, &mut slot.lin, mat, form, want_tangent, &mut slot.out) {
@@ -281,19 +288,25 @@ impl Assembler {
                 };
             }
             if let Some(lame) = lame {
-                let (mut lanes, mut lins, mut outs, mut idx) = (Vec::with_capacity(hex8::LANES), Vec::with_capacity(hex8::LANES), Vec::with_capacity(hex8::LANES), Vec::with_capacity(hex8::LANES));
+                let cap = hex8::LANES;
+                let (mut lanes, mut lins, mut outs, mut kps, mut idx) =
+                    (Vec::with_capacity(cap), Vec::with_capacity(cap), Vec::with_capacity(cap), Vec::with_capacity(cap), Vec::with_capacity(cap));
                 for (k, slot) in chunk.iter_mut().enumerate().filter(|(k, _)| pending[*k]) {
                     let geo = geometry[e0 + k].as_ref().expect("pending elements have a geometry");
                     lanes.push(hex8::Lane { geo, u: ue[k], alpha: slot.alpha });
                     lins.push(&mut slot.lin);
                     outs.push(&mut slot.out);
+                    kps.push(&mut *slot.kp);
                     idx.push(k);
                 }
                 if !lanes.is_empty() {
                     let mut res = vec![Ok(()); lanes.len()];
-                    hex8::condensed_batch(&lanes, lame, want_tangent, &mut lins, &mut outs, &mut res);
-                    drop((lins, outs));
+                    hex8::condensed_batch(&lanes, lame, want_tangent, &mut lins, &mut outs, &mut kps, &mut res);
+                    drop((lins, outs, kps));
                     for (k, r) in idx.into_iter().zip(res) {
+                        if want_tangent {
+                            chunk[k].packed = r.is_ok();
+                        }
                         chunk[k].err = r.err();
                     }
                 }
@@ -354,6 +367,30 @@ impl Assembler {
         }
     }
 
+    /// [`Self::scatter_element`] for a symmetric block given as its packed upper triangle.
+    fn scatter_packed(&self, e: usize, kp: &PackedTangent, values: &mut [f64]) {
+        let map = &self.scatter[576 * e..576 * (e + 1)];
+        for j in 0..24 {
+            for i in 0..24 {
+                let p = map[24 * j + i];
+                if p != PRESCRIBED {
+                    values[p] += kp[hex8::packed_index(i.min(j), i.max(j))];
+                }
+            }
+        }
+    }
+
+    /// Entry `(i, j)` of element `e`'s tangent from the last evaluation.
+    #[inline]
+    fn k_entry(&self, e: usize, i: usize, j: usize) -> f64 {
+        let slot = &self.slots[e];
+        if slot.packed {
+            slot.kp[hex8::packed_index(i.min(j), i.max(j))]
+        } else {
+            slot.out.k[(i, j)]
+        }
+    }
+
     /// Values of the free-DOF tangent from the last [`Self::evaluate`] (pattern order).
     pub fn tangent_values(&self) -> Vec<f64> {
         let mut v = vec![0.0; self.nnz()];
@@ -366,7 +403,12 @@ impl Assembler {
         assert!(self.tangent_current, "tangent_values after evaluate_force: evaluate with tangents first");
         v.iter_mut().for_each(|x| *x = 0.0);
         for e in 0..self.n_elem {
-            self.scatter_element(e, &self.slots[e].out.k, v);
+            let slot = &self.slots[e];
+            if slot.packed {
+                self.scatter_packed(e, &slot.kp, v);
+            } else {
+                self.scatter_element(e, &slot.out.k, v);
+            }
         }
     }
 
@@ -396,15 +438,23 @@ impl Assembler {
     pub fn tangent_lower_into(&self, map: &[u32], v: &mut [f64]) {
         assert!(self.tangent_current, "tangent_lower_into after evaluate_force: evaluate with tangents first");
         v.iter_mut().for_each(|x| *x = 0.0);
-        for (slot, m) in self.slots.iter().zip(map.chunks_exact(300)) {
-            let mut q = 0;
-            for j in 0..24 {
-                for i in 0..=j {
-                    let p = m[q];
+        for (slot, m) in self.slots.iter().zip(map.chunks_exact(hex8::PACKED_LEN)) {
+            if slot.packed {
+                for (&p, &k) in m.iter().zip(slot.kp.iter()) {
                     if p != u32::MAX {
-                        v[p as usize] += slot.out.k[(i, j)];
+                        v[p as usize] += k;
                     }
-                    q += 1;
+                }
+            } else {
+                let mut q = 0;
+                for j in 0..24 {
+                    for i in 0..=j {
+                        let p = m[q];
+                        if p != u32::MAX {
+                            v[p as usize] += slot.out.k[(i, j)];
+                        }
+                        q += 1;
+                    }
                 }
             }
         }
@@ -419,7 +469,7 @@ impl Assembler {
     /// produced by a change `du` of the prescribed values (global vector; only prescribed entries read).
     pub fn prescribed_coupling(&self, mesh: &Mesh, du: &[f64]) -> Vec<f64> {
         let mut out = vec![0.0; self.dofs.n_free()];
-        for (e, slot) in self.slots.iter().enumerate() {
+        for e in 0..self.n_elem {
             let c = &mesh.elements[e];
             for j in 0..24 {
                 let dj = 3 * c[j / 3] + j % 3;
@@ -429,7 +479,7 @@ impl Assembler {
                 for i in 0..24 {
                     let qi = self.dofs.eq[3 * c[i / 3] + i % 3];
                     if qi != PRESCRIBED {
-                        out[qi] += slot.out.k[(i, j)] * du[dj];
+                        out[qi] += self.k_entry(e, i, j) * du[dj];
                     }
                 }
             }

@@ -65,7 +65,7 @@ use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 use thiserror::Error;
 
 mod batch;
-pub use batch::LANES;
+pub use batch::{up as packed_index, PackedTangent, LANES, N_UP as PACKED_LEN};
 pub(crate) use batch::{condensed_batch, Lane};
 
 /// Reference coordinates `ξ` of the eight nodes (Abaqus / VTK / Gmsh order).

@@ -92,12 +92,15 @@ impl<const L: usize> Mul for V<L> {
 
 /// Position of `(i, j)`, `i ≤ j < 24`, in the packed upper triangle (by columns).
 #[inline(always)]
-const fn up(i: usize, j: usize) -> usize {
+pub const fn up(i: usize, j: usize) -> usize {
     j * (j + 1) / 2 + i
 }
 
 /// Entries of the packed upper triangle of a 24 × 24 matrix.
-const N_UP: usize = 300;
+pub const N_UP: usize = 300;
+
+/// An element tangent as its packed upper triangle (column by column, `i ≤ j`, see [`up`]).
+pub type PackedTangent = [f64; N_UP];
 
 /// The element data of one batch (inputs).
 pub(crate) struct Lane<'a> {
@@ -144,12 +147,22 @@ pub(crate) fn condensed_one(
     out: &mut ElementOutput,
 ) -> Result<(), ElementError> {
     let mut res = [Ok(())];
-    kernel::<1>(std::slice::from_ref(&lane), lame, want_tangent, &mut [lin], &mut [out], &mut res);
+    let mut kp = [0.0; N_UP];
+    kernel::<1>(std::slice::from_ref(&lane), lame, want_tangent, &mut [lin], &mut [&mut *out], &mut [&mut kp], &mut res);
     let [r] = res;
+    if r.is_ok() && want_tangent {
+        for j in 0..24 {
+            for i in 0..=j {
+                out.k[(i, j)] = kp[up(i, j)];
+                out.k[(j, i)] = kp[up(i, j)];
+            }
+        }
+    }
     r
 }
 
-/// The condensed pass of up to [`LANES`] elements at once (each element's outcome in `res`), with the
+/// The condensed pass of up to [`LANES`] elements at once (each element's outcome in `res`, its tangent
+/// in `kp`, packed), with the
 /// widest SIMD instruction set the CPU has.
 pub(crate) fn condensed_batch(
     lanes: &[Lane<'_>],
@@ -157,20 +170,21 @@ pub(crate) fn condensed_batch(
     want_tangent: bool,
     lin: &mut [&mut EnhancedLinearisation],
     out: &mut [&mut ElementOutput],
+    kp: &mut [&mut PackedTangent],
     res: &mut [Result<(), ElementError>],
 ) {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx512f") {
             // SAFETY: the CPU has AVX-512F (checked just above)
-            return unsafe { batch_avx512(lanes, lame, want_tangent, lin, out, res) };
+            return unsafe { batch_avx512(lanes, lame, want_tangent, lin, out, kp, res) };
         }
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU has AVX2 (checked just above)
-            return unsafe { batch_avx2(lanes, lame, want_tangent, lin, out, res) };
+            return unsafe { batch_avx2(lanes, lame, want_tangent, lin, out, kp, res) };
         }
     }
-    kernel::<LANES>(lanes, lame, want_tangent, lin, out, res)
+    kernel::<LANES>(lanes, lame, want_tangent, lin, out, kp, res)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -181,9 +195,10 @@ unsafe fn batch_avx512(
     want_tangent: bool,
     lin: &mut [&mut EnhancedLinearisation],
     out: &mut [&mut ElementOutput],
+    kp: &mut [&mut PackedTangent],
     res: &mut [Result<(), ElementError>],
 ) {
-    kernel::<LANES>(lanes, lame, want_tangent, lin, out, res)
+    kernel::<LANES>(lanes, lame, want_tangent, lin, out, kp, res)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -194,13 +209,15 @@ unsafe fn batch_avx2(
     want_tangent: bool,
     lin: &mut [&mut EnhancedLinearisation],
     out: &mut [&mut ElementOutput],
+    kp: &mut [&mut PackedTangent],
     res: &mut [Result<(), ElementError>],
 ) {
-    kernel::<LANES>(lanes, lame, want_tangent, lin, out, res)
+    kernel::<LANES>(lanes, lame, want_tangent, lin, out, kp, res)
 }
 
 /// The condensed pass (force, and the tangent if `want_tangent`) of `lanes.len() ≤ L` elements, each
-/// written to its `out` and `lin` as [`super::condensed`] does; returns each element's outcome.
+/// written to its `out` and `lin` as [`super::condensed`] does, the tangent to `kp` (packed upper
+/// triangle; `out.k` is not touched); returns each element's outcome.
 #[inline(always)]
 fn kernel<const L: usize>(
     lanes: &[Lane<'_>],
@@ -208,6 +225,7 @@ fn kernel<const L: usize>(
     want_tangent: bool,
     lin: &mut [&mut EnhancedLinearisation],
     out: &mut [&mut ElementOutput],
+    kp: &mut [&mut PackedTangent],
     res: &mut [Result<(), ElementError>],
 ) {
     let n = lanes.len();
@@ -432,7 +450,7 @@ fn kernel<const L: usize>(
         res[l] = if singular[l] {
             Err(ElementError::SingularEnhanced)
         } else {
-            store(&w, &kinv, l, &lanes[l], want_tangent, &mut *lin[l], &mut *out[l])
+            store(&w, &kinv, l, &lanes[l], want_tangent, &mut *lin[l], &mut *out[l], &mut *kp[l])
         };
     }
 }
@@ -446,6 +464,7 @@ fn store<const L: usize>(
     want_tangent: bool,
     lin: &mut EnhancedLinearisation,
     out: &mut ElementOutput,
+    kp: &mut PackedTangent,
 ) -> Result<(), ElementError> {
     if !w.fa.iter().all(|x| x.0[l].is_finite()) {
         return Err(ElementError::LocalNoConvergence(f64::INFINITY));
@@ -454,12 +473,8 @@ fn store<const L: usize>(
         out.f[d] = w.f[d].0[l];
     }
     if want_tangent {
-        for j in 0..24 {
-            for i in 0..=j {
-                let v = w.kdd[up(i, j)].0[l];
-                out.k[(i, j)] = v;
-                out.k[(j, i)] = v;
-            }
+        for (k, x) in kp.iter_mut().zip(&w.kdd) {
+            *k = x.0[l];
         }
     }
     out.energy = w.energy.0[l];
