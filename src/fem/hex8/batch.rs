@@ -446,25 +446,48 @@ fn kernel<const L: usize>(
             }
         }
     }
+    // the large outputs copied lane-wise, index by index (one vector load per index; whatever a failing
+    // lane receives is unused: its linearisation stays invalid, its tangent is not marked current)
+    if want_tangent {
+        for (q, x) in w.kdd.iter().enumerate() {
+            for l in 0..n {
+                kp[l][q] = x.0[l];
+            }
+        }
+    }
+    for d in 0..24 {
+        for k in 0..9 {
+            let x = w.tt[k][d];
+            for l in 0..n {
+                lin[l].kaa_inv_kad[(k, d)] = x.0[l];
+            }
+        }
+    }
+    for m in 0..9 {
+        for k in 0..9 {
+            let x = kinv[k][m];
+            for l in 0..n {
+                lin[l].kaa_inv[(k, m)] = x.0[l];
+            }
+        }
+    }
     for l in 0..n {
         res[l] = if singular[l] {
             Err(ElementError::SingularEnhanced)
         } else {
-            store(&w, &kinv, l, &lanes[l], want_tangent, &mut *lin[l], &mut *out[l], &mut *kp[l])
+            store(&w, l, &lanes[l], &mut *lin[l], &mut *out[l])
         };
     }
 }
 
-/// Writes lane `l` of the batch to one element's output and linearisation.
+/// Writes lane `l` of the batch to one element's output and linearisation (the blocks `K_αα⁻¹`,
+/// `K_αα⁻¹ K_αd` and the tangent are copied for all lanes at once by the caller).
 fn store<const L: usize>(
     w: &Work<L>,
-    kinv: &[[V<L>; 9]; 9],
     l: usize,
     lane: &Lane<'_>,
-    want_tangent: bool,
     lin: &mut EnhancedLinearisation,
     out: &mut ElementOutput,
-    kp: &mut PackedTangent,
 ) -> Result<(), ElementError> {
     if !w.fa.iter().all(|x| x.0[l].is_finite()) {
         return Err(ElementError::LocalNoConvergence(f64::INFINITY));
@@ -472,23 +495,12 @@ fn store<const L: usize>(
     for d in 0..24 {
         out.f[d] = w.f[d].0[l];
     }
-    if want_tangent {
-        for (k, x) in kp.iter_mut().zip(&w.kdd) {
-            *k = x.0[l];
-        }
-    }
     out.energy = w.energy.0[l];
     out.enhanced_residual = w.fa.iter().fold(0.0, |s, x| s + x.0[l] * x.0[l]);
     lin.valid = true;
     lin.u = lane.u;
     for k in 0..9 {
         lin.fa[k] = w.fa[k].0[l];
-        for m in 0..9 {
-            lin.kaa_inv[(k, m)] = kinv[k][m].0[l];
-        }
-        for d in 0..24 {
-            lin.kaa_inv_kad[(k, d)] = w.tt[k][d].0[l];
-        }
     }
     Ok(())
 }
