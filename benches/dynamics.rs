@@ -43,7 +43,7 @@ fn main() {
         let peak = r.tip.iter().fold(0.0f64, |m, (_, w)| m.max(w.abs()));
         println!(
             "{div:?}: {} free DOFs, {} entries in the Cholesky factor; set-up {:.2} s; {:.2} s per wingbeat; {:.2} Newton iterations, {:.2} factorizations, \
-             {:.2} element evaluations per step ({:.2} of them without tangents); {:.2} Krylov solves and {:.2} Krylov iterations per step; {} of the factorizations not Cholesky (L B Lᵀ or LU); {} cut-backs; evaluate {:.2} s, \
+             {:.2} element evaluations per step ({:.2} of them without tangents); {:.2} Krylov solves and {:.2} Krylov iterations per step; {} of the factorizations not Cholesky (L B Lᵀ or LU), {} failed attempts; {} cut-backs; evaluate {:.2} s, \
              factorize {:.2} s, solve {:.2} s; peak |W_tip| {:.3} mm",
             r.n_free,
             r.factor_nnz,
@@ -56,6 +56,7 @@ fn main() {
             s.krylov_solves as f64 / n,
             s.krylov_iterations as f64 / n,
             s.lu_factorizations,
+            s.factorization_attempts - s.factorizations,
             s.cutbacks,
             s.time_evaluate_s,
             s.time_factor_s,

@@ -338,6 +338,9 @@ pub struct Stats {
     pub krylov_iterations: usize,
     /// Newton iterations solved by a Krylov iteration instead of a fresh factorization.
     pub krylov_solves: usize,
+    /// Numeric factorization attempts, failed ones included (a Cholesky that found the matrix
+    /// indefinite, an `L B Lᵀ` rejected by its check): `attempts − factorizations` were wasted.
+    pub factorization_attempts: usize,
 }
 
 /// Everything needed to continue a run exactly (a checkpoint).
@@ -443,6 +446,9 @@ pub struct Integrator<'a> {
     /// assembled straight into the factorization's permuted lower triangle, `lower`).
     s_mat: SparseColMat<usize, f64>,
     lower: Option<LowerAssembly>,
+    /// Whether the last step's predictor matrix was indefinite (then the next one is factorized by
+    /// `L B Lᵀ` first); cleared with [`Integrator::force_refactor`] and on restarts.
+    predictor_indefinite: bool,
     /// Equation numbers of every node whose three DOFs are free (the blocks the Newton–Krylov
     /// preconditioner rotates), the node, and its neighbours (nodes sharing an element).
     free_blocks: Vec<[usize; 3]>,
@@ -622,6 +628,7 @@ impl<'a> Integrator<'a> {
             c_vals: Vec::new(),
             s_mat,
             lower,
+            predictor_indefinite: false,
             free_blocks,
             block_nodes,
             neighbours,
@@ -837,6 +844,7 @@ impl<'a> Integrator<'a> {
     /// restarted run repeats the uninterrupted one exactly).
     pub fn force_refactor(&mut self) {
         self.refactor_next = true;
+        self.predictor_indefinite = false;
         // the element linearisations are not part of the checkpoint: forget them here too, so that a
         // restarted run repeats the uninterrupted one exactly
         self.asm.invalidate_linearisation();
@@ -853,6 +861,7 @@ impl<'a> Integrator<'a> {
         self.asm.set_enhanced_state(&state.enhanced);
         self.state = state;
         self.refactor_next = true;
+        self.predictor_indefinite = false;
         Ok(())
     }
 
@@ -1301,8 +1310,21 @@ impl<'a> Integrator<'a> {
                 }
                 if krylov_du.is_none() {
                     let tf = std::time::Instant::now();
-                    let res = if direct { self.solver.factor_prepermuted() } else { self.solver.factor(s, symmetric) };
+                    let attempts0 = self.solver.n_factorizations;
+                    // a step's first factorization (its predictor) is tried by L B Lᵀ first when the last
+                    // step's was indefinite: they come in runs near the stroke reversals
+                    let predictor = it == 0;
+                    let res = if direct {
+                        let hinted = self.solver.factor_prepermuted_hinted(predictor && self.predictor_indefinite);
+                        if let (true, Ok(indefinite)) = (predictor, &hinted) {
+                            self.predictor_indefinite = *indefinite;
+                        }
+                        hinted.map(|_| ())
+                    } else {
+                        self.solver.factor(s, symmetric)
+                    };
                     self.stats.time_factor_s += tf.elapsed().as_secs_f64();
+                    self.stats.factorization_attempts += self.solver.n_factorizations - attempts0;
                     if !self.solver.is_cholesky() { self.stats.lu_factorizations += 1; }
                     if let Err(e) = res {
                         self.factor = None;

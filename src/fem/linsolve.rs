@@ -250,6 +250,37 @@ impl CholeskyStore {
             .is_ok()
     }
 
+    /// Number of negative eigenvalues of `B` of the last `L B Lᵀ` (1 × 1 pivots by sign; a 2 × 2 pivot
+    /// has one if its determinant is negative, two if it is positive with a negative trace); a zero
+    /// pivot counts as negative. Zero for a simplicial factor (not used with `L B Lᵀ` here).
+    fn negative_pivots(&self) -> usize {
+        let (Some((subdiag, fwd, inv, _)), faer::sparse::linalg::cholesky::SymbolicCholeskyRaw::Supernodal(sn)) = (&self.lblt, self.symbolic.raw()) else {
+            return 0;
+        };
+        let perm = faer::perm::PermRef::new_checked(fwd, inv, fwd.len());
+        let f = faer::sparse::linalg::cholesky::supernodal::SupernodalIntranodeLbltRef::new(sn, &self.values, subdiag, perm);
+        let mut neg = 0;
+        for s in 0..sn.n_supernodes() {
+            let node = f.supernode(s);
+            let (b, start) = (node.val(), node.start());
+            let size = b.ncols();
+            let mut k = 0;
+            while k < size {
+                let e = subdiag[start + k];
+                if e == 0.0 {
+                    neg += usize::from(!(b[(k, k)] > 0.0));
+                    k += 1;
+                } else {
+                    let (a, c) = (b[(k, k)], b[(k + 1, k + 1)]);
+                    let det = a * c - e * e;
+                    neg += if det < 0.0 { 1 } else if a + c < 0.0 || det == 0.0 { 2 } else { 0 };
+                    k += 2;
+                }
+            }
+        }
+        neg
+    }
+
     /// Numeric `L B Lᵀ` (as [`Self::numeric_llt`]); false if it produced non-finite values.
     fn numeric_lblt(&mut self, a: Option<&SparseColMat<usize, f64>>, par: Par) -> bool {
         let n = self.symbolic.nrows();
@@ -407,21 +438,41 @@ impl SparseSolver {
     /// not positive definite, `L B Lᵀ` checked by a test solve (in the permuted ordering); if that is
     /// unstable, LU of the full matrix rebuilt from the lower triangle.
     pub fn factor_prepermuted(&mut self) -> Result<(), SolveError> {
+        self.factor_prepermuted_hinted(false).map(|_| ())
+    }
+
+    /// [`Self::factor_prepermuted`], with `L B Lᵀ` tried first if `lblt_first` (a matrix expected to be
+    /// indefinite: a failed Cholesky attempt costs up to a Cholesky). Returns whether the matrix is
+    /// indefinite: the Cholesky failed, or `B` has a negative eigenvalue (its inertia, counted over the
+    /// 1 × 1 and 2 × 2 pivots) — so a caller's hint can clear once the matrices are SPD again.
+    pub fn factor_prepermuted_hinted(&mut self, lblt_first: bool) -> Result<bool, SolveError> {
         let par = self.par;
         let st = self.llt.as_mut().ok_or(SolveError::NotFactored)?;
         if st.pre.is_none() {
             return Err(SolveError::NotFactored);
         }
+        if lblt_first {
+            self.n_factorizations += 1;
+            if st.numeric_lblt(None, par) {
+                self.factor = Factor::Lblt;
+                if self.prepermuted_backward_stable() {
+                    return Ok(self.llt.as_ref().unwrap().negative_pivots() > 0);
+                }
+            }
+        }
+        let st = self.llt.as_mut().unwrap();
         self.n_factorizations += 1;
         if st.numeric_llt(None, par) {
             self.factor = Factor::Llt;
-            return Ok(());
+            return Ok(false);
         }
-        self.n_factorizations += 1;
-        if st.numeric_lblt(None, par) {
-            self.factor = Factor::Lblt;
-            if self.prepermuted_backward_stable() {
-                return Ok(());
+        if !lblt_first {
+            self.n_factorizations += 1;
+            if st.numeric_lblt(None, par) {
+                self.factor = Factor::Lblt;
+                if self.prepermuted_backward_stable() {
+                    return Ok(true);
+                }
             }
         }
         self.factor = Factor::None;
@@ -429,7 +480,7 @@ impl SparseSolver {
         let pre = st.pre.as_ref().unwrap();
         let full: Vec<f64> = pre.sym_src.iter().map(|&q| pre.values[q]).collect();
         let a = SparseColMat::new(self.pattern.clone(), full);
-        self.factor_general(&a)
+        self.factor_general(&a).map(|_| true)
     }
 
     /// [`Self::backward_stable`] for the factor of the pre-permuted lower triangle, in its ordering.
