@@ -563,6 +563,15 @@ impl SparseSolver {
         rn.sqrt() <= LBLT_RESIDUAL * bn.sqrt()
     }
 
+    /// The number of negative eigenvalues of the current `L B Lᵀ` factorization's `B` (the inertia of the
+    /// factorized matrix, Sylvester), `None` if the current factorization is not an `L B Lᵀ`.
+    pub fn negative_pivots(&self) -> Option<usize> {
+        match self.factor {
+            Factor::Lblt => self.llt.as_ref().map(|st| st.negative_pivots()),
+            _ => None,
+        }
+    }
+
     /// Whether the current factorization is a Cholesky one.
     pub fn is_cholesky(&self) -> bool {
         matches!(self.factor, Factor::Llt)
@@ -720,6 +729,51 @@ mod tests {
         let (rx, ry) = (residual(&a, &x, &b), residual(&a, &y, &b));
         println!("pre-permuted residual {rx:.3e}, faer's {ry:.3e}");
         assert!(rx <= 3.0 * ry + 1e-15, "pre-permuted residual {rx:e} vs faer's {ry:e}");
+    }
+
+    /// The `L B Lᵀ`-first path of the dynamics and the inertia that clears its hint: by Sylvester's law of
+    /// inertia, `K − ω² M` has as many negative eigenvalues as the wing has natural frequencies below
+    /// ω/2π. Reference: the first three frequencies of the same mesh from `modal::solve`; shifts half-way
+    /// between them give exactly 1 and 2 (no tolerance: a count), and `K + c M` (SPD) none, with the hinted
+    /// factorization reporting the matrix indefinite or not and solving it (residual within 10× that of
+    /// faer's LU of the same matrix).
+    #[test]
+    fn lblt_inertia_counts_the_natural_frequencies_below_the_shift() {
+        use crate::fem::{assembly::Assembler, hex8::Formulation, material::StVenantKirchhoff, mesh::Mesh, modal};
+        let mesh = Mesh::wing(0.05, 0.02, 1.7e-4, [20, 8, 2]).unwrap();
+        let mat = StVenantKirchhoff::new(9.085e9, 0.3, 1200.0).unwrap();
+        let root = mesh.node_set("root").unwrap().to_vec();
+        let f = modal::solve(&mesh, &mat, &root, 3).unwrap().frequencies_hz;
+        let mut asm = Assembler::new(&mesh, &mesh.clamp_mask(&root), Formulation::Enhanced).unwrap();
+        asm.evaluate(&mesh, &mat, &vec![0.0; mesh.n_dofs()]).unwrap();
+        let m = asm.mass(&mesh, 1200.0).unwrap();
+        let k = asm.tangent_values();
+        let mut s = SparseSolver::new(asm.pattern());
+        s.set_ordering(crate::fem::ordering::nested_dissection(&mesh, &asm.dofs.eq));
+        s.analyze().unwrap();
+        let src = s.prepermuted_sources().expect("pre-permuted path").to_vec();
+        let b: Vec<f64> = (0..asm.dofs.n_free()).map(|i| (i as f64 * 0.37).sin()).collect();
+        for (shift, negative) in [(-3.6e6, 0), (0.5 * (f[0] + f[1]), 1), (0.5 * (f[1] + f[2]), 2)] {
+            let w2 = if shift < 0.0 { shift } else { (2.0 * std::f64::consts::PI * shift).powi(2) };
+            let v: Vec<f64> = k.iter().zip(m.val()).map(|(k, m)| k - w2 * m).collect();
+            let pv = s.prepermuted_values_mut().unwrap();
+            pv.iter_mut().zip(&src).for_each(|(x, &p)| *x = v[p]);
+            let indefinite = s.factor_prepermuted_hinted(true).unwrap();
+            assert_eq!(s.negative_pivots(), Some(negative), "shift {shift}: frequencies {f:?}");
+            assert_eq!(indefinite, negative > 0);
+            let a = SparseColMat::new(asm.pattern().clone(), v);
+            let mut x = b.clone();
+            s.solve_in_place(&mut x).unwrap();
+            // reference: the residual of faer's LU of the same matrix (round-off of an ill-conditioned
+            // thin-plate matrix near its eigenvalues); the factorization must be as backward stable
+            let mut lu = SparseSolver::new(asm.pattern());
+            lu.factor_general(&a).unwrap();
+            let mut y = b.clone();
+            lu.solve_in_place(&mut y).unwrap();
+            let (rx, ry) = (residual(&a, &x, &b), residual(&a, &y, &b));
+            println!("shift {shift:.1}: {negative} negative pivots, residual {rx:.2e} (LU {ry:.2e})");
+            assert!(rx <= 10.0 * ry + 1e-14, "shift {shift}: residual {rx:e} vs LU's {ry:e}");
+        }
     }
 
     #[test]
