@@ -116,8 +116,9 @@ pub(crate) struct Lane<'a> {
 struct Work<const L: usize> {
     fd: [V<L>; 24],
     fa: [V<L>; 9],
-    /// K_dd, packed upper triangle; after the condensation the condensed K.
-    kdd: [V<L>; N_UP],
+    /// K_dd by 3 × 3 node blocks `(a, b)`, `a ≤ b`, at `b (b + 1) / 2 + a` (the diagonal blocks in
+    /// full); after the condensation the condensed K.
+    kdd: [[[V<L>; 3]; 3]; 36],
     /// K_dα, `kda[d][k]`.
     kda: [[V<L>; 9]; 24],
     /// K_αα (upper triangle).
@@ -237,7 +238,7 @@ fn kernel<const L: usize>(
     let mut w = Work::<L> {
         fd: [V::zero(); 24],
         fa: [V::zero(); 9],
-        kdd: [V::zero(); N_UP],
+        kdd: [[[V::zero(); 3]; 3]; 36],
         kda: [[V::zero(); 9]; 24],
         kaa: [[V::zero(); 9]; 9],
         tt: [[V::zero(); 24]; 9],
@@ -316,14 +317,12 @@ fn kernel<const L: usize>(
                 for a in 0..=b {
                     let gg = dot(&g[a], &g[b]);
                     let geo = dot(&g[b], &sg[a]) * dv;
+                    let blk = &mut w.kdd[b * (b + 1) / 2 + a];
                     for j in 0..3 {
-                        let imax = if a == b { j } else { 2 };
-                        for i in 0..=imax {
-                            let q = up(3 * a + i, 3 * b + j);
-                            w.kdd[q] = w.kdd[q] + (p[a][i] * lp[b][j] + p[b][i] * mp[a][j] + gg * ff[i][j]);
+                        for i in 0..3 {
+                            blk[i][j] = blk[i][j] + (p[a][i] * lp[b][j] + p[b][i] * mp[a][j] + gg * ff[i][j]);
                         }
-                        let q = up(3 * a + j, 3 * b + j);
-                        w.kdd[q] = w.kdd[q] + geo;
+                        blk[j][j] = blk[j][j] + geo;
                     }
                 }
             }
@@ -435,23 +434,37 @@ fn kernel<const L: usize>(
         w.f[d] = w.fd[d] - s;
     }
     if want_tangent {
-        for j in 0..24 {
-            for i in 0..=j {
-                let mut s = V::zero();
-                for k in 0..9 {
-                    s = s + w.tt[k][i] * w.kda[j][k];
+        for b in 0..8 {
+            for a in 0..=b {
+                let blk = &mut w.kdd[b * (b + 1) / 2 + a];
+                for j in 0..3 {
+                    for i in 0..3 {
+                        let mut s = V::zero();
+                        for k in 0..9 {
+                            s = s + w.tt[k][3 * a + i] * w.kda[3 * b + j][k];
+                        }
+                        blk[i][j] = blk[i][j] - s;
+                    }
                 }
-                let q = up(i, j);
-                w.kdd[q] = w.kdd[q] - s;
             }
         }
     }
     // the large outputs copied lane-wise, index by index (one vector load per index; whatever a failing
     // lane receives is unused: its linearisation stays invalid, its tangent is not marked current)
     if want_tangent {
-        for (q, x) in w.kdd.iter().enumerate() {
-            for l in 0..n {
-                kp[l][q] = x.0[l];
+        for b in 0..8 {
+            for a in 0..=b {
+                let blk = &w.kdd[b * (b + 1) / 2 + a];
+                for j in 0..3 {
+                    for i in 0..3 {
+                        if a < b || i <= j {
+                            let q = up(3 * a + i, 3 * b + j);
+                            for l in 0..n {
+                                kp[l][q] = blk[i][j].0[l];
+                            }
+                        }
+                    }
+                }
             }
         }
     }
