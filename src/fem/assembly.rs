@@ -20,6 +20,9 @@
 //! converges each element's enhanced parameters locally; [`Assembler::set_enhanced_update`] switches a
 //! Newton-driven analysis to the one-step update (see [`hex8::internal_force_tangent_linearised`]), and
 //! [`Assembler::evaluate_force`] skips the 24 × 24 tangents for iterations that reuse a factorization.
+//! Elements are evaluated in batches of [`hex8::LANES`] consecutive ones (the SIMD kernel's width); their
+//! tangents are kept as packed upper triangles, which [`Assembler::tangent_lower_into`] sums straight into
+//! a factorization's lower triangle.
 
 use super::hex8::{self, ElemMat, ElementError, ElementGeometry, ElementOutput, Enhanced, EnhancedLinearisation, Formulation, PackedTangent, Prepared};
 use super::material::Material;

@@ -58,7 +58,11 @@
 //!   run repeats the uninterrupted one.
 //! * The iteration matrix is factorized by Cholesky with a nested-dissection ordering when its factor is
 //!   smaller than with AMD ([`super::ordering`]; the paper mesh), and by the symmetric indefinite
-//!   `L B Lᵀ` when a symmetric `S` is not positive definite (predictors near the stroke reversals).
+//!   `L B Lᵀ` when a symmetric `S` is not positive definite (predictors near the stroke reversals). These
+//!   come in runs of consecutive steps, so a step's predictor matrix is tried by `L B Lᵀ` first when the
+//!   last step's was indefinite (no failed Cholesky attempt), the hint cleared when the inertia of `B`
+//!   shows the matrix SPD again. `S` is assembled straight into the lower triangle of `P S Pᵀ` that the
+//!   supernodal factorization reads (element upper triangles; no full matrix, no gather).
 //! * Option ([`DynamicsOptions::krylov`], off by default): Newton–Krylov — every iteration with the
 //!   fresh tangent, solved by conjugate gradients (BiCGSTAB if unsymmetric or indefinite) preconditioned
 //!   with the stored factorization turned node by node (least-squares rotation of each node's

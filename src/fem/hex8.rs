@@ -51,6 +51,8 @@
 //! `B(g)ᵀ ℂ B(ĝ) = λ (F g)(F ĝ)ᵀ + μ (F ĝ)(F g)ᵀ + μ (g·ĝ) F Fᵀ` for `δF = e_i ⊗ g, e_j ⊗ ĝ`, and the force
 //! as `f_a = F S ∇N_a dV`, instead of through the 6 × 24 `B` and the 6 × 6 `ℂ` (about half the cost of
 //! an evaluation with tangent; equal to round-off, `tests/fem_element.rs`).
+//! The condensed pass with these blocks runs in an element-batched SIMD kernel (`hex8/batch.rs`: [`LANES`]
+//! elements at once, one per lane, bitwise equal to the single-element path).
 //!
 //! Known limits: the 9-mode element is stiff on coarse meshes of very thin curved or tapered plates
 //! (the Sze–Liu–Lo slit annular plate is 4 % stiff on the published 10 × 80 mesh, < 1 % on 20 × 160);
