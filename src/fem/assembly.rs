@@ -20,8 +20,11 @@
 //! converges each element's enhanced parameters locally; [`Assembler::set_enhanced_update`] switches a
 //! Newton-driven analysis to the one-step update (see [`hex8::internal_force_tangent_linearised`]), and
 //! [`Assembler::evaluate_force`] skips the 24 × 24 tangents for iterations that reuse a factorization.
+//! Elements are evaluated in batches of [`hex8::LANES`] consecutive ones (the SIMD kernel's width); their
+//! tangents are kept as packed upper triangles, which [`Assembler::tangent_lower_into`] sums straight into
+//! a factorization's lower triangle.
 
-use super::hex8::{self, ElemMat, ElementError, ElementGeometry, ElementOutput, Enhanced, EnhancedLinearisation, Formulation};
+use super::hex8::{self, ElemMat, ElementError, ElementGeometry, ElementOutput, Enhanced, EnhancedLinearisation, Formulation, PackedTangent, Prepared};
 use super::material::Material;
 use super::mesh::{Mesh, MeshError};
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
@@ -98,6 +101,10 @@ impl DofMap {
 
 struct Slot {
     out: ElementOutput,
+    /// The tangent as its packed upper triangle when the batched kernel computed it (`packed`), else in
+    /// `out.k`.
+    kp: Box<PackedTangent>,
+    packed: bool,
     alpha: Enhanced,
     lin: EnhancedLinearisation,
     err: Option<ElementError>,
@@ -168,7 +175,7 @@ impl Assembler {
         }
         let symbolic = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
         let slots = (0..mesh.elements.len())
-            .map(|_| Slot { out: ElementOutput::default(), alpha: Enhanced::zeros(), lin: EnhancedLinearisation::default(), err: None })
+            .map(|_| Slot { out: ElementOutput::default(), kp: Box::new([0.0; hex8::PACKED_LEN]), packed: false, alpha: Enhanced::zeros(), lin: EnhancedLinearisation::default(), err: None })
             .collect();
         // an invalid element is reported when it is first evaluated, as before the cache
         let geometry = (0..mesh.elements.len()).into_par_iter().map(|e| ElementGeometry::new(&mesh.element_coords(e))).collect();
@@ -256,18 +263,63 @@ impl Assembler {
         let form = self.formulation;
         let one_step = self.one_step_update;
         let geometry = &self.geometry;
-        // chunks of elements per task: enough to amortise rayon's scheduling, small enough to balance
-        self.slots.par_iter_mut().enumerate().with_min_len(16).for_each(|(e, slot)| {
-            let c = &mesh.elements[e];
-            let ue: [[f64; 3]; 8] = std::array::from_fn(|a| [u[3 * c[a]], u[3 * c[a] + 1], u[3 * c[a] + 2]]);
-            if !one_step {
-                slot.lin.invalidate();
+        let lame = mat.lame();
+        // batches of LANES consecutive elements (the SIMD kernel's width), two per task at least to
+        // amortise rayon's scheduling; every element's result is independent of its batch and task
+        self.slots.par_chunks_mut(hex8::LANES).enumerate().with_min_len(2).for_each(|(ci, chunk)| {
+            let e0 = ci * hex8::LANES;
+            let mut ue = [[[0.0; 3]; 8]; hex8::LANES];
+            let mut pending = [false; hex8::LANES];
+            for (k, slot) in chunk.iter_mut().enumerate() {
+                let c = &mesh.elements[e0 + k];
+                ue[k] = std::array::from_fn(|a| [u[3 * c[a]], u[3 * c[a] + 1], u[3 * c[a] + 2]]);
+                if !one_step {
+                    slot.lin.invalidate();
+                }
+                if want_tangent {
+                    slot.packed = false;
+                }
+                slot.err = match &geometry[e0 + k] {
+                    Err(err) => Some(err.clone()),
+                    Ok(geo) => match hex8::prepare(geo, &ue[k], &mut slot.alpha, &mut slot.lin, mat, form, want_tangent, &mut slot.out) {
+                        Prepared::Done(r) => r.err(),
+                        Prepared::Condense => {
+                            pending[k] = true;
+                            None
+                        }
+                    },
+                };
             }
-            slot.err = match &geometry[e] {
-                Err(err) => Some(err.clone()),
-                Ok(geo) => hex8::internal_force_tangent_linearised(geo, &ue, &mut slot.alpha, &mut slot.lin, mat, form, want_tangent, &mut slot.out).err(),
-            };
-            if slot.err.is_some() {
+            if let Some(lame) = lame {
+                let cap = hex8::LANES;
+                let (mut lanes, mut lins, mut outs, mut kps, mut idx) =
+                    (Vec::with_capacity(cap), Vec::with_capacity(cap), Vec::with_capacity(cap), Vec::with_capacity(cap), Vec::with_capacity(cap));
+                for (k, slot) in chunk.iter_mut().enumerate().filter(|(k, _)| pending[*k]) {
+                    let geo = geometry[e0 + k].as_ref().expect("pending elements have a geometry");
+                    lanes.push(hex8::Lane { geo, u: ue[k], alpha: slot.alpha });
+                    lins.push(&mut slot.lin);
+                    outs.push(&mut slot.out);
+                    kps.push(&mut *slot.kp);
+                    idx.push(k);
+                }
+                if !lanes.is_empty() {
+                    let mut res = vec![Ok(()); lanes.len()];
+                    hex8::condensed_batch(&lanes, lame, want_tangent, &mut lins, &mut outs, &mut kps, &mut res);
+                    drop((lins, outs, kps));
+                    for (k, r) in idx.into_iter().zip(res) {
+                        if want_tangent {
+                            chunk[k].packed = r.is_ok();
+                        }
+                        chunk[k].err = r.err();
+                    }
+                }
+            } else {
+                for (k, slot) in chunk.iter_mut().enumerate().filter(|(k, _)| pending[*k]) {
+                    let geo = geometry[e0 + k].as_ref().expect("pending elements have a geometry");
+                    slot.err = hex8::condensed(geo, &ue[k], &slot.alpha, &mut slot.lin, mat, want_tangent, &mut slot.out).err();
+                }
+            }
+            for slot in chunk.iter_mut().filter(|s| s.err.is_some()) {
                 slot.lin.invalidate();
             }
         });
@@ -318,6 +370,30 @@ impl Assembler {
         }
     }
 
+    /// [`Self::scatter_element`] for a symmetric block given as its packed upper triangle.
+    fn scatter_packed(&self, e: usize, kp: &PackedTangent, values: &mut [f64]) {
+        let map = &self.scatter[576 * e..576 * (e + 1)];
+        for j in 0..24 {
+            for i in 0..24 {
+                let p = map[24 * j + i];
+                if p != PRESCRIBED {
+                    values[p] += kp[hex8::packed_index(i.min(j), i.max(j))];
+                }
+            }
+        }
+    }
+
+    /// Entry `(i, j)` of element `e`'s tangent from the last evaluation.
+    #[inline]
+    fn k_entry(&self, e: usize, i: usize, j: usize) -> f64 {
+        let slot = &self.slots[e];
+        if slot.packed {
+            slot.kp[hex8::packed_index(i.min(j), i.max(j))]
+        } else {
+            slot.out.k[(i, j)]
+        }
+    }
+
     /// Values of the free-DOF tangent from the last [`Self::evaluate`] (pattern order).
     pub fn tangent_values(&self) -> Vec<f64> {
         let mut v = vec![0.0; self.nnz()];
@@ -330,7 +406,60 @@ impl Assembler {
         assert!(self.tangent_current, "tangent_values after evaluate_force: evaluate with tangents first");
         v.iter_mut().for_each(|x| *x = 0.0);
         for e in 0..self.n_elem {
-            self.scatter_element(e, &self.slots[e].out.k, v);
+            let slot = &self.slots[e];
+            if slot.packed {
+                self.scatter_packed(e, &slot.kp, v);
+            } else {
+                self.scatter_element(e, &slot.out.k, v);
+            }
+        }
+    }
+
+    /// The scatter map of the element tangents into a lower-triangle value array: for every element the
+    /// 300 entries of its upper triangle (column by column, `i ≤ j`) mapped through `positions` (for each
+    /// pattern entry, the slot of its value or its transpose's, e.g.
+    /// [`super::linsolve::SparseSolver::prepermuted_positions`]); `u32::MAX` for a prescribed DOF.
+    pub fn lower_scatter(&self, positions: &[usize]) -> Vec<u32> {
+        assert_eq!(positions.len(), self.nnz(), "positions must cover the pattern");
+        let mut map = Vec::with_capacity(300 * self.n_elem);
+        for e in 0..self.n_elem {
+            let s = &self.scatter[576 * e..576 * (e + 1)];
+            for j in 0..24 {
+                for i in 0..=j {
+                    let p = s[24 * j + i];
+                    map.push(if p == PRESCRIBED { u32::MAX } else { u32::try_from(positions[p]).expect("fewer than 2³² entries") });
+                }
+            }
+        }
+        map
+    }
+
+    /// The free-DOF tangent of the last [`Self::evaluate`] summed, element by element in index order,
+    /// into the lower-triangle array `v` through `map` ([`Self::lower_scatter`]): each symmetric pair is
+    /// added once, so `v` holds exactly the values the full pattern would (the factorization's input,
+    /// without the full matrix and its gather).
+    pub fn tangent_lower_into(&self, map: &[u32], v: &mut [f64]) {
+        assert!(self.tangent_current, "tangent_lower_into after evaluate_force: evaluate with tangents first");
+        v.iter_mut().for_each(|x| *x = 0.0);
+        for (slot, m) in self.slots.iter().zip(map.chunks_exact(hex8::PACKED_LEN)) {
+            if slot.packed {
+                for (&p, &k) in m.iter().zip(slot.kp.iter()) {
+                    if p != u32::MAX {
+                        v[p as usize] += k;
+                    }
+                }
+            } else {
+                let mut q = 0;
+                for j in 0..24 {
+                    for i in 0..=j {
+                        let p = m[q];
+                        if p != u32::MAX {
+                            v[p as usize] += slot.out.k[(i, j)];
+                        }
+                        q += 1;
+                    }
+                }
+            }
         }
     }
 
@@ -343,7 +472,7 @@ impl Assembler {
     /// produced by a change `du` of the prescribed values (global vector; only prescribed entries read).
     pub fn prescribed_coupling(&self, mesh: &Mesh, du: &[f64]) -> Vec<f64> {
         let mut out = vec![0.0; self.dofs.n_free()];
-        for (e, slot) in self.slots.iter().enumerate() {
+        for e in 0..self.n_elem {
             let c = &mesh.elements[e];
             for j in 0..24 {
                 let dj = 3 * c[j / 3] + j % 3;
@@ -353,7 +482,7 @@ impl Assembler {
                 for i in 0..24 {
                     let qi = self.dofs.eq[3 * c[i / 3] + i % 3];
                     if qi != PRESCRIBED {
-                        out[qi] += slot.out.k[(i, j)] * du[dj];
+                        out[qi] += self.k_entry(e, i, j) * du[dj];
                     }
                 }
             }
