@@ -26,8 +26,8 @@
 //! only, excluding the lattice and solver set-up.
 
 use clap::{Parser, ValueEnum};
-use flapfsi::fluid::biot_savart::{direct_sum_with, CoreModel};
-use flapfsi::fluid::kernel::KernelPrecision;
+use flapfsi::fluid::biot_savart::CoreModel;
+use flapfsi::fluid::kernel::{KernelPrecision, SegmentSoa};
 use flapfsi::fluid::lattice::Lattice;
 use flapfsi::fluid::uvlm::{squire_growth, steady, Pose, StepInput, Uvlm, UvlmConfig, WakeConvection};
 use nalgebra::{Matrix3, Vector3};
@@ -199,20 +199,24 @@ fn config(a: &Args, dt: f64) -> UvlmConfig {
 
 /// Σ_j ρ (Γ_k − Γ_{k−1}) (V_rel × l) over the trailing-edge bound segments (ring order, as in
 /// `fluid::loads`), V_rel = induced velocity of the whole system (bound + wake at solve time) minus the
-/// segment's own velocity, direct sums with the solver's core.
+/// segment's own velocity, summed by the library's kernel in the solver's arithmetic.
 fn te_segment_force(uvlm: &Uvlm, gamma_prev: &[f64], grid_velocity: &[Vector3<f64>]) -> Vector3<f64> {
     let l = &uvlm.lattice;
     let mut segs = uvlm.wake_segments();
     segs.extend(uvlm.bound_segments());
     let ring_v = l.ring_field(grid_velocity);
     let rc = uvlm.config.core_radius;
+    // the induced velocity at the trailing-edge midpoints: the library's vectorised sum, in the solver's
+    // arithmetic (`--precision`)
+    let mut soa = SegmentSoa::new_with(&segs, rc, uvlm.config.core_model);
+    soa.set_precision(uvlm.config.kernel_precision);
+    let edges: Vec<(usize, usize, usize)> = (0..l.ns).map(|j| (l.pi(l.nc - 1, j), l.gi(l.nc, j + 1), l.gi(l.nc, j))).collect();
+    let mids: Vec<Vector3<f64>> = edges.iter().map(|&(_, ia, ib)| 0.5 * (uvlm.rings_inertial[ia] + uvlm.rings_inertial[ib])).collect();
+    let u = soa.velocities(&mids);
     let mut f = Vector3::zeros();
-    for j in 0..l.ns {
-        let k = l.pi(l.nc - 1, j);
-        let (ia, ib) = (l.gi(l.nc, j + 1), l.gi(l.nc, j));
+    for (&(k, ia, ib), u) in edges.iter().zip(&u) {
         let (pa, pb) = (uvlm.rings_inertial[ia], uvlm.rings_inertial[ib]);
-        let mid = 0.5 * (pa + pb);
-        let v_rel = direct_sum_with(&mid, &segs, rc, uvlm.config.core_model) - 0.5 * (ring_v[ia] + ring_v[ib]);
+        let v_rel = u - 0.5 * (ring_v[ia] + ring_v[ib]);
         f += uvlm.config.density * (uvlm.gamma[k] - gamma_prev[k]) * v_rel.cross(&(pb - pa));
     }
     f

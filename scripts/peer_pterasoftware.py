@@ -219,7 +219,7 @@ def main():
         variants.append(("flapfsi_free_short", ["--wake", "free", "--kinematics", "backward", "--steps", fsteps]))
     for name, extra in variants:
         best = None
-        for _ in range(3 if name in ("flapfsi_prescribed", "flapfsi_prescribed_tree", "flapfsi_prescribed_single") else 1):  # shared machine: timing runs best of three
+        for _ in range(3 if name in ("flapfsi_prescribed", "flapfsi_prescribed_tree", "flapfsi_prescribed_single", "flapfsi_prescribed_scully_te_force_single") else 1):  # shared machine: timing runs best of three
             s = flapfsi(exe, c, ["--steps", steps] + extra, out_csv=c.out / f"{name}.csv")
             if best is None or s["wall_per_step_s"] < best["wall_per_step_s"]:
                 best = s
@@ -299,7 +299,7 @@ def write_report(c, res, runs, steps):
              "builds `examples/peer_uvlm.rs`, runs both, writes this file and the PNG). Generated "
              f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())} on {os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f} at the end "
              "(machine shared with other sessions: "
-             "wall times are noisy; flapfsi_prescribed, _tree and _single best of three runs).\n")
+             "wall times are noisy; flapfsi_prescribed, _tree, _single and _scully_te_force_single best of three runs).\n")
     L.append("## Case\n")
     L.append(f"Rigid flat rectangular wing, chord {c.chord} m, span {c.span} m (root to tip, free wing: AR {c.span / c.chord:g}), "
              f"{c.nc} chordwise x {c.ns} spanwise uniform panels, freestream U = {c.speed} m/s along the chord, rho = {c.rho}, "
@@ -420,17 +420,18 @@ the two.
   where Ptera's lattice is 4.8% high; on the flapping case it differs from Ptera by 7.6% max.
 
 **Verdict on the issue's goals.** Forces: met with Ptera's core profile and shed-segment force (0.5% max on
-C_L, 1.0% on C_D); with flapfsi's defaults 5.2% max / 3.7% RMS, for the documented reasons above. Speed:
-**not met**: before the reciprocal-square-root kernel, with direct sums 9.7-10.7x per step in CPU time and
-16-22x in wall time (tree code, theta = 0.5, which changes C_L by 0.07% of its amplitude: 16-20x CPU, 24-35x
-wall) over three runs on a shared machine; with it (the tables above, load 6-8) 18-23x in CPU time and
-11-19x in wall time (the wall figures are the noisier under that load), against 50x asked. Where flapfsi's
-step goes: ~1.2 M Biot-Savart evaluations (the wake at the collocation points and at the ~260 distinct
-bound-segment midpoints), ~74% of the step in the AVX-512 kernel (perf), now at ~2.6 ns per evaluation per
-thread (refined reciprocal square roots instead of three square roots and a division); Ptera's step (numba
-kernels, and the influence matrix rebuilt and solved every step) takes ~20x that. The remaining 2-2.5x would
-need fewer evaluations (a far wake the tree can open less often, e.g. coarsened old rows) rather than a faster
-kernel.
+C_L, 1.0% on C_D); with flapfsi's defaults 5.2% max / 3.7% RMS, for the documented reasons above. Speed: with
+the single-precision velocity sums (`fluid.kernel_precision = "single"`, flapfsi's default where the CPU has
+AVX-512: f32 terms, f64 run sums, forces identical to the f64 runs to the digits printed) **met in wall time**:
+the matched run (`flapfsi_prescribed_scully_te_force_single`, forces within 0.5%) and flapfsi's own defaults
+(`flapfsi_prescribed_single`) are 50-73x faster per step than Ptera on this idle 2-core machine in two
+regenerations (65-73x in the one above; the table gives each figure); in CPU time 32-41x (flapfsi uses both
+cores, Ptera's numba kernels effectively one: its CPU time equals its wall time). The f64 kernel gives
+21-36x wall. History: before the reciprocal-square-root kernel 9.7-10.7x CPU; the f64 AVX-512 kernel
+18-23x CPU. Where flapfsi's step goes: ~1.2 M Biot-Savart evaluations (the wake at the collocation points and
+at the ~260 distinct bound-segment midpoints), ~60% of the step in the f32 kernel (0.68 ns per evaluation per
+thread), the rest rebuilding the segment sets (in reused buffers) and the loads; Ptera's step (numba kernels,
+and the influence matrix rebuilt and solved every step) is ~50x that.
 The `--free` comparison (both free wakes) exists in the script but was not run for this report (Ptera's
 free wake is O(N_wake^2) per step in Python-driven numba calls).
 """
