@@ -58,4 +58,5 @@ def main():
         print(f"| {label} | {len(st)} | {per} | {m[0]:.2f} / {m[1]:.3f} / {m[2]:.1f} | {ch} |")
 
 
-main()
+if __name__ == "__main__":
+    main()

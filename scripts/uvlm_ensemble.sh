@@ -43,23 +43,11 @@ done
   echo "radius by the relative amount given."
   echo
   python3 - "${dirs[@]}" <<'PY'
-import csv, math, statistics as st, sys
-f = 10.0
+import math, statistics as st, sys
+sys.path.insert(0, "scripts")
+from aero_beats import beats as beats_at  # per beat (|F1| mN, |M1| N mm, peak |F_n| mN)
 def beats(path):
-    rows = list(csv.DictReader(open(path)))
-    t = [float(r["t"]) for r in rows]
-    fn = [float(r["normal_force"]) for r in rows]
-    m = [float(r["root_moment"]) for r in rows]
-    n = int(round(1.0 / f / (t[1] - t[0])))
-    out = []
-    for b in range(len(t) // n):
-        s = slice(b * n, (b + 1) * n)
-        def h1(x):
-            c = sum(v * math.cos(2 * math.pi * f * tt) for v, tt in zip(x[s], t[s]))
-            d = sum(v * math.sin(2 * math.pi * f * tt) for v, tt in zip(x[s], t[s]))
-            return 2 * math.hypot(c, d) / n
-        out.append((1e3 * h1(fn), 1e3 * h1(m), 1e3 * max(abs(v) for v in fn[s])))
-    return out
+    return beats_at(path, 10.0)
 groups = {}
 beats_b1 = {}
 print("| group | core radius change | per beat \\|F1\\| (mN) | beats 3-5 mean \\|F1\\| / \\|M1\\| (N mm) / peak \\|F_n\\| (mN) |")
