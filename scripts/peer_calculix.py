@@ -131,7 +131,8 @@ def main():
     args = ap.parse_args()
     ensure_ccx()
     sh(["cargo", "build", "--release", "-q"], cwd=ROOT)
-    exe = ROOT / "target" / "release" / "flapfsi"
+    # the binary cargo just built (CARGO_TARGET_DIR honoured, as cargo does)
+    exe = Path(os.environ.get("CARGO_TARGET_DIR") or ROOT / "target") / "release" / "flapfsi"
     out = Path(args.out)
     shutil.rmtree(out, ignore_errors=True)
     out.mkdir(parents=True)
