@@ -63,42 +63,26 @@ impl SegmentSoa {
 
     /// The set of `segs` with global core radius `rc` and core profile `model`.
     pub fn new_with(segs: &[Segment], rc: f64, model: CoreModel) -> SegmentSoa {
-        let mut s = SegmentSoa { model, ..SegmentSoa::default() };
-        let n = segs.len();
-        for d in 0..3 {
-            s.a[d].reserve_exact(n);
-            s.b[d].reserve_exact(n);
-            s.r0[d].reserve_exact(n);
-        }
-        s.l2.reserve_exact(n);
-        s.rc4l4.reserve_exact(n);
-        s.gamma.reserve_exact(n);
-        for seg in segs {
-            s.push_f64(seg, rc);
-        }
+        let mut s = SegmentSoa::default();
+        s.refill(segs, rc, model, KernelPrecision::Double);
         s
     }
 
     /// Replaces the set by `segs` (global core radius `rc`, profile `model`, arithmetic `precision`),
     /// reusing the allocations (a UVLM rebuilds its sets every step).
     pub fn refill(&mut self, segs: &[Segment], rc: f64, model: CoreModel, precision: KernelPrecision) {
-        let old = self.single.take();
-        for d in 0..3 {
-            self.a[d].clear();
-            self.b[d].clear();
-            self.r0[d].clear();
+        let [a0, a1, a2] = &mut self.a;
+        let [b0, b1, b2] = &mut self.b;
+        let [r0, r1, r2] = &mut self.r0;
+        for c in [a0, a1, a2, b0, b1, b2, r0, r1, r2, &mut self.l2, &mut self.rc4l4, &mut self.gamma] {
+            c.clear();
+            c.reserve(segs.len());
         }
-        self.l2.clear();
-        self.rc4l4.clear();
-        self.gamma.clear();
         self.model = model;
         for seg in segs {
             self.push_f64(seg, rc);
         }
-        self.single = match precision {
-            KernelPrecision::Single if single::available() => single::Single::rebuild(old, self),
-            _ => None,
-        };
+        self.set_precision(precision);
     }
 
     /// Appends a segment (global core radius `rc`), to the single-precision copy too (which is dropped if
@@ -133,8 +117,9 @@ impl SegmentSoa {
     /// Selects the arithmetic of the sums. `Single` builds the scaled f32 copy if the CPU has the fast
     /// path and every segment's effective core is positive; otherwise the sums stay in f64.
     pub fn set_precision(&mut self, precision: KernelPrecision) {
+        let old = self.single.take();
         self.single = match precision {
-            KernelPrecision::Single if single::available() => single::Single::rebuild(None, self),
+            KernelPrecision::Single if single::available() => single::Single::rebuild(old, self),
             _ => None,
         };
     }
@@ -389,15 +374,7 @@ pub(in crate::fluid) mod single {
             let term_scale = if vatistas { inv_scale.powi(8) } else { inv_scale.powi(4) };
             let mut sp = match old {
                 Some(mut o) => {
-                    for d in 0..3 {
-                        o.a[d].clear();
-                        o.b[d].clear();
-                        o.r0[d].clear();
-                    }
-                    o.l2.clear();
-                    o.lim.clear();
-                    o.term.clear();
-                    o.gamma.clear();
+                    o.columns().into_iter().for_each(Vec::clear);
                     o.origin = origin;
                     o.inv_scale = inv_scale;
                     o.term_scale = term_scale;
@@ -459,27 +436,21 @@ pub(in crate::fluid) mod single {
 
         /// The zero segment after the last one (read as the partner of an odd range's last segment).
         fn pad(&mut self) {
-            for d in 0..3 {
-                self.a[d].push(0.0);
-                self.b[d].push(0.0);
-                self.r0[d].push(0.0);
-            }
-            self.l2.push(0.0);
-            self.lim.push(0.0);
-            self.term.push(0.0);
-            self.gamma.push(0.0);
+            self.columns().into_iter().for_each(|c| c.push(0.0));
         }
 
         fn unpad(&mut self) {
-            for d in 0..3 {
-                self.a[d].pop();
-                self.b[d].pop();
-                self.r0[d].pop();
-            }
-            self.l2.pop();
-            self.lim.pop();
-            self.term.pop();
-            self.gamma.pop();
+            self.columns().into_iter().for_each(|c| {
+                c.pop();
+            });
+        }
+
+        /// Every per-segment array.
+        fn columns(&mut self) -> [&mut Vec<f32>; 13] {
+            let [a0, a1, a2] = &mut self.a;
+            let [b0, b1, b2] = &mut self.b;
+            let [r0, r1, r2] = &mut self.r0;
+            [a0, a1, a2, b0, b1, b2, r0, r1, r2, &mut self.l2, &mut self.lim, &mut self.term, &mut self.gamma]
         }
 
         /// A block of f64 targets in this set's scaled coordinates.

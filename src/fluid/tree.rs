@@ -516,5 +516,15 @@ mod tests {
         for (a, b) in part.velocities(&targets).iter().zip(whole.velocities(&targets)) {
             assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits));
         }
+        // a tree rebuilt in another tree's buffers (a UVLM step reuses them) is the freshly built one, bitwise,
+        // for the direct sum and the tree, in both arithmetics
+        let mut reused = SegmentTree::build(&segs[..300], 0.5, 2e-3).with_precision(KernelPrecision::Single);
+        for (theta, precision) in [(0.0, KernelPrecision::Double), (0.3, KernelPrecision::Double), (0.3, KernelPrecision::Single), (0.0, KernelPrecision::Single)] {
+            reused.rebuild(&segs, theta, 1e-3, CoreModel::Vatistas, precision);
+            let fresh = SegmentTree::build(&segs, theta, 1e-3).with_precision(precision);
+            for (a, b) in reused.velocities(&targets).iter().zip(fresh.velocities(&targets)) {
+                assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits), "theta {theta}, {precision:?}");
+            }
+        }
     }
 }
