@@ -36,3 +36,15 @@ pub fn periodic_extrema(f: impl Fn(f64) -> f64, t0: f64, period: f64, samples: u
     };
     (refine(imax, 1.0), refine(imin, -1.0))
 }
+
+/// Makes faer's dense solvers (the influence matrix's LU, IQN-ILS's least-squares QR, …) run
+/// sequentially. faer's default global parallelism spreads them over all rayon threads, and its blocked
+/// factorizations then round differently with the thread count: the coupled UVLM run gave different
+/// tip histories on 1 and 2 threads from step 4 on. These problems are small (the paper case: a 128-row
+/// LU, a least-squares QR of 1 782 rows by ≤ 20 columns), so one thread costs nothing measurable, and
+/// results no longer depend on the thread count (DESIGN.md). The sparse
+/// structural solver passes its parallelism explicitly and is unaffected. Called by the constructors
+/// of the models that use them and by the command-line front end; idempotent.
+pub fn sequential_dense_linear_algebra() {
+    faer::set_global_parallelism(faer::Par::Seq);
+}

@@ -385,3 +385,78 @@ fn substep_error(h: f64, steps: usize) -> f64 {
     assert_eq!(sub.uvlm().unwrap().step, 2 * steps, "two fluid steps per coupled step");
     worst / peak
 }
+
+/// Results do not depend on the number of threads (DESIGN.md), also for the coupled UVLM run, whose
+/// influence matrix is refactorized at every trial of a deforming wing and whose IQN-ILS solves a tall
+/// least-squares problem: faer's dense factorizations, blocked by the thread count under its default
+/// global parallelism, rounded differently on 1 and 2 threads (the paper case's tip histories parted
+/// at step 4 by 8e-8 m; this test at sample 3) until `numeric::sequential_dense_linear_algebra`.
+/// A [20, 8, 1] wing (the coarser [8, 4, 1] did not show it) against the paper's 16 × 8 lattice,
+/// one beat at 10 Hz in 50 steps of 2 ms, IQN-ILS: tip histories bitwise equal on 1 and 2 threads.
+#[test]
+fn coupled_uvlm_is_bitwise_deterministic_across_thread_counts() {
+    let c = paper_case(&["hf.elements=[20, 8, 1]", "run.beats=1", "run.auto_extend=false", "hf.time_step=2e-3", "hf.output_interval=1.0"]);
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(|| {
+            flapfsi::app::hf_cmd::run(&c, &tmp_out(&format!("threads{threads}")), None).unwrap().history
+        })
+    };
+    let (a, b) = (run(1), run(2));
+    assert!(a.w_tip.len() > 50);
+    let first = a.w_tip.iter().zip(&b.w_tip).position(|(x, y)| x.to_bits() != y.to_bits());
+    assert!(first.is_none(), "tip histories differ between 1 and 2 threads from sample {first:?}");
+}
+
+/// A coupling iteration repeats the structural step under a changed load ([`Integrator::retry_step`]:
+/// from the trial's end, on the trial's linearisation and factorization) and must reach the step that a
+/// fresh integrator takes from the same start under that load. Reference: the fresh step. [10, 4, 1]
+/// wing flapping at 10 Hz, 0.96 rad, 1 ms, HHT(−0.05), 20 steps, then a trial under a tip load of 5 mN
+/// and a retry under 5.05 mN (a coupling iteration's change). The two Newton solutions differ by the
+/// stopping test only (corrections ≤ 1e-6 of the step's deformation): tolerance 1e-5 of the deformation.
+#[test]
+fn retried_step_matches_a_fresh_step_under_the_same_load() {
+    let mesh = wing_mesh([10, 4, 1]);
+    let mat = StVenantKirchhoff::new(9.085e9, 0.3, 1200.0).unwrap();
+    let root = mesh.node_set("root").unwrap().to_vec();
+    let tip = mesh.node_set("tip_mid").unwrap().to_vec();
+    let (f, amp) = (10.0, 0.96);
+    let motion = move |t: f64| {
+        let w = std::f64::consts::TAU * f;
+        FlapState { alpha: amp * (w * t).sin(), alpha_dot: amp * w * (w * t).cos(), alpha_ddot: -amp * w * w * (w * t).sin() }
+    };
+    let dt = 1e-3;
+    let load = |scale: f64| {
+        let mut v = vec![0.0; mesh.n_dofs()];
+        tip.iter().for_each(|&n| v[3 * n + 2] = scale * 5e-3 / tip.len() as f64);
+        v
+    };
+    let advanced = || {
+        let mut it = Integrator::new(&mesh, &mat, &root, 0.0, &motion, 0.0, Start::RigidMotion, DynamicsOptions::default()).unwrap();
+        for k in 1..=20 {
+            it.step(dt, k).unwrap();
+        }
+        it
+    };
+    let mut retried = advanced();
+    let (saved, ext0) = (retried.state.clone(), retried.external_force_start().to_vec());
+    let ext0 = if ext0.is_empty() { vec![0.0; mesh.n_dofs()] } else { ext0 };
+    retried.set_external_force(&load(1.0)).unwrap();
+    retried.step(dt, 21).unwrap();
+    let trial = retried.state.u.clone();
+    let f0 = retried.stats.factorizations;
+    retried.retry_step(saved, ext0).unwrap();
+    retried.set_external_force(&load(1.01)).unwrap();
+    retried.step(dt, 21).unwrap();
+    let f_retry = retried.stats.factorizations - f0;
+    let mut fresh = advanced();
+    fresh.set_external_force(&load(1.01)).unwrap();
+    let f1 = fresh.stats.factorizations;
+    fresh.step(dt, 21).unwrap();
+    let f_fresh = fresh.stats.factorizations - f1;
+    let deformation = tip.iter().map(|&n| fresh.tip_deflection(&[n]).abs()).fold(0.0f64, f64::max);
+    let diff = retried.state.u.iter().zip(&fresh.state.u).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+    let moved = trial.iter().zip(&fresh.state.u).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+    println!("retry vs fresh: {:.2e} of the deformation ({deformation:.3e} m; the load change moved it {:.2e}); factorizations {f_retry} vs {f_fresh}", diff / deformation, moved / deformation);
+    assert!(moved > 1e3 * diff, "the load change must be resolved: moved {moved:e}, difference {diff:e}");
+    assert!(diff <= 1e-5 * deformation, "retried step differs from the fresh one by {diff:e} m (deformation {deformation:e} m)");
+}

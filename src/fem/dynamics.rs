@@ -479,6 +479,9 @@ pub struct Integrator<'a> {
     t_target: f64,
     /// Starting displacement of the next attempt's Newton iterations ([`Integrator::set_warm_start`]).
     warm_start: Option<Vec<f64>>,
+    /// The warm start is the end of a step just taken on trial ([`Integrator::retry_step`]): the elements'
+    /// linearisation and the last factorization belong to it and are reused.
+    warm_linearised: bool,
     /// Interface mass ([`Integrator::set_interface_mass`]): per node (first free equation, mass in kg)
     /// along the body-frame direction `iface_dir`, with the pattern positions of its 3 × 3 node block.
     iface_mass: Vec<(usize, f64, [usize; 9])>,
@@ -529,6 +532,27 @@ const LS_GROWTH: f64 = 1e6;
 /// of one with tangents, guessing "reuse" pays unless it is wrong most of the time: 0.1 (was 0.02) takes
 /// the [40, 16, 1] bench from 3.10 to 2.90 evaluations with tangents per step at 0.02 more evaluations.
 const QUADRATIC_PHASE: f64 = 0.1;
+
+/// The body-frame deformation at the end of a step of size `dt` extrapolated from the history (`hist`
+/// newest last, `dts` the step sizes between its entries) by a polynomial of degree `order` through its
+/// last `order + 1` entries; lower degrees where the history is shorter or its steps differ from `dt`
+/// (degree 1 takes the step ratio).
+fn extrapolate(hist: &[Vec<f64>], dts: &[f64], dt: f64, order: usize) -> Vec<f64> {
+    let k = hist.len();
+    let nh = dts.len();
+    let same = |a: f64, b: f64| (a - b).abs() <= 1e-12 * a.abs().max(b.abs());
+    let n = hist[k - 1].len();
+    if order >= 3 && k >= 4 && nh >= 3 && dts[nh - 3..].iter().all(|&h| same(h, dt)) {
+        (0..n).map(|i| 4.0 * hist[k - 1][i] - 6.0 * hist[k - 2][i] + 4.0 * hist[k - 3][i] - hist[k - 4][i]).collect()
+    } else if order >= 2 && k >= 3 && nh >= 2 && same(dts[nh - 1], dt) && same(dts[nh - 2], dt) {
+        (0..n).map(|i| 3.0 * hist[k - 1][i] - 3.0 * hist[k - 2][i] + hist[k - 3][i]).collect()
+    } else if order >= 1 && k >= 2 && nh >= 1 {
+        let r = dt / dts[nh - 1];
+        (0..n).map(|i| hist[k - 1][i] + r * (hist[k - 1][i] - hist[k - 2][i])).collect()
+    } else {
+        hist[k - 1].clone()
+    }
+}
 
 fn debug() -> bool {
     static D: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
@@ -648,6 +672,7 @@ impl<'a> Integrator<'a> {
             ext_span: (t0, t0),
             t_target: t0,
             warm_start: None,
+            warm_linearised: false,
             iface_mass: Vec::new(),
             iface_dir: [0.0, 0.0, 1.0],
         };
@@ -1024,6 +1049,28 @@ impl<'a> Integrator<'a> {
         Ok(())
     }
 
+    /// Puts the integrator back to `state`, the start of the step it has just taken on trial, to take that
+    /// step again under a slightly different external load (a coupling iteration), starting Newton from the
+    /// trial's end displacement. Unlike [`Self::rewind`] it keeps what the trial's end linearisation gives
+    /// for free: the elements' enhanced parameters and their linearisation (at that very displacement) and
+    /// the last factorization of the step's iteration matrix, so the repeated step begins with modified
+    /// Newton on the trial's tangent (a fresh one is made when that contracts too slowly, as in any step).
+    /// The converged end state is the same to the Newton tolerance; the trial must have ended in a
+    /// successful step of the same size.
+    pub fn retry_step(&mut self, state: State, ext_start: Vec<f64>) -> Result<(), DynamicsError> {
+        let n = self.mesh.n_dofs();
+        if state.u.len() != n || state.v.len() != n || state.a.len() != n || state.f_old.len() != self.asm.dofs.n_free()
+            || state.enhanced.len() != self.mesh.elements.len()
+        {
+            return Err(DynamicsError::Input("the step's start state does not match this mesh".into()));
+        }
+        let end = std::mem::replace(&mut self.state, state);
+        self.ext_start = ext_start;
+        self.warm_start = Some(end.u);
+        self.warm_linearised = true;
+        Ok(())
+    }
+
     /// Mass matrix times a global vector (all DOFs), e.g. for inertial loads and energies.
     pub fn mass_product(&self, x: &[f64]) -> Vec<f64> {
         let mut out = vec![0.0; x.len()];
@@ -1125,30 +1172,21 @@ impl<'a> Integrator<'a> {
         let fs1 = (self.motion)(t1);
         self.t_target = t1;
         let nk = self.options.krylov && self.options.reuse_factorization;
-        if !self.options.reuse_across_steps {
+        // a retried step whose trial ended at this step size: its linearisation and factorization hold
+        let warm_linearised = std::mem::take(&mut self.warm_linearised)
+            && self.warm_start.is_some()
+            && self.options.reuse_factorization
+            && !nk
+            && !self.refactor_next
+            && self.factor.is_some_and(|(_, fdt)| fdt == dt);
+        if !self.options.reuse_across_steps && !warm_linearised {
             self.refactor_next = true;
         }
         let n = self.mesh.n_dofs();
         let eq = self.asm.dofs.eq.clone();
         // predictor: extrapolated body-frame displacement, placed at the new angle
-        let hist = &self.state.w_hist;
-        let k = hist.len();
-        let same = |a: f64, b: f64| (a - b).abs() <= 1e-12 * a.abs().max(b.abs());
-        let order = self.options.predictor_order;
-        let nh = self.state.dt_hist.len();
-        let w_pred: Vec<f64> = if order >= 3 && k >= 4 && nh >= 3 && self.state.dt_hist[nh - 3..].iter().all(|&h| same(h, dt)) {
-            (0..n).map(|i| 4.0 * hist[k - 1][i] - 6.0 * hist[k - 2][i] + 4.0 * hist[k - 3][i] - hist[k - 4][i]).collect()
-        } else if order >= 2 && k >= 3 && self.state.dt_hist.len() >= 2
-            && same(self.state.dt_hist[self.state.dt_hist.len() - 1], dt)
-            && same(self.state.dt_hist[self.state.dt_hist.len() - 2], dt)
-        {
-            (0..n).map(|i| 3.0 * hist[k - 1][i] - 3.0 * hist[k - 2][i] + hist[k - 3][i]).collect()
-        } else if order >= 1 && k >= 2 && !self.state.dt_hist.is_empty() {
-            let r = dt / self.state.dt_hist[self.state.dt_hist.len() - 1];
-            (0..n).map(|i| hist[k - 1][i] + r * (hist[k - 1][i] - hist[k - 2][i])).collect()
-        } else {
-            hist[k - 1].clone()
-        };
+        let (hist, dts) = (&self.state.w_hist, &self.state.dt_hist);
+        let w_pred = extrapolate(hist, dts, dt, self.options.predictor_order);
         let (c1, s1) = (fs1.alpha.cos(), fs1.alpha.sin());
         let p = self.axis;
         let mut u1 = vec![0.0; n];
@@ -1185,7 +1223,7 @@ impl<'a> Integrator<'a> {
             .filter(|&d| eq[d] != PRESCRIBED)
             .fold(0.0f64, |m, d| m.max(w_pred[d].abs()).max((u1[d] - u0[d]).abs()));
         let mut work = vec![0.0; n];
-        if let Err(e) = Self::eval(&mut self.asm, &mut self.stats, self.mesh, self.material, &u1, true) {
+        if let Err(e) = Self::eval(&mut self.asm, &mut self.stats, self.mesh, self.material, &u1, !warm_linearised) {
             return Err((format!("the predictor is inadmissible: {e}"), f64::NAN, 0));
         }
         let (mut r, mut scale, mut fnew) = self.residual(&u1, &v1, &a1, &fs1, &mut work);
@@ -1215,7 +1253,7 @@ impl<'a> Integrator<'a> {
                 || !self.options.reuse_factorization
                 || self.refactor_next
                 || self.factor.is_none_or(|(_, fdt)| fdt != dt)
-                || rn > self.options.reuse_below
+                || (rn > self.options.reuse_below && !(warm_linearised && it == 0))
                 || (last_reused && rn > self.options.reuse_rate * prev_rn);
             let mut krylov_du: Option<Vec<f64>> = None;
             if need_new && !self.asm.has_tangent() {

@@ -46,6 +46,7 @@ pub struct AddedMass {
 impl AddedMass {
     /// Computes M = −ρ diag(A) A⁻¹ for the lattice (body frame; invariant under rigid motion).
     pub fn new(l: &Lattice, density: f64) -> AddedMass {
+        crate::numeric::sequential_dense_linear_algebra();
         let n = l.n();
         let rings: Vec<[Vector3<f64>; 4]> = (0..l.ns).flat_map(|j| (0..l.nc).map(move |i| (i, j))).map(|(i, j)| l.ring(i, j)).collect();
         let rows: Vec<Vec<f64>> = (0..n)
@@ -97,6 +98,7 @@ pub struct QsLoads {
 impl QuasiSteady {
     /// The model on a lattice built with [`added_mass_lattice`].
     pub fn new(lattice: Lattice, density: f64, drag_coefficient: f64) -> QuasiSteady {
+        crate::numeric::sequential_dense_linear_algebra();
         let added_mass = AddedMass::new(&lattice, density);
         QuasiSteady { lattice, added_mass, density, drag_coefficient }
     }

@@ -465,6 +465,7 @@ fn segment_edge(l: &Lattice, i: usize, j: usize, s: usize) -> Option<Edge> {
 impl Uvlm {
     /// A UVLM on `lattice` (body frame) with `config`.
     pub fn new(lattice: Lattice, config: UvlmConfig) -> Result<Uvlm, UvlmError> {
+        crate::numeric::sequential_dense_linear_algebra();
         if !(config.dt > 0.0) || !config.dt.is_finite() {
             return Err(UvlmError::Config(format!("time step {} must be positive", config.dt)));
         }
@@ -907,6 +908,7 @@ pub fn steady(l: &Lattice, u_inf: Vector3<f64>, density: f64, rc: f64, wake_leng
     }
     let a = influence(l, rc, CoreModel::Vatistas, &extra);
     let rhs: Vec<f64> = (0..l.n()).map(|k| -u_inf.dot(&l.normals[k])).collect();
+    crate::numeric::sequential_dense_linear_algebra();
     let gamma = solve(&a.partial_piv_lu(), &rhs);
     let mut all: Vec<Segment> = Vec::new();
     for j in 0..l.ns {

@@ -71,6 +71,7 @@ pub struct Accelerator {
 impl Accelerator {
     /// A fresh accelerator.
     pub fn new(options: CouplingOptions) -> Accelerator {
+        crate::numeric::sequential_dense_linear_algebra();
         Accelerator { options, omega: options.initial_relaxation, prev_r: None, prev_xt: None, current: Vec::new(), past: VecDeque::new(), filtered: 0, restarts: 0 }
     }
 

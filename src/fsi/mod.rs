@@ -448,9 +448,8 @@ impl<'a> Coupler<'a> {
         let mut residual = f64::INFINITY;
         for k in 1..=max_it {
             if k > 1 {
-                let u_prev = self.integ.state.u.clone();
-                self.integ.rewind(saved.clone(), ext0.clone()).map_err(|source| FsiError::Structure { step, t: t0, error: source })?;
-                self.integ.set_warm_start(u_prev);
+                // the step again from its start, Newton from the last trial's end on that trial's tangent
+                self.integ.retry_step(saved.clone(), ext0.clone()).map_err(|source| FsiError::Structure { step, t: t0, error: source })?;
             }
             let ts = Instant::now();
             let f = self.expand(&x);
