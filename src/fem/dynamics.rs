@@ -75,6 +75,14 @@
 //!   [`DynamicsOptions::displacement_tolerance`] of the step's displacement scale. The second test is the
 //!   one that ends most steps: in the thin wing the residual is dominated by membrane and thickness
 //!   forces of displacements far below what W_tip resolves.
+//! * A step repeated under a changed load ([`Integrator::retry_step`], a coupling iteration) starts from
+//!   the trial's end on the trial's element linearisation and last factorization, and trusts that
+//!   factorization for its first [`DynamicsOptions::retry_trust_iterations`] iterations whatever the
+//!   residual does (in the thin wing a tiny correction through a slightly stale tangent raises the
+//!   membrane/thickness residual while it lowers the displacement error); a trusted iteration may end
+//!   the step only by a correction below the tolerance that is also below half the previous one
+//!   (contraction), the first excepted. In the paper's coupled run this takes 1.1 instead of 1.8
+//!   factorizations per coupling iteration (validation/dynamics.md, "Fifth round").
 //! * A safeguarding line search (halving) rejects corrections that invert an element or give a
 //!   non-finite or strongly growing residual; a step that does not converge is cut in half, recursively,
 //!   up to [`DynamicsOptions::max_cutbacks`] times, before [`DynamicsError::NoConvergence`] names the time.
@@ -255,6 +263,10 @@ pub struct DynamicsOptions {
     /// instead of 2.83 on [40, 16, 4]; validation/dynamics.md). Lower orders are used until the history
     /// holds enough steps of the same size.
     pub predictor_order: usize,
+    /// Iterations of a retried step ([`Integrator::retry_step`]) that keep the trial's factorization
+    /// whatever the residual (module notes; default 3: 1.08 factorizations per coupling iteration in the
+    /// paper's UVLM run, 2: 1.10, 1: 1.51, 0: 1.79).
+    pub retry_trust_iterations: usize,
     /// Newton–Krylov (default, with `reuse_factorization`): every Newton iteration solves with the
     /// freshly assembled tangent, by conjugate gradients (BiCGSTAB when damped) preconditioned with the
     /// last factorization, rotated to the current angle; a factorization is made only when that takes
@@ -292,6 +304,7 @@ impl Default for DynamicsOptions {
             reuse_across_steps: false,
             reuse_below: 1e-3,
             predictor_order: 3,
+            retry_trust_iterations: 3,
             krylov: false,
             krylov_tolerance: 1e-10,
             krylov_forcing: 0.1,
@@ -1234,7 +1247,12 @@ impl<'a> Integrator<'a> {
         let mut last_reused = false;
         let mut prev_rn = f64::INFINITY;
         let mut prev_step = 0.0f64;
+        let mut prev_correction = f64::INFINITY;
+        let trust_iterations = self.options.retry_trust_iterations;
         loop {
+            // a retried step's first iterations trust its trial's factorization (module notes): the
+            // residual tests neither refactorize nor reject their corrections
+            let trusting = warm_linearised && it < trust_iterations;
             if debug() {
                 eprintln!("t={t1:.4e} it={it} rn={rn:.3e} reused={last_reused}");
             }
@@ -1253,8 +1271,8 @@ impl<'a> Integrator<'a> {
                 || !self.options.reuse_factorization
                 || self.refactor_next
                 || self.factor.is_none_or(|(_, fdt)| fdt != dt)
-                || (rn > self.options.reuse_below && !(warm_linearised && it == 0))
-                || (last_reused && rn > self.options.reuse_rate * prev_rn);
+                || (rn > self.options.reuse_below && !(warm_linearised && it == 0) && !trusting)
+                || (last_reused && rn > self.options.reuse_rate * prev_rn && !trusting);
             let mut krylov_du: Option<Vec<f64>> = None;
             if need_new && !self.asm.has_tangent() {
                 // the last evaluation skipped the tangents expecting reuse: evaluate again at the same u
@@ -1436,7 +1454,7 @@ impl<'a> Integrator<'a> {
                 if ok {
                     let (rt, sc, ft) = self.residual(&u1, &v1, &a1, &fs1, &mut work);
                     let rtn = self.residual_norm(&rt, sc);
-                    if rtn.is_finite() && (!self.options.line_search || rtn < rn || (!last_reused && rtn <= LS_GROWTH * rn)) {
+                    if rtn.is_finite() && (!self.options.line_search || rtn < rn || ((!last_reused || trusting) && rtn <= LS_GROWTH * rn)) {
                         prev_rn = rn;
                         r = rt;
                         scale = sc;
@@ -1487,9 +1505,11 @@ impl<'a> Integrator<'a> {
             if debug() {
                 eprintln!("  correction max|du| = {step:.3e} m (line-search factor {s})");
             }
-            if s == 1.0 && step <= self.options.displacement_tolerance * u_scale && rn <= self.options.displacement_residual {
+            let contracted = !trusting || it == 1 || step <= 0.5 * prev_correction;
+            if s == 1.0 && step <= self.options.displacement_tolerance * u_scale && rn <= self.options.displacement_residual && contracted {
                 break;
             }
+            prev_correction = step;
         }
         // accept
         let w1 = self.body_displacement(&u1, fs1.alpha);
