@@ -48,6 +48,8 @@ def main():
     figures = json.load(open(out / "bench.json"))
     run([exe, "bench", "--what", "dynamics", "--out", out / "dynamics"], cwd=ROOT)
     figures += json.load(open(out / "dynamics" / "bench.json"))
+    run([exe, "bench", "--what", "fsi", "--out", out / "fsi"], cwd=ROOT)
+    figures += json.load(open(out / "fsi" / "bench.json"))
     run([exe, "bench", "--what", "scaling", "--wake-steps", str(args.wake_steps), "--out", out], cwd=ROOT)
     scaling = json.load(open(out / "scaling.json"))
     series = {}

@@ -38,6 +38,9 @@ enum BenchWhat {
     Dynamics,
     /// Cost growth of the high-fidelity model with mesh size, lattice size and wake length.
     Scaling,
+    /// The coupled high-fidelity run (FE + quasi-steady and FE + UVLM, 3 beats): s per wingbeat split into
+    /// structure, fluid and coupling, with coupling iterations and factorizations per step.
+    Fsi,
 }
 
 #[derive(Subcommand)]
@@ -174,11 +177,12 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
         /// What to benchmark: the ROM (default), the FE in-vacuo flapping (one wingbeat on the
-        /// [40, 16, 1] and the paper's [40, 16, 4] mesh; several minutes), or `scaling`: the cost growth of
+        /// [40, 16, 1] and the paper's [40, 16, 4] mesh; several minutes), `fsi`: the coupled run with both
+        /// fluid models on the same meshes (3 beats each; several minutes), or `scaling`: the cost growth of
         /// the high-fidelity model with mesh size, lattice size and wake length (scaling.json; minutes).
         #[arg(long, value_enum, default_value = "rom")]
         what: BenchWhat,
-        /// With `--what dynamics`: the one-layer [40, 16, 1] mesh only.
+        /// With `--what dynamics` or `fsi`: the one-layer [40, 16, 1] mesh only.
         #[arg(long)]
         quick: bool,
         /// With `--what scaling`: time steps per structural mesh.
@@ -382,6 +386,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Bench { out, what, quick, .. } => {
             let figures = match what {
                 BenchWhat::Dynamics => app::bench::dynamics(if quick { &[[40, 16, 1]] } else { &[[40, 16, 1], [40, 16, 4]] })?,
+                BenchWhat::Fsi => app::bench::fsi(if quick { &[[40, 16, 1]] } else { &[[40, 16, 1], [40, 16, 4]] }, 3)?,
                 _ => app::bench::all()?,
             };
             for f in &figures {

@@ -1,5 +1,6 @@
-//! `flapfsi bench`: wall-time benchmarks of the ROM (also behind `cargo bench --bench rom`) and, with
-//! `--what dynamics`, of the finite-element in-vacuo flapping (also behind `cargo bench --bench dynamics`).
+//! `flapfsi bench`: wall-time benchmarks of the ROM (also behind `cargo bench --bench rom`), with
+//! `--what dynamics` of the finite-element in-vacuo flapping (also behind `cargo bench --bench dynamics`),
+//! and with `--what fsi` of the coupled high-fidelity run.
 //!
 //! ROM figures are medians over repeated runs on this machine; a dynamics figure is one run of one
 //! wingbeat (tens of seconds). Nothing here asserts a time.
@@ -167,6 +168,46 @@ pub fn dynamics(meshes: &[[usize; 3]]) -> Result<Vec<Figure>> {
         out.push(fig("element_evaluations_per_step", s.evaluations as f64 / n, "1"));
         out.push(fig("force_only_evaluations_per_step", s.force_evaluations as f64 / n, "1"));
         out.push(fig("krylov_iterations_per_step", s.krylov_iterations as f64 / n, "1"));
+    }
+    Ok(out)
+}
+
+/// The coupled high-fidelity run (issue 6 item 5): the paper's 10 Hz case, 0.96 rad, 1 ms, IQN-ILS 1e-4,
+/// partitioned added mass, `beats` beats from the rigid-motion start (no auto-extension, VTK every
+/// 10 steps as by default), for each mesh and fluid model (16 × 8 lattice). Figures: wall time per beat
+/// of the whole run and of its structure, fluid and coupling parts, coupling iterations, factorizations
+/// and Newton iterations per step. Output of each run in a temporary folder, removed afterwards.
+pub fn fsi(meshes: &[[usize; 3]], beats: usize) -> Result<Vec<Figure>> {
+    let mut out = Vec::new();
+    for &div in meshes {
+        for model in ["quasi-steady", "uvlm"] {
+            let elements = format!("hf.elements=[{}, {}, {}]", div[0], div[1], div[2]);
+            let fluid = format!("fluid.model=\"{model}\"");
+            let b = format!("run.beats={beats}");
+            let case = paper_10hz(&[&elements, &fluid, &b, "run.auto_extend=false"])?;
+            let dir = std::env::temp_dir().join(format!("flapfsi_bench_fsi_{}_{model}_{}", std::process::id(), elements.len()));
+            let r = crate::app::hf_cmd::run(&case, &crate::post::output::OutputDir::create(&dir)?, None);
+            let _ = std::fs::remove_dir_all(&dir);
+            let r = r?;
+            let f = r.fluid.as_ref().ok_or_else(|| anyhow::anyhow!("the coupled run returned no fluid summary"))?;
+            let steps = (r.beats * r.steps_per_beat) as f64;
+            let d = format!("{}x{}x{} {model}", div[0], div[1], div[2]);
+            let note = format!(
+                "{} threads, 10 Hz 0.96 rad, 1 ms, 16 x 8 panels, {beats} beats; structure {:.2} s, fluid {:.2} s, coupling {:.2} s per beat",
+                rayon::current_num_threads(),
+                f.structure_s_per_beat,
+                f.fluid_s_per_beat,
+                f.coupling_s_per_beat
+            );
+            let fig = |name: &str, value: f64, unit: &str| Figure { name: format!("fsi_{name} [{d}]"), value, unit: unit.into(), note: note.clone() };
+            out.push(fig("per_wingbeat", r.wall_time_s / r.beats as f64, "s"));
+            out.push(fig("structure_per_wingbeat", f.structure_s_per_beat, "s"));
+            out.push(fig("fluid_per_wingbeat", f.fluid_s_per_beat, "s"));
+            out.push(fig("coupling_per_wingbeat", f.coupling_s_per_beat, "s"));
+            out.push(fig("coupling_iterations_per_step", f.iterations_per_step, "1"));
+            out.push(fig("factorizations_per_step", r.stats.factorizations as f64 / steps, "1"));
+            out.push(fig("newton_iterations_per_step", r.stats.iterations as f64 / steps, "1"));
+        }
     }
     Ok(out)
 }
