@@ -14,7 +14,7 @@ use crate::app::aero_cmd::{planform_grid, save, uvlm_config, vtp, write_lattice_
 use crate::app::hf_cmd::{structure_setup, HfRun, StructureSetup};
 use crate::app::rom_cmd::{downstroke_bands_of, last_two_beats_of};
 use crate::case::{Case, FluidModel as CaseFluid};
-use crate::fem::dynamics::{DynamicsOptions, Integrator};
+use crate::fem::dynamics::Integrator;
 use crate::fem::vtk;
 use crate::fluid::lattice::Lattice;
 use crate::fluid::quasi_steady::{added_mass_lattice, AddedMass, QuasiSteady};
@@ -165,11 +165,6 @@ pub fn run(case: &Case, out: &OutputDir, restart: Option<&Path>) -> Result<(HfRu
     let StructureSetup { mesh, mat, kin, root, tip_nodes, natural_frequencies_hz, options, period, steps_per_beat, dt, start: start_kind, .. } =
         structure_setup(case)?;
     let motion = |t: f64| kin.at(t);
-    // Under the vortex lattice's loads (wake encounters, not smooth at the step scale) the deformation's
-    // extrapolation amplifies that roughness (the cubic's noise gain is ≈ 8): the last deformation
-    // (order 0) costs 1.9 instead of 2.6 factorizations per coupling iteration in the paper case; with
-    // the quasi-steady loads the two are equal (validation/dynamics.md, "Fifth round").
-    let options = if case.fluid.model == CaseFluid::Uvlm { DynamicsOptions { predictor_order: 0, ..options } } else { options };
     let integ = Integrator::new(&mesh, &mat, &root, case.wing.root_offset, &motion, 0.0, start_kind, options)
         .with_context(|| format!("case {}: setting up the dynamic analysis", case.name))?;
     let fluid = fluid_model(case, &kin, dt).with_context(|| format!("case {}: setting up the fluid", case.name))?;

@@ -42,9 +42,13 @@
 //!
 //! # Solution strategy (cost)
 //! * The sparsity pattern and the symbolic factorization are made once.
-//! * Predictor: the body-frame displacement `w = R_x(α)ᵀ (x − p) − (X − p)` is extrapolated (cubically
-//!   from the last four steps by default, with lower orders at the start and after a change of step) and the wing is placed rigidly at the new
-//!   angle; for a rigid start the first predictor is the exact rigid motion.
+//! * Predictor: the body-frame displacement `w = R_x(α)ᵀ (x − p) − (X − p)` of the last step (by default;
+//!   optionally extrapolated up to cubically, [`DynamicsOptions::predictor_order`]) with the wing placed
+//!   rigidly at the new angle; for a rigid start the first predictor is the exact rigid motion. That
+//!   predictor is the last step's state turned rigidly, where the last step's factorization turned the
+//!   same way is the tangent (objectivity): its first correction is made with it
+//!   ([`DynamicsOptions::reuse_at_predictor`]), trusted whatever the residual does, and the step's first
+//!   fresh factorization is made at the first corrected iterate, where Newton is quadratic.
 //! * Modified Newton with factorization reuse across iterations and steps. A stored factorization of
 //!   `S` at angle α_F is reused at angle α through the rotation `R_Δ = R_x(α − α_F)`:
 //!   `S(α)⁻¹ ≈ R_Δ S(α_F)⁻¹ R_Δᵀ` (node-block rotation), exact for a rigidly rotated state since the
@@ -257,12 +261,17 @@ pub struct DynamicsOptions {
     pub reuse_below: f64,
     /// A reused factorization is dropped when an iteration reduces the residual by less than this factor.
     pub reuse_rate: f64,
-    /// Order of the body-frame extrapolation of the predictor: 0 (last deformation), 1 (linear), 2
-    /// (quadratic: 3.75 instead of 4.41 Newton iterations per step in the paper case) or 3 (cubic,
-    /// default: 3.48 iterations and 2.63 instead of 2.95 factorizations per step on [40, 16, 1], 2.34
-    /// instead of 2.83 on [40, 16, 4]; validation/dynamics.md). Lower orders are used until the history
-    /// holds enough steps of the same size.
+    /// Order of the body-frame extrapolation of the predictor: 0 (last deformation, default), 1
+    /// (linear), 2 (quadratic) or 3 (cubic: 3.48 Newton iterations and 2.63 factorizations per step on
+    /// the [40, 16, 1] bench, 2.34 on [40, 16, 4]). Order 0 with [`Self::reuse_at_predictor`]: 4.02 and
+    /// 1.91 (4.35 and 1.87), and under the vortex lattice's rough loads far better than any extrapolation
+    /// (validation/dynamics.md, "Fifth round"). Lower orders are used until the history holds enough
+    /// steps of the same size.
     pub predictor_order: usize,
+    /// With `predictor_order = 0`: the predictor's correction uses the last step's factorization (turned
+    /// to the new angle) instead of a fresh one (module notes); no effect after a forced refactorization
+    /// (beat boundaries, restarts, cut-backs) or a change of step size.
+    pub reuse_at_predictor: bool,
     /// Iterations of a retried step ([`Integrator::retry_step`]) that keep the trial's factorization
     /// whatever the residual (module notes; default 3: 1.08 factorizations per coupling iteration in the
     /// paper's UVLM run, 2: 1.10, 1: 1.51, 0: 1.79).
@@ -303,7 +312,8 @@ impl Default for DynamicsOptions {
             reuse_rate: 0.2,
             reuse_across_steps: false,
             reuse_below: 1e-3,
-            predictor_order: 3,
+            predictor_order: 0,
+            reuse_at_predictor: true,
             retry_trust_iterations: 3,
             krylov: false,
             krylov_tolerance: 1e-10,
@@ -1192,7 +1202,17 @@ impl<'a> Integrator<'a> {
             && !nk
             && !self.refactor_next
             && self.factor.is_some_and(|(_, fdt)| fdt == dt);
-        if !self.options.reuse_across_steps && !warm_linearised {
+        // an order-0 predictor is the last step's state turned rigidly to the new angle, where the last
+        // step's factorization (turned the same way) is the tangent: its first correction uses that
+        let predictor_reuse = self.options.reuse_at_predictor
+            && !warm_linearised
+            && self.options.predictor_order == 0
+            && self.options.reuse_factorization
+            && !nk
+            && !self.refactor_next
+            && self.warm_start.is_none()
+            && self.factor.is_some_and(|(_, fdt)| fdt == dt);
+        if !self.options.reuse_across_steps && !warm_linearised && !predictor_reuse {
             self.refactor_next = true;
         }
         let n = self.mesh.n_dofs();
@@ -1252,7 +1272,7 @@ impl<'a> Integrator<'a> {
         loop {
             // a retried step's first iterations trust its trial's factorization (module notes): the
             // residual tests neither refactorize nor reject their corrections
-            let trusting = warm_linearised && it < trust_iterations;
+            let trusting = (warm_linearised && it < trust_iterations) || (predictor_reuse && it == 0);
             if debug() {
                 eprintln!("t={t1:.4e} it={it} rn={rn:.3e} reused={last_reused}");
             }
