@@ -1448,10 +1448,13 @@ impl<'a> Integrator<'a> {
             // — and so can the one after a fresh correction far smaller than the previous correction
             // (Newton in its quadratic phase: the next residual is small enough for reuse)
             let full_step = full.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-            let likely_reuse = (self.options.reuse_factorization
+            // — but not after the predictor's correction through the last step's factorization: the
+            // first corrected iterate is where the step's fresh factorization is made
+            let likely_reuse = ((self.options.reuse_factorization
                 && !nk
                 && (!need_new || rn <= self.options.reuse_below || full_step <= QUADRATIC_PHASE * prev_step))
-                || full_step <= self.options.displacement_tolerance * u_scale;
+                || full_step <= self.options.displacement_tolerance * u_scale)
+                && !(predictor_reuse && it == 1);
             prev_step = full_step;
             // line search: a full correction is accepted when it lowers the residual; a reused factor
             // that does not is dropped and the iteration repeated with a fresh one; with a fresh factor
