@@ -572,3 +572,28 @@ fn damped_free_vibration_has_the_rayleigh_damping_ratio() {
     assert!(n >= 8);
     assert!((measured - zeta).abs() < 0.01 * zeta, "{measured}");
 }
+
+/// The default predictor (`predictor_order = 0` with `reuse_at_predictor`: the last step's state turned
+/// to the new angle, its first correction through the last step's factorization turned the same way)
+/// solves the same equations as Newton from a fresh factorization at the cubic extrapolation (the earlier
+/// default): one beat of the paper flapping (10 Hz, 0.96 rad, 1 ms) on a [10, 4, 1] wing. Reference: a
+/// full-Newton run (fresh factorization every iteration) with the displacement test at 1e-9. Tolerance 1e-4 of
+/// the peak W_tip for both — the accuracy contract of the cost work (≤ 1 % of the 1 ms time-discretisation
+/// error of 1.2e-2, validation/dynamics.md); measured 7.5e-6 (default) and 4.6e-6 (cubic). And it must do
+/// what it is for: fewer factorizations than the cubic run (measured 186 against 244), and repeat bitwise.
+#[test]
+fn predictor_reuse_keeps_the_answer_with_fewer_factorizations() {
+    let reference = DynamicsOptions { reuse_factorization: false, displacement_tolerance: 1e-9, ..Default::default() };
+    let cubic = DynamicsOptions { predictor_order: 3, reuse_at_predictor: false, ..Default::default() };
+    let (w_ref, _, _) = flap([10, 4, 1], 0.96, 10.0, 1e-3, 0.1, reference);
+    let (w_def, s_def, _) = flap([10, 4, 1], 0.96, 10.0, 1e-3, 0.1, DynamicsOptions::default());
+    let (w_cub, s_cub, _) = flap([10, 4, 1], 0.96, 10.0, 1e-3, 0.1, cubic);
+    let peak = w_ref.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let err = |w: &[f64]| w.iter().zip(&w_ref).fold(0.0f64, |m, (a, b)| m.max((a - b).abs())) / peak;
+    let (e_def, e_cub) = (err(&w_def), err(&w_cub));
+    println!("vs full Newton: default {e_def:.2e}, cubic {e_cub:.2e} of the peak; factorizations {} vs {}", s_def.factorizations, s_cub.factorizations);
+    assert!(e_def <= 1e-4 && e_cub <= 1e-4, "default {e_def:e}, cubic {e_cub:e} of the peak");
+    assert!(s_def.factorizations < s_cub.factorizations, "{} vs {} factorizations", s_def.factorizations, s_cub.factorizations);
+    let (w_again, _, _) = flap([10, 4, 1], 0.96, 10.0, 1e-3, 0.1, DynamicsOptions::default());
+    assert_eq!(w_def, w_again);
+}
