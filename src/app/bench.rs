@@ -185,7 +185,7 @@ pub fn fsi(meshes: &[[usize; 3]], beats: usize) -> Result<Vec<Figure>> {
             let fluid = format!("fluid.model=\"{model}\"");
             let b = format!("run.beats={beats}");
             let case = paper_10hz(&[&elements, &fluid, &b, "run.auto_extend=false"])?;
-            let dir = std::env::temp_dir().join(format!("flapfsi_bench_fsi_{}_{model}_{}", std::process::id(), elements.len()));
+            let dir = std::env::temp_dir().join(format!("flapfsi_bench_fsi_{}_{}x{}x{}_{model}", std::process::id(), div[0], div[1], div[2]));
             let r = crate::app::hf_cmd::run(&case, &crate::post::output::OutputDir::create(&dir)?, None);
             let _ = std::fs::remove_dir_all(&dir);
             let r = r?;

@@ -621,20 +621,34 @@ mod tests {
     /// of the terms' magnitudes (a few ulps per term), for both core profiles, including targets on a
     /// segment's line and at its end points (the kernel's cut-offs, exactly zero in both), for a target
     /// count that is not a multiple of the block size.
-    #[test]
-    fn soa_sum_matches_the_scalar_sum() {
-        let mut s = 7u64;
-        let mut rnd = || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (s >> 11) as f64 / (1u64 << 53) as f64
-        };
+    /// A deterministic pseudo-random sequence in [0, 1) (64-bit LCG, Knuth's constants).
+    struct Lcg(u64);
+
+    impl Lcg {
+        fn next(&mut self) -> f64 {
+            self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (self.0 >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    /// 301 random segments of length ≤ 0.05 starting in [ox, ox + 1) × [oy, oy + 1) × [0, 0.2), every third
+    /// with a random core below 2 mm, and a degenerate one (zero length) at the origin.
+    fn random_segments(r: &mut Lcg, ox: f64, oy: f64) -> Vec<Segment> {
         let mut segs = Vec::new();
         for k in 0..301 {
-            let a = Vector3::new(rnd(), rnd(), 0.2 * rnd());
-            let b = a + 0.05 * Vector3::new(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5);
-            segs.push(Segment { a, b, gamma: rnd() - 0.5, core: if k % 3 == 0 { 2e-3 * rnd() } else { 0.0 } });
+            let a = Vector3::new(ox + r.next(), oy + r.next(), 0.2 * r.next());
+            let b = a + 0.05 * Vector3::new(r.next() - 0.5, r.next() - 0.5, r.next() - 0.5);
+            segs.push(Segment { a, b, gamma: r.next() - 0.5, core: if k % 3 == 0 { 2e-3 * r.next() } else { 0.0 } });
         }
-        segs.push(Segment { a: Vector3::zeros(), b: Vector3::zeros(), gamma: 1.0, core: 0.0 }); // degenerate
+        segs.push(Segment { a: Vector3::zeros(), b: Vector3::zeros(), gamma: 1.0, core: 0.0 });
+        segs
+    }
+
+    #[test]
+    fn soa_sum_matches_the_scalar_sum() {
+        let mut r = Lcg(7);
+        let segs = random_segments(&mut r, 0.0, 0.0);
+        let mut rnd = || r.next();
         let mut targets: Vec<Vector3<f64>> = (0..61).map(|_| Vector3::new(rnd(), rnd(), 0.2 * rnd())).collect();
         targets.push(segs[5].a);
         targets.push(segs[9].mid());
@@ -674,18 +688,9 @@ mod tests {
             eprintln!("no AVX-512F/DQ on this CPU: the single-precision kernel is not used here");
             return;
         }
-        let mut s = 11u64;
-        let mut rnd = || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (s >> 11) as f64 / (1u64 << 53) as f64
-        };
-        let mut segs = Vec::new();
-        for k in 0..301 {
-            let a = Vector3::new(0.3 + rnd(), rnd() - 0.2, 0.2 * rnd());
-            let b = a + 0.05 * Vector3::new(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5);
-            segs.push(Segment { a, b, gamma: rnd() - 0.5, core: if k % 3 == 0 { 2e-3 * rnd() } else { 0.0 } });
-        }
-        segs.push(Segment { a: Vector3::zeros(), b: Vector3::zeros(), gamma: 1.0, core: 0.0 }); // degenerate
+        let mut r = Lcg(11);
+        let segs = random_segments(&mut r, 0.3, -0.2);
+        let mut rnd = || r.next();
         let mut targets: Vec<Vector3<f64>> = (0..61).map(|_| Vector3::new(0.3 + rnd(), rnd() - 0.2, 0.2 * rnd())).collect();
         targets.push(segs[5].a);
         targets.push(segs[9].b);

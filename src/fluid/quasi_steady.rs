@@ -98,7 +98,6 @@ pub struct QsLoads {
 impl QuasiSteady {
     /// The model on a lattice built with [`added_mass_lattice`].
     pub fn new(lattice: Lattice, density: f64, drag_coefficient: f64) -> QuasiSteady {
-        crate::numeric::sequential_dense_linear_algebra();
         let added_mass = AddedMass::new(&lattice, density);
         QuasiSteady { lattice, added_mass, density, drag_coefficient }
     }
