@@ -48,7 +48,8 @@
 //!   predictor is the last step's state turned rigidly, where the last step's factorization turned the
 //!   same way is the tangent (objectivity): its first correction is made with it
 //!   ([`DynamicsOptions::reuse_at_predictor`]), trusted whatever the residual does, and the step's first
-//!   fresh factorization is made at the first corrected iterate, where Newton is quadratic.
+//!   fresh factorization is made at the first corrected iterate, where Newton is quadratic (so the
+//!   predictor's own element pass skips the tangents).
 //! * Modified Newton with factorization reuse across iterations and steps. A stored factorization of
 //!   `S` at angle α_F is reused at angle α through the rotation `R_Δ = R_x(α − α_F)`:
 //!   `S(α)⁻¹ ≈ R_Δ S(α_F)⁻¹ R_Δᵀ` (node-block rotation), exact for a rigidly rotated state since the
@@ -270,7 +271,8 @@ pub struct DynamicsOptions {
     pub predictor_order: usize,
     /// With `predictor_order = 0`: the predictor's correction uses the last step's factorization (turned
     /// to the new angle) instead of a fresh one (module notes); no effect after a forced refactorization
-    /// (beat boundaries, restarts, cut-backs) or a change of step size.
+    /// (beat boundaries, restarts, cut-backs) or a change of step size. The predictor's element pass is
+    /// then force-only (its tangents would not be factorized).
     pub reuse_at_predictor: bool,
     /// Iterations of a retried step ([`Integrator::retry_step`]) that keep the trial's factorization
     /// whatever the residual (module notes; default 3: 1.08 factorizations per coupling iteration in the
@@ -1256,7 +1258,11 @@ impl<'a> Integrator<'a> {
             .filter(|&d| eq[d] != PRESCRIBED)
             .fold(0.0f64, |m, d| m.max(w_pred[d].abs()).max((u1[d] - u0[d]).abs()));
         let mut work = vec![0.0; n];
-        if let Err(e) = Self::eval(&mut self.asm, &mut self.stats, self.mesh, self.material, &u1, !warm_linearised) {
+        // the predictor's tangents are needed only for a fresh factorization there: a retried step keeps its
+        // trial's, and a predictor corrected through the last step's factorization makes its fresh one at
+        // the first corrected iterate (a force-only pass here, 3.12 → 2.13 passes with tangents per step)
+        let predictor_tangent = !warm_linearised && !predictor_reuse;
+        if let Err(e) = Self::eval(&mut self.asm, &mut self.stats, self.mesh, self.material, &u1, predictor_tangent) {
             return Err((format!("the predictor is inadmissible: {e}"), f64::NAN, 0));
         }
         let (mut r, mut scale, mut fnew) = self.residual(&u1, &v1, &a1, &fs1, &mut work);
