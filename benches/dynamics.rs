@@ -13,7 +13,12 @@
 use flapfsi::app::bench::dynamics_wingbeat_with;
 use flapfsi::fem::dynamics::DynamicsOptions;
 
+/// On a worker of the global pool, as the command line runs (`flapfsi::numeric::on_worker`).
 fn main() {
+    flapfsi::numeric::on_worker(bench)
+}
+
+fn bench() {
     println!("threads: {}", rayon::current_num_threads());
     let meshes: &[[usize; 3]] = if std::env::var("FLAPFSI_BENCH_MESHES").as_deref() == Ok("1") { &[[40, 16, 1]] } else { &[[40, 16, 1], [40, 16, 4]] };
     let env = |k: &str| {

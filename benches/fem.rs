@@ -44,7 +44,12 @@ fn time<T>(reps: usize, mut f: impl FnMut() -> T) -> f64 {
     )
 }
 
+/// On a worker of the global pool, as the command line runs (`flapfsi::numeric::on_worker`).
 fn main() {
+    flapfsi::numeric::on_worker(bench)
+}
+
+fn bench() {
     let mat = StVenantKirchhoff::new(9.085e9, 0.3, 1200.0).unwrap();
     println!("threads: {}", rayon::current_num_threads());
     for div in [[40, 16, 4], [40, 16, 1]] {

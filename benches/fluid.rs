@@ -100,7 +100,12 @@ fn flap_step(u: &mut Uvlm, k: usize) -> bool {
     }
 }
 
+/// On a worker of the global pool, as the command line runs (`flapfsi::numeric::on_worker`).
 fn main() {
+    flapfsi::numeric::on_worker(bench)
+}
+
+fn bench() {
     let rep: usize = std::env::var("FLUID_BENCH_REPEAT").ok().and_then(|v| v.parse().ok()).unwrap_or(3).max(1);
     let parts = std::env::var("FLUID_BENCH_PARTS").unwrap_or("0123".into());
     if parts.contains('0') {

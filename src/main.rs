@@ -402,7 +402,7 @@ fn run(cli: Cli) -> Result<()> {
 fn main() -> ExitCode {
     flapfsi::numeric::sequential_dense_linear_algebra();
     let cli = Cli::parse();
-    match run(cli) {
+    match flapfsi::numeric::on_worker(|| run(cli)) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("flapfsi: error: {e:#}");

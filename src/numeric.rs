@@ -48,3 +48,21 @@ pub fn periodic_extrema(f: impl Fn(f64) -> f64, t0: f64, period: f64, samples: u
 pub fn sequential_dense_linear_algebra() {
     faer::set_global_parallelism(faer::Par::Seq);
 }
+
+/// Stack of the global pool's workers, as large as a main thread's (the driver runs on one, [`on_worker`]).
+const WORKER_STACK: usize = 8 << 20;
+
+/// Runs `op` (a whole command: set-up, time loop, output) on a worker of rayon's global pool instead of
+/// the calling thread, building the pool with [`WORKER_STACK`]-sized stacks if it is not built yet
+/// (`RAYON_NUM_THREADS` is honoured as before). A parallel loop started from outside the pool injects its
+/// job and blocks the caller on a latch: each of the time loop's element passes then paid a wake-up of a
+/// sleeping worker and of the caller, and ran on cold cores (in the coupled run a force-only pass took
+/// 0.71 ms median against 0.46 ms back to back). Started on a worker, the caller takes part in the loop
+/// and only the other worker is woken: the [40, 16, 1] vacuum beat's element passes 1.02–1.23 → 0.73–0.89 s,
+/// FE + UVLM 5.3–6.0 → 4.4–5.5 s per beat (validation/dynamics.md, "Sixth round"). Results are bitwise the
+/// same (every parallel loop's outcome is independent of scheduling, DESIGN.md).
+pub fn on_worker<R: Send>(op: impl FnOnce() -> R + Send) -> R {
+    // fails only when the global pool already exists (then it is used as it is)
+    let _ = rayon::ThreadPoolBuilder::new().stack_size(WORKER_STACK).build_global();
+    rayon::scope(|_| op())
+}
