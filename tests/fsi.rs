@@ -462,3 +462,62 @@ fn retried_step_matches_a_fresh_step_under_the_same_load() {
     assert!(moved > 100.0 * diff, "the load change must be resolved to 1 %: moved {moved:e}, difference {diff:e}");
     assert!(diff <= 1e-5 * deformation, "retried step differs from the fresh one by {diff:e} m (deformation {deformation:e} m)");
 }
+
+/// The final fluid evaluation of a coupled step repeats the motion of its last (converged) trial; the
+/// UVLM then accepts that trial instead of solving again. Reference: the same steps with the final
+/// evaluation on a motion the last trial did not have (the full `Uvlm::step` path) — identical bits
+/// (the solve is a deterministic function of the same state and input), one solve fewer per step.
+#[test]
+fn final_evaluation_of_the_last_trial_equals_a_fresh_step() {
+    use flapfsi::fluid::uvlm::{Uvlm, UvlmConfig};
+    use flapfsi::fsi::{FluidModel, GridMotion};
+    let (f, amp, h, steps) = (10.0, 0.96, 1e-3, 25);
+    let lat = Lattice::rectangular(0.05, 0.02, 8, 4, 0.25).unwrap();
+    let reference_grid = lat.grid.clone();
+    let mut cfg = UvlmConfig::all_free_edges(1.25, h);
+    cfg.core_radius = 1.25e-3;
+    let motion = move |t: f64| {
+        let w = 2.0 * std::f64::consts::PI * f;
+        FlapState { alpha: amp * (w * t).sin(), alpha_dot: amp * w * (w * t).cos(), alpha_ddot: -amp * w * w * (w * t).sin() }
+    };
+    // a deforming grid: the rigid flap plus a bending-like bump that the "trial" scales
+    let grid_at = |t: f64, bend: f64| -> (Vec<Vector3<f64>>, Vec<Vector3<f64>>) {
+        let s = motion(t);
+        let (c, sn) = (s.alpha.cos(), s.alpha.sin());
+        let x: Vec<Vector3<f64>> = reference_grid
+            .iter()
+            .map(|p| {
+                let z = p.z + bend * (p.y / 0.05).powi(2) * (1.0 + (200.0 * t).sin());
+                Vector3::new(p.x, c * p.y - sn * z, sn * p.y + c * z)
+            })
+            .collect();
+        let v = x.iter().map(|p| Vector3::new(s.alpha_dot, 0.0, 0.0).cross(p)).collect();
+        (x, v)
+    };
+    let zeros = vec![Vector3::zeros(); reference_grid.len()];
+    let mut reused = FluidModel::new_uvlm(Uvlm::new(lat.clone(), cfg.clone()).unwrap(), 1);
+    let mut fresh = FluidModel::new_uvlm(Uvlm::new(lat, cfg).unwrap(), 1);
+    let pts = reused.load_points().unwrap();
+    for n in 1..=steps {
+        let t = n as f64 * h;
+        let (xp, vp) = grid_at(t, 2e-3);
+        let (x1, v1) = grid_at(t, 1e-3);
+        let flap = motion(t);
+        let other = GridMotion { t, flap, axis: Vector3::zeros(), x: &xp, v: &vp, a: &zeros, start: None, motion: None };
+        let converged = GridMotion { t, flap, axis: Vector3::zeros(), x: &x1, v: &v1, a: &zeros, start: None, motion: None };
+        // coupling iterations: a first trial, the converged trial, then the final evaluation of the latter
+        reused.evaluate(&other, &pts, true).unwrap();
+        reused.evaluate(&converged, &pts, true).unwrap();
+        let a = reused.evaluate(&converged, &pts, false).unwrap();
+        // the same final motion after a trial on another motion: a full step
+        fresh.evaluate(&other, &pts, true).unwrap();
+        let b = fresh.evaluate(&converged, &pts, false).unwrap();
+        assert_eq!(a.forces, b.forces, "step {n}: loads");
+        assert_eq!(a.pressure, b.pressure, "step {n}: pressure");
+    }
+    let (ua, ub) = (reused.uvlm().unwrap(), fresh.uvlm().unwrap());
+    assert_eq!(ua.gamma, ub.gamma, "bound circulations after {steps} steps");
+    assert_eq!(ua.step, ub.step);
+    assert_eq!(ua.solves, 2 * steps, "two trial solves per step, none repeated");
+    assert_eq!(ub.solves, 2 * steps, "one trial and one full step per step");
+}

@@ -375,6 +375,8 @@ pub struct Uvlm {
     lu: Option<PartialPivLu<f64>>,
     /// Number of LU factorisations done (for tests: rigid motion needs one).
     pub factorisations: usize,
+    /// Number of no-penetration solves done (trial and final; for the work counters and tests).
+    pub solves: usize,
     pub sheets: Vec<WakeSheet>,
     /// Bound circulations of the last step.
     pub gamma: Vec<f64>,
@@ -495,6 +497,7 @@ impl Uvlm {
             config,
             lu: None,
             factorisations: 0,
+            solves: 0,
             sheets,
             gamma: vec![0.0; n],
             gamma_dot: vec![0.0; n],
@@ -682,6 +685,7 @@ impl Uvlm {
 
     /// No-penetration solve and loads with the (provisionally shed) wake.
     fn solve_and_load(&mut self, input: &StepInput, step: usize) -> Result<(), UvlmError> {
+        self.solves += 1;
         let n = self.lattice.n();
         let rc = self.config.core_radius;
         if self.lu.is_none() {
@@ -771,6 +775,11 @@ impl Uvlm {
         }
         self.scratch.solve = Some(tree);
         Ok(())
+    }
+
+    /// Whether a trial solve ([`Uvlm::solve_trial`]) is pending (not yet accepted or undone).
+    pub fn has_trial(&self) -> bool {
+        self.trial.is_some()
     }
 
     /// Accepts the last trial solve: convects the wake (rows and particles) with the local velocity of the

@@ -57,8 +57,9 @@ pub enum FsiError {
 /// The fluid side of the coupling.
 pub enum FluidModel {
     /// Unsteady vortex lattice (the committed state; trials are undone by the next solve), advanced in
-    /// `substeps` fluid steps per structural step; `pending` holds the sub-stepped copy of the last trial.
-    Uvlm { committed: Box<Uvlm>, substeps: usize, pending: Option<Box<PendingFluid>> },
+    /// `substeps` fluid steps per structural step; `pending` holds the sub-stepped copy of the last trial,
+    /// `trial_motion` the grid motion of the committed model's pending trial solve (one fluid step).
+    Uvlm { committed: Box<Uvlm>, substeps: usize, pending: Option<Box<PendingFluid>>, trial_motion: Option<TrialMotion> },
     /// Quasi-steady drag + 3-D added mass (stateless); the lattice is reshaped to the deformed mid-surface
     /// for the normals (the added-mass operator is that of the undeformed plate).
     QuasiSteady { model: Box<QuasiSteady>, shape: Lattice },
@@ -106,6 +107,14 @@ pub struct PendingFluid {
     state: Uvlm,
 }
 
+/// The end-of-step grid positions and velocities and the time of a trial fluid solve.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrialMotion {
+    x: Vec<Vector3<f64>>,
+    v: Vec<Vector3<f64>>,
+    t: f64,
+}
+
 /// Cubic Hermite interpolation of grid positions and velocities between the step's ends at the fraction
 /// `tau` ∈ [0, 1] of a step of length `h`.
 fn hermite(x0: &[Vector3<f64>], v0: &[Vector3<f64>], x1: &[Vector3<f64>], v1: &[Vector3<f64>], h: f64, tau: f64) -> (Vec<Vector3<f64>>, Vec<Vector3<f64>>) {
@@ -128,7 +137,7 @@ impl FluidModel {
 
     /// A UVLM fluid advanced `substeps` fluid steps per structural step (the config's Δt is the fluid's).
     pub fn new_uvlm(committed: Uvlm, substeps: usize) -> FluidModel {
-        FluidModel::Uvlm { committed: Box::new(committed), substeps: substeps.max(1), pending: None }
+        FluidModel::Uvlm { committed: Box::new(committed), substeps: substeps.max(1), pending: None, trial_motion: None }
     }
 
     /// The load points of this model's forces on its lattice.
@@ -147,7 +156,7 @@ impl FluidModel {
         let body: Vec<Vector3<f64>> = m.x.iter().map(|p| pose.rot.transpose() * (p - pose.trans)).collect();
         let velocities = pts.at_points(m.v);
         match self {
-            FluidModel::Uvlm { committed, substeps, pending } if *substeps > 1 => {
+            FluidModel::Uvlm { committed, substeps, pending, .. } if *substeps > 1 => {
                 let s = *substeps;
                 let start = m.start.ok_or_else(|| UvlmError::Config("a sub-stepped UVLM needs the grid at the start of the step".into()))?;
                 let motion = m.motion.ok_or_else(|| UvlmError::Config("a sub-stepped UVLM needs the flap motion within the step".into()))?;
@@ -186,17 +195,27 @@ impl FluidModel {
                 }
                 Ok(loads)
             }
-            FluidModel::Uvlm { committed, .. } => {
+            FluidModel::Uvlm { committed, trial_motion, .. } => {
                 let input = StepInput { t: m.t, pose, grid_velocity: m.v, moment_point: m.axis };
+                let motion = TrialMotion { x: m.x.to_vec(), v: m.v.to_vec(), t: m.t };
+                let last_trial = trial_motion.take();
                 if trial {
                     // the UVLM's trial solve: provisional shedding, no convection; the next trial or the
                     // final step undoes it first (same wake for every coupling iteration)
                     committed.set_shape(body)?;
                     let loads = committed.solve_trial(&input)?;
+                    *trial_motion = Some(motion);
                     Ok(FluidLoads { forces: loads.panel_force.clone(), velocities, pressure: loads.pressure.clone() })
                 } else {
-                    committed.set_shape(body)?;
-                    let loads = committed.step(&input)?;
+                    // the final evaluation of the last trial's motion (the converged coupling iteration):
+                    // that trial's solve is the one `step` would repeat, so it is accepted as it is
+                    let loads = if last_trial.as_ref() == Some(&motion) && committed.has_trial() {
+                        committed.accept()?;
+                        &committed.loads
+                    } else {
+                        committed.set_shape(body)?;
+                        committed.step(&input)?
+                    };
                     Ok(FluidLoads { forces: loads.panel_force.clone(), velocities, pressure: loads.pressure.clone() })
                 }
             }
