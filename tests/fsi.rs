@@ -332,6 +332,14 @@ fn substepped_fluid_matches_the_fine_fluid_step() {
     assert!(order >= 2.5, "the interpolation error should fall as h^3: {e1:e} -> {e2:e} (order {order:.2})");
 }
 
+/// The flap angle α = amp sin(2π f t) with its rates.
+fn sine_flap(f: f64, amp: f64) -> impl Fn(f64) -> FlapState + Copy {
+    move |t: f64| {
+        let w = 2.0 * std::f64::consts::PI * f;
+        FlapState { alpha: amp * (w * t).sin(), alpha_dot: amp * w * (w * t).cos(), alpha_ddot: -amp * w * w * (w * t).sin() }
+    }
+}
+
 /// Max |F(sub-stepped) − F(plain at h/2)| / peak |F| over `steps` coupled steps of `h` (double-precision sums).
 fn substep_error(h: f64, steps: usize) -> f64 {
     use flapfsi::fluid::uvlm::{Uvlm, UvlmConfig};
@@ -342,10 +350,7 @@ fn substep_error(h: f64, steps: usize) -> f64 {
     let mut cfg = UvlmConfig::all_free_edges(1.25, 0.5 * h);
     cfg.core_radius = 1.25e-3;
     cfg.core_growth = flapfsi::fluid::uvlm::squire_growth(1.5e-5, 80.0);
-    let motion = move |t: f64| {
-        let w = 2.0 * std::f64::consts::PI * f;
-        FlapState { alpha: amp * (w * t).sin(), alpha_dot: amp * w * (w * t).cos(), alpha_ddot: -amp * w * w * (w * t).sin() }
-    };
+    let motion = sine_flap(f, amp);
     let grid_at = |t: f64, scale: f64| -> (Vec<Vector3<f64>>, Vec<Vector3<f64>>) {
         let s = motion(t);
         let (c, sn) = (s.alpha.cos(), s.alpha.sin());
@@ -476,10 +481,7 @@ fn final_evaluation_of_the_last_trial_equals_a_fresh_step() {
     let reference_grid = lat.grid.clone();
     let mut cfg = UvlmConfig::all_free_edges(1.25, h);
     cfg.core_radius = 1.25e-3;
-    let motion = move |t: f64| {
-        let w = 2.0 * std::f64::consts::PI * f;
-        FlapState { alpha: amp * (w * t).sin(), alpha_dot: amp * w * (w * t).cos(), alpha_ddot: -amp * w * w * (w * t).sin() }
-    };
+    let motion = sine_flap(f, amp);
     // a deforming grid: the rigid flap plus a bending-like bump that the "trial" scales
     let grid_at = |t: f64, bend: f64| -> (Vec<Vector3<f64>>, Vec<Vector3<f64>>) {
         let s = motion(t);
