@@ -60,7 +60,8 @@ const WORKER_STACK: usize = 8 << 20;
 /// 0.71 ms median against 0.46 ms back to back). Started on a worker, the caller takes part in the loop
 /// and only the other worker is woken: the [40, 16, 1] vacuum beat's element passes 1.02–1.23 → 0.73–0.89 s,
 /// FE + UVLM 5.3–6.0 → 4.4–5.5 s per beat (validation/dynamics.md, "Sixth round"). Results are bitwise the
-/// same (every parallel loop's outcome is independent of scheduling, DESIGN.md).
+/// same (every parallel loop's outcome is independent of scheduling, DESIGN.md). A library caller with its
+/// own time loop gets the same by running that loop through this function.
 pub fn on_worker<R: Send>(op: impl FnOnce() -> R + Send) -> R {
     // fails only when the global pool already exists (then it is used as it is)
     let _ = rayon::ThreadPoolBuilder::new().stack_size(WORKER_STACK).build_global();
