@@ -389,7 +389,9 @@ fn damped_flapping_converges_quickly() {
 
 /// The time integration is bitwise the same whatever the number of threads (element evaluations in
 /// parallel into per-element slots, sums in element order, sequential factorization): 20 steps of the
-/// paper flapping on a [10, 4, 1] wing (40 elements, several rayon chunks) with 1 and 2 threads.
+/// paper flapping on a [10, 4, 1] wing (40 elements, several rayon chunks) with 1 and 2 threads, with the
+/// time loop on a pool worker (as `flapfsi` runs it, `numeric::on_worker`) and, as a library caller may,
+/// on a thread outside the pool (each element pass then injected into the global pool).
 #[test]
 fn flapping_is_bitwise_deterministic_across_thread_counts() {
     let run = |threads: usize| {
@@ -398,6 +400,9 @@ fn flapping_is_bitwise_deterministic_across_thread_counts() {
     let ((w1, s1, _), (w2, s2, _)) = (run(1), run(2));
     assert_eq!(w1, w2);
     assert_eq!((s1.iterations, s1.factorizations, s1.evaluations), (s2.iterations, s2.factorizations, s2.evaluations));
+    let (w_out, s_out, _) = std::thread::spawn(|| flap([10, 4, 1], 0.96, 10.0, 1e-3, 0.02, DynamicsOptions::default())).join().unwrap();
+    assert_eq!(w1, w_out, "time loop outside the pool");
+    assert_eq!((s1.iterations, s1.factorizations), (s_out.iterations, s_out.factorizations));
 }
 
 /// The Newton–Krylov option (`DynamicsOptions::krylov`: conjugate gradients / BiCGSTAB on the fresh
