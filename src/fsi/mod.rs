@@ -107,12 +107,15 @@ pub struct PendingFluid {
     state: Uvlm,
 }
 
-/// The end-of-step grid positions and velocities and the time of a trial fluid solve.
+/// Everything a UVLM solve depends on from its grid motion: the end-of-step grid positions and velocities,
+/// the time, the flap angle (the pose) and the moment point.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrialMotion {
     x: Vec<Vector3<f64>>,
     v: Vec<Vector3<f64>>,
     t: f64,
+    alpha: f64,
+    axis: Vector3<f64>,
 }
 
 /// Cubic Hermite interpolation of grid positions and velocities between the step's ends at the fraction
@@ -197,7 +200,7 @@ impl FluidModel {
             }
             FluidModel::Uvlm { committed, trial_motion, .. } => {
                 let input = StepInput { t: m.t, pose, grid_velocity: m.v, moment_point: m.axis };
-                let motion = TrialMotion { x: m.x.to_vec(), v: m.v.to_vec(), t: m.t };
+                let motion = TrialMotion { x: m.x.to_vec(), v: m.v.to_vec(), t: m.t, alpha: m.flap.alpha, axis: m.axis };
                 let last_trial = trial_motion.take();
                 if trial {
                     // the UVLM's trial solve: provisional shedding, no convection; the next trial or the
