@@ -239,6 +239,12 @@ pub struct Fluid {
     /// single and double give the same ensemble (validation/uvlm_wake_study.md).
     #[serde(default = "default_kernel_precision")]
     pub kernel_precision: crate::fluid::kernel::KernelPrecision,
+    /// UVLM: shift the bound circulations' history by their response to each far-wake update (ring rows
+    /// to particles, amalgamation, dropped particles), so that the dΓ/dt pressure does not turn the update's
+    /// jump into a spike that grows as 1/Δt (the default; `false` only for comparisons,
+    /// validation/uvlm_far_wake_jumps.md).
+    #[serde(default = "default_true")]
+    pub far_wake_jump_correction: bool,
     /// Fluid steps per structural step (`hf.time_step`): the UVLM advances with `hf.time_step / substeps`,
     /// the structure's motion interpolated within the step (cubic Hermite in position and velocity), and
     /// returns the loads at the step's end; `flapfsi aero` runs at the fluid's step. The UVLM's loads on the
@@ -330,6 +336,7 @@ impl Default for Fluid {
             wake_convection: Default::default(),
             core_model: Default::default(),
             kernel_precision: default_kernel_precision(),
+            far_wake_jump_correction: true,
             substeps: default_substeps(),
             output_interval: default_output_interval(),
         }

@@ -135,3 +135,35 @@ fn paper_case_three_beats_stable_and_periodic() {
 fn paper_case_five_beats_without_blow_up() {
     paper_case_is_stable_and_periodic(5);
 }
+
+/// RMS of the step-to-step second difference of the normal force over steps `from..`, relative to the RMS
+/// force there: ≈ (ω Δt)² for a smooth response, of order 1 for step-to-step spikes.
+fn roughness(h: &[(f64, f64, f64)], from: usize) -> f64 {
+    let f: Vec<f64> = h[from..].iter().map(|x| x.1).collect();
+    let d2: f64 = f.windows(3).map(|w| (w[0] - 2.0 * w[1] + w[2]).powi(2)).sum::<f64>() / (f.len() - 2) as f64;
+    let rms: f64 = f.iter().map(|v| v * v).sum::<f64>() / f.len() as f64;
+    (d2 / rms).sqrt()
+}
+
+/// The far-wake updates (ring rows to particles, amalgamation, expiry) jump the wake's velocity at the
+/// wing once per step; differenced as dΓ/dt each jump was a pressure spike ∝ 1/Δt (on the paper's case at
+/// 24 × 12 the rigid wing's peak normal force went 18 → 35 → 50 mN for Δt = 0.5 → 0.25 → 0.125 ms,
+/// validation/uvlm_far_wake_jumps.md). With `fluid.far_wake_jump_correction` the bound circulations'
+/// history is shifted by their response to the update. Paper's 10 Hz case, 12 × 6, Δt = 0.25 ms, steps
+/// 240–520 (after the first reversal, with the far wake near the wing): the force's step-to-step roughness
+/// must fall by at least 5× (measured: 1.05 → 0.049, 21×) and the peak must not grow (21.3 → 7.2 mN).
+#[test]
+fn far_wake_updates_leave_no_pressure_spikes() {
+    let run = |corr: bool| {
+        let on = format!("fluid.far_wake_jump_correction={corr}");
+        let c = paper_case(&["fluid.panels=[12, 6]", "hf.time_step=2.5e-4", &on]);
+        let h = flap(&c, 520, false);
+        let peak = h[240..].iter().map(|x| x.1.abs()).fold(0.0, f64::max);
+        (roughness(&h, 240), peak)
+    };
+    let (r_on, p_on) = run(true);
+    let (r_off, p_off) = run(false);
+    println!("roughness corrected {r_on:.4}, uncorrected {r_off:.4}; peak |F_n| {:.2} / {:.2} mN", 1e3 * p_on, 1e3 * p_off);
+    assert!(r_on < r_off / 5.0, "roughness {r_on:.4} with the correction vs {r_off:.4} without");
+    assert!(p_on <= p_off, "peak {p_on:.4e} N with the correction vs {p_off:.4e} N without");
+}

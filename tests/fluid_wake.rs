@@ -181,3 +181,60 @@ fn uvlm_is_bitwise_deterministic_across_thread_counts() {
         assert!(a.0 == b.0 && a.1 == b.1 && a.2 == b.2, "theta {theta}: results differ between 1 and 2 threads");
     }
 }
+
+/// Largest no-penetration residual |(u_bound(Γ) + u_wake − v) · n| over the collocation points, relative
+/// to the largest |v · n|, with the stored circulations and the wake as they are after `accept`.
+fn no_penetration_residual(u: &Uvlm, gv: &[Vector3<f64>]) -> f64 {
+    use flapfsi::fluid::biot_savart::direct_sum_with;
+    let rc = u.config.core_radius;
+    let (bound, wake) = (u.bound_segments(), u.wake_segments());
+    let v = u.lattice.colloc_field(gv);
+    let mut worst = 0.0f64;
+    let mut scale = 0.0f64;
+    for ((x, n), vk) in u.colloc_inertial.iter().zip(&u.normals_inertial).zip(&v) {
+        let ui = direct_sum_with(x, &bound, rc, u.config.core_model) + direct_sum_with(x, &wake, rc, u.config.core_model);
+        worst = worst.max((ui - vk).dot(n).abs());
+        scale = scale.max(vk.dot(n).abs());
+    }
+    worst / scale
+}
+
+/// The far-wake update (ring rows to particles, amalgamation, expiry) re-represents the wake between
+/// steps; with `far_wake_jump_correction` the stored circulations are shifted by the bound response to
+/// it, so they satisfy no-penetration with the updated wake (what keeps the jump out of the next dΓ/dt).
+/// Checked with a frozen (freestream) wake, where nothing else moves between the solve and the end of
+/// `accept`: corrected, the residual is round-off (tolerance 1e-9 of the normal velocity: the dense LU and
+/// the direct sums in f64 give ≈ 4e-15); uncorrected, it is the jump the update makes (measured 0.7 here:
+/// the frozen wake keeps its particles next to the plate, where they merge and expire). The test asks for
+/// > 1e-5 there, so it fails if the update ever stops changing the wake and this check would be empty.
+#[test]
+fn far_wake_update_leaves_the_circulations_consistent_with_the_new_wake() {
+    use flapfsi::fluid::uvlm::WakeConvection;
+    let lat = Lattice::rectangular(0.05, 0.02, 6, 3, 0.25).unwrap();
+    let mut worst = [0.0f64; 2];
+    for (m, correction) in [true, false].into_iter().enumerate() {
+        let mut c = UvlmConfig::all_free_edges(1.25, 1e-3);
+        c.core_radius = 1.5e-3;
+        c.ring_rows = Some(3);
+        c.particle_cell = 4e-3;
+        c.particle_lifetime = Some(8e-3);
+        c.wake_convection = WakeConvection::Freestream;
+        c.far_wake_jump_correction = correction;
+        let mut u = Uvlm::new(lat.clone(), c).unwrap();
+        for k in 1..=14 {
+            let t = k as f64 * 1e-3;
+            let w = 20.0 * std::f64::consts::PI;
+            let (al, ad) = (0.9 * (w * t).sin(), 0.9 * w * (w * t).cos());
+            let pose = Pose::flap(al, Vector3::zeros());
+            let gv: Vec<Vector3<f64>> = lat.grid.iter().map(|p| Vector3::new(ad, 0.0, 0.0).cross(&pose.apply(p))).collect();
+            u.step(&StepInput { t, pose, grid_velocity: &gv, moment_point: Vector3::zeros() }).unwrap();
+            if k > 4 {
+                assert!(!u.particles.is_empty(), "step {k}: the far wake must hold particles for this test");
+                worst[m] = worst[m].max(no_penetration_residual(&u, &gv));
+            }
+        }
+    }
+    println!("no-penetration residual after accept: corrected {:.2e}, uncorrected {:.2e}", worst[0], worst[1]);
+    assert!(worst[0] < 1e-9, "corrected residual {:.3e}", worst[0]);
+    assert!(worst[1] > 1e-5, "uncorrected residual {:.3e}: the update no longer changes the wake", worst[1]);
+}

@@ -85,6 +85,7 @@ pub fn uvlm_config(case: &Case, kin: &Kinematics) -> UvlmConfig {
     cfg.wake_convection = f.wake_convection;
     cfg.core_model = f.core_model;
     cfg.kernel_precision = f.kernel_precision;
+    cfg.far_wake_jump_correction = f.far_wake_jump_correction;
     cfg.particle_lifetime = (f.wake_lifetime > 0.0).then(|| f.wake_lifetime / case.kinematics.frequency);
     cfg
 }

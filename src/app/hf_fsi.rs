@@ -323,6 +323,7 @@ pub fn run(case: &Case, out: &OutputDir, restart: Option<&Path>) -> Result<(HfRu
             "fluid_substeps": case.fluid.substeps.max(1),
             "fluid_time_step_s": dt / case.fluid.substeps.max(1) as f64,
             "kernel_precision": case.fluid.kernel_precision,
+            "far_wake_jump_correction": case.fluid.far_wake_jump_correction,
         },
         "hf": {
             "integrator": format!("{:?}", options.scheme),

@@ -82,27 +82,32 @@ pub fn amalgamate(particles: &[Particle], cell: f64, core_min: f64, cell_per_cor
         let h = cell * f64::from(1u32 << l);
         (l, (x.x / h).floor() as i64, (x.y / h).floor() as i64, (x.z / h).floor() as i64)
     };
-    // (Σ α, Σ |α| x, Σ |α|, max core, Σ |α| length, Σ |α| age)
-    let mut cells: BTreeMap<(i32, i64, i64, i64), (Vector3<f64>, Vector3<f64>, f64, f64, f64, f64)> = BTreeMap::new();
-    for p in particles {
+    // (Σ α, Σ |α| x, Σ |α|, max core, Σ |α| length, Σ |α| age, the cell's particles, its first one)
+    type Sums = (Vector3<f64>, Vector3<f64>, f64, f64, f64, f64, usize, usize);
+    let mut cells: BTreeMap<(i32, i64, i64, i64), Sums> = BTreeMap::new();
+    for (i, p) in particles.iter().enumerate() {
         let w = p.alpha.norm();
-        let e = cells.entry(key(&p.x, level(p.core))).or_insert((Vector3::zeros(), Vector3::zeros(), 0.0, 0.0, 0.0, 0.0));
+        let e = cells.entry(key(&p.x, level(p.core))).or_insert((Vector3::zeros(), Vector3::zeros(), 0.0, 0.0, 0.0, 0.0, 0, i));
         e.0 += p.alpha;
         e.1 += w * p.x;
         e.2 += w;
         e.3 = e.3.max(p.core);
         e.4 += w * p.length;
         e.5 += w * p.age;
+        e.6 += 1;
     }
     cells
         .into_iter()
         .filter(|(_, c)| c.0.norm_squared() > 0.0 && c.2 > 0.0)
-        .map(|((l, ..), (alpha, wx, w, core, wl, wa))| Particle {
-            x: wx / w,
-            alpha,
-            core: core.max(core_min * cell * f64::from(1u32 << l)),
-            length: wl / w,
-            age: wa / w,
+        .map(|((l, ..), (alpha, wx, w, core, wl, wa, n, first))| {
+            let core_floor = core_min * cell * f64::from(1u32 << l);
+            if n == 1 {
+                // alone in its cube: kept bit for bit (a merge of one would round its position), so an
+                // unchanged particle stays out of the far-wake update's changed segments
+                let p = particles[first];
+                return Particle { core: p.core.max(core_floor), ..p };
+            }
+            Particle { x: wx / w, alpha, core: core.max(core_floor), length: wl / w, age: wa / w }
         })
         .collect()
 }

@@ -30,6 +30,17 @@
 //!   blow up earlier (beat 3);
 //! - `wake_rows`: rows older than this are dropped.
 //!
+//! **Far-wake updates without a pressure impulse.** The simplifications above re-represent the wake
+//! between two steps (a ring row becomes particles, particles merge in a cube, old ones are dropped); the
+//! wake's velocity at the wing jumps by the difference, and so do the bound circulations that answer it.
+//! Differenced as dΓ/dt, a jump ΔΓ is a pressure spike ρ ΔΓ/Δt that grows as the step shrinks: on the
+//! paper's case at 24 × 12 the rigid wing's peak normal force went 18 → 35 → 50 mN for Δt = 0.5 → 0.25 →
+//! 0.125 ms, all of it step-to-step noise (validation/uvlm_far_wake_jumps.md). No physical process moves
+//! that circulation, so with `far_wake_jump_correction` (the default) `accept` solves for the bound
+//! circulations' response to the segments the update removed and added, ΔΓ = A⁻¹ (−Δu · n) at the step's
+//! collocation points, and shifts the stored history (Γⁿ, Γⁿ⁻¹) by it: the next dΓ/dt sees only the
+//! wake's motion, and the shifted Γⁿ is the one the re-represented wake asks for.
+//!
 //! **Prescribed wake.** With [`WakeConvection::Freestream`] the wake points are not convected but stay
 //! where they were shed (the undisturbed air is at rest in the inertial frame): the classical
 //! prescribed-wake UVLM of forward flight, which skips the wake-point velocity sums.
@@ -146,6 +157,10 @@ pub struct UvlmConfig {
     /// Arithmetic of the velocity sums over the wake (the rhs, the loads and the convection): f64, or f32
     /// terms with f64 run sums where the CPU has AVX-512 ([`KernelPrecision`]).
     pub kernel_precision: KernelPrecision,
+    /// Shift the circulation history by the bound response to each far-wake update (ring rows to
+    /// particles, amalgamation, dropped rows or particles, coarsening) so that dΓ/dt does not turn the
+    /// update's jump into a pressure spike (module docs). No effect without far-wake simplifications.
+    pub far_wake_jump_correction: bool,
 }
 
 /// Wake convection model.
@@ -197,6 +212,7 @@ impl UvlmConfig {
             wake_convection: WakeConvection::Free,
             core_model: CoreModel::Vatistas,
             kernel_precision: KernelPrecision::Double,
+            far_wake_jump_correction: true,
         }
     }
     /// All free edges (leading, tip, trailing) shed.
@@ -777,6 +793,35 @@ impl Uvlm {
         Ok(())
     }
 
+    /// The bound circulations' response to a far-wake update (module docs): with `before` the wake segments
+    /// before it, solves A ΔΓ = −Δu · n at the step's collocation points for the velocity Δu of the segments
+    /// the update added minus those it removed (unchanged segments, bitwise equal, cancel), and adds ΔΓ to
+    /// Γⁿ and Γⁿ⁻¹. Returns max |ΔΓ|.
+    fn shift_history_by_far_wake_update(&mut self, before: &[Segment]) -> f64 {
+        let mut after = Vec::new();
+        self.wake_segments_into(&mut after);
+        let (removed, mut diff) = changed_segments(before, &after);
+        let Some(lu) = self.lu.as_ref() else { return 0.0 };
+        if removed.is_empty() && diff.is_empty() {
+            return 0.0;
+        }
+        // one sum over the added segments and the removed ones with their strengths negated
+        diff.extend(removed.into_iter().map(|s| Segment { gamma: -s.gamma, ..s }));
+        let c = &self.config;
+        let mut tree = SegmentTree::empty();
+        tree.rebuild(&diff, 0.0, c.core_radius, c.core_model, c.kernel_precision);
+        let du = tree.velocities(&self.colloc_inertial);
+        let rhs: Vec<f64> = du.iter().zip(&self.normals_inertial).map(|(u, n)| -u.dot(n)).collect();
+        let dg = solve(lu, &rhs);
+        let mut max = 0.0f64;
+        for (k, d) in dg.iter().enumerate() {
+            self.gamma[k] += d;
+            self.gamma_prev[k] += d;
+            max = max.max(d.abs());
+        }
+        max
+    }
+
     /// Whether a trial solve ([`Uvlm::solve_trial`]) is pending (not yet accepted or undone).
     pub fn has_trial(&self) -> bool {
         self.trial.is_some()
@@ -845,6 +890,18 @@ impl Uvlm {
             p.core = (p.core * p.core + self.config.core_growth * dt).sqrt();
             p.age += dt;
         }
+        // the wake as the convection left it, for the bound response to the far-wake update below
+        let far_ops = {
+            let c = &self.config;
+            c.ring_rows.is_some() || c.wake_rows.is_some() || c.coarsen_rows.is_some() || c.particle_lifetime.is_some()
+        };
+        let before = if self.config.far_wake_jump_correction && far_ops {
+            let mut v = Vec::new();
+            self.wake_segments_into(&mut v);
+            Some(v)
+        } else {
+            None
+        };
         if let Some(life) = self.config.particle_lifetime {
             self.particles.retain(|p| p.age <= life);
         }
@@ -870,6 +927,9 @@ impl Uvlm {
         if c.ring_rows.is_some() && c.particle_cell > 0.0 {
             self.particles = amalgamate(&self.particles, c.particle_cell, 1.0, c.particle_cell_per_core);
         }
+        if let Some(before) = before {
+            self.shift_history_by_far_wake_update(&before);
+        }
         if std::env::var_os("FLAPFSI_PROFILE").is_some() {
             eprintln!("step {step}: convection {:.2} ms ({} points, {} particles, max wake speed {vmax:.3} m/s)", 1e3 * tp.elapsed().as_secs_f64(), pts.len(), self.particles.len());
         }
@@ -877,6 +937,34 @@ impl Uvlm {
         self.t = tr.t;
         Ok(())
     }
+}
+
+/// The segments of `before` not in `after` (removed) and of `after` not in `before` (added), matched as
+/// multisets on their exact bits (an unchanged segment of a far-wake update is bitwise equal); each list in
+/// its input order (deterministic).
+fn changed_segments(before: &[Segment], after: &[Segment]) -> (Vec<Segment>, Vec<Segment>) {
+    use std::collections::HashMap;
+    let key = |s: &Segment| [s.a.x, s.a.y, s.a.z, s.b.x, s.b.y, s.b.z, s.gamma, s.core].map(f64::to_bits);
+    let count = |v: &[Segment]| {
+        let mut m: HashMap<[u64; 8], usize> = HashMap::with_capacity(v.len());
+        for s in v {
+            *m.entry(key(s)).or_default() += 1;
+        }
+        m
+    };
+    let unmatched = |v: &[Segment], mut other: HashMap<[u64; 8], usize>| -> Vec<Segment> {
+        v.iter()
+            .filter(|s| match other.get_mut(&key(s)) {
+                Some(c) if *c > 0 => {
+                    *c -= 1;
+                    false
+                }
+                _ => true,
+            })
+            .copied()
+            .collect()
+    };
+    (unmatched(before, count(after)), unmatched(after, count(before)))
 }
 
 /// The accepted state a trial solve overwrites (restored when the trial is redone or fails).
