@@ -248,9 +248,8 @@ pub struct Fluid {
     /// Fluid steps per structural step (`hf.time_step`): the UVLM advances with `hf.time_step / substeps`,
     /// the structure's motion interpolated within the step (cubic Hermite in position and velocity), and
     /// returns the loads at the step's end; `flapfsi aero` runs at the fluid's step. The UVLM's loads on the
-    /// paper case converge once the fluid step is ≤ 0.5 ms while the structure is converged at 1 ms
-    /// (validation/hf_convergence_uvlm.md): 2 at the default 1 ms gives the converged fluid for a quarter of
-    /// the structural cost of halving both.
+    /// paper case need a fluid step ≤ 0.25 ms (validation/uvlm_far_wake_jumps.md) while the structure is
+    /// converged at 1 ms: sub-steps refine the fluid without paying the structure's cost of a smaller step.
     #[serde(default = "default_substeps")]
     pub substeps: usize,
     /// Steps between VTK outputs of the lattice and wake (`flapfsi aero`); 0 = none.
