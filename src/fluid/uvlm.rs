@@ -549,6 +549,22 @@ impl Uvlm {
     }
 
     /// [`Uvlm::wake_segments`] into `out` (cleared first).
+    /// The wake segments as runs: one per sheet (rows in order) and the particles last.
+    fn wake_segment_runs(&self) -> Vec<Vec<Segment>> {
+        let c = &self.config;
+        let mut runs: Vec<Vec<Segment>> = self
+            .sheets
+            .iter()
+            .map(|s| {
+                let mut v = Vec::new();
+                s.segments(&mut v, c.core_radius, c.core_growth, c.dt);
+                v
+            })
+            .collect();
+        runs.push(self.particles.iter().filter_map(|p| p.as_segment()).collect());
+        runs
+    }
+
     fn wake_segments_into(&self, out: &mut Vec<Segment>) {
         out.clear();
         let c = &self.config;
@@ -793,14 +809,20 @@ impl Uvlm {
         Ok(())
     }
 
-    /// The bound circulations' response to a far-wake update (module docs): with `before` the wake segments
-    /// before it, solves A ΔΓ = −Δu · n at the step's collocation points for the velocity Δu of the segments
-    /// the update added minus those it removed (unchanged segments, bitwise equal, cancel), and adds ΔΓ to
-    /// Γⁿ and Γⁿ⁻¹. Returns max |ΔΓ|.
-    fn shift_history_by_far_wake_update(&mut self, before: &[Segment]) -> f64 {
-        let mut after = Vec::new();
-        self.wake_segments_into(&mut after);
-        let (removed, mut diff) = changed_segments(before, &after);
+    /// The bound circulations' response to a far-wake update (module docs): with `before` the wake segment
+    /// runs before it ([`Uvlm::wake_segment_runs`]), solves A ΔΓ = −Δu · n at the step's collocation points
+    /// for the velocity Δu of the segments the update added minus those it removed (unchanged segments,
+    /// bitwise equal, cancel: first each run's common prefix — an update changes a sheet's oldest rows, its
+    /// tail — then by matching what is left), and adds ΔΓ to Γⁿ and Γⁿ⁻¹. Returns max |ΔΓ|.
+    fn shift_history_by_far_wake_update(&mut self, before: &[Vec<Segment>]) -> f64 {
+        let after = self.wake_segment_runs();
+        let (mut old, mut new) = (Vec::new(), Vec::new());
+        for (b, a) in before.iter().zip(&after) {
+            let common = b.iter().zip(a).take_while(|(x, y)| segment_bits(x) == segment_bits(y)).count();
+            old.extend_from_slice(&b[common..]);
+            new.extend_from_slice(&a[common..]);
+        }
+        let (removed, mut diff) = changed_segments(&old, &new);
         let Some(lu) = self.lu.as_ref() else { return 0.0 };
         if removed.is_empty() && diff.is_empty() {
             return 0.0;
@@ -895,13 +917,7 @@ impl Uvlm {
             let c = &self.config;
             c.ring_rows.is_some() || c.wake_rows.is_some() || c.coarsen_rows.is_some() || c.particle_lifetime.is_some()
         };
-        let before = if self.config.far_wake_jump_correction && far_ops {
-            let mut v = Vec::new();
-            self.wake_segments_into(&mut v);
-            Some(v)
-        } else {
-            None
-        };
+        let before = (self.config.far_wake_jump_correction && far_ops).then(|| self.wake_segment_runs());
         if let Some(life) = self.config.particle_lifetime {
             self.particles.retain(|p| p.age <= life);
         }
@@ -939,12 +955,17 @@ impl Uvlm {
     }
 }
 
+/// A segment's exact bits (end points, strength, core), for matching unchanged segments.
+fn segment_bits(s: &Segment) -> [u64; 8] {
+    [s.a.x, s.a.y, s.a.z, s.b.x, s.b.y, s.b.z, s.gamma, s.core].map(f64::to_bits)
+}
+
 /// The segments of `before` not in `after` (removed) and of `after` not in `before` (added), matched as
 /// multisets on their exact bits (an unchanged segment of a far-wake update is bitwise equal); each list in
 /// its input order (deterministic).
 fn changed_segments(before: &[Segment], after: &[Segment]) -> (Vec<Segment>, Vec<Segment>) {
     use std::collections::HashMap;
-    let key = |s: &Segment| [s.a.x, s.a.y, s.a.z, s.b.x, s.b.y, s.b.z, s.gamma, s.core].map(f64::to_bits);
+    let key = segment_bits;
     let count = |v: &[Segment]| {
         let mut m: HashMap<[u64; 8], usize> = HashMap::with_capacity(v.len());
         for s in v {
