@@ -213,6 +213,7 @@ pub fn run(case: &Case, out: &OutputDir) -> Result<AeroRun> {
             "tree_opening": case.fluid.tree_opening,
             "wake_convection": case.fluid.wake_convection,
             "core_model": case.fluid.core_model,
+            "far_wake_jump_correction": cfg.far_wake_jump_correction,
             "wake_ring_rows": case.wake_ring_rows(kin.period()).unwrap_or(0),
             "wake_coarsening": case.fluid.wake_coarsening,
             "wake_cell_m": cfg.particle_cell,
