@@ -548,7 +548,6 @@ impl Uvlm {
         out
     }
 
-    /// [`Uvlm::wake_segments`] into `out` (cleared first).
     /// The wake segments as runs: one per sheet (rows in order) and the particles last.
     fn wake_segment_runs(&self) -> Vec<Vec<Segment>> {
         let c = &self.config;
@@ -565,6 +564,7 @@ impl Uvlm {
         runs
     }
 
+    /// [`Uvlm::wake_segments`] into `out` (cleared first).
     fn wake_segments_into(&self, out: &mut Vec<Segment>) {
         out.clear();
         let c = &self.config;
@@ -813,8 +813,8 @@ impl Uvlm {
     /// runs before it ([`Uvlm::wake_segment_runs`]), solves A ΔΓ = −Δu · n at the step's collocation points
     /// for the velocity Δu of the segments the update added minus those it removed (unchanged segments,
     /// bitwise equal, cancel: first each run's common prefix — an update changes a sheet's oldest rows, its
-    /// tail — then by matching what is left), and adds ΔΓ to Γⁿ and Γⁿ⁻¹. Returns max |ΔΓ|.
-    fn shift_history_by_far_wake_update(&mut self, before: &[Vec<Segment>]) -> f64 {
+    /// tail — then by matching what is left), and adds ΔΓ to Γⁿ and Γⁿ⁻¹.
+    fn shift_history_by_far_wake_update(&mut self, before: &[Vec<Segment>]) {
         let after = self.wake_segment_runs();
         let (mut old, mut new) = (Vec::new(), Vec::new());
         for (b, a) in before.iter().zip(&after) {
@@ -823,9 +823,9 @@ impl Uvlm {
             new.extend_from_slice(&a[common..]);
         }
         let (removed, mut diff) = changed_segments(&old, &new);
-        let Some(lu) = self.lu.as_ref() else { return 0.0 };
+        let Some(lu) = self.lu.as_ref() else { return };
         if removed.is_empty() && diff.is_empty() {
-            return 0.0;
+            return;
         }
         // one sum over the added segments and the removed ones with their strengths negated
         diff.extend(removed.into_iter().map(|s| Segment { gamma: -s.gamma, ..s }));
@@ -835,13 +835,10 @@ impl Uvlm {
         let du = tree.velocities(&self.colloc_inertial);
         let rhs: Vec<f64> = du.iter().zip(&self.normals_inertial).map(|(u, n)| -u.dot(n)).collect();
         let dg = solve(lu, &rhs);
-        let mut max = 0.0f64;
         for (k, d) in dg.iter().enumerate() {
             self.gamma[k] += d;
             self.gamma_prev[k] += d;
-            max = max.max(d.abs());
         }
-        max
     }
 
     /// Whether a trial solve ([`Uvlm::solve_trial`]) is pending (not yet accepted or undone).
