@@ -245,6 +245,12 @@ pub struct Fluid {
     /// validation/uvlm_far_wake_jumps.md).
     #[serde(default = "default_true")]
     pub far_wake_jump_correction: bool,
+    /// UVLM: time integration of the free wake's points: `euler` (the default, first order, the classical
+    /// UVLM's) or `adams-bashforth-2` (second order, same cost). The second-order wake halves the wake's
+    /// self-convergence error before the first reversal but does not change the coupled paper case's
+    /// convergence in Δt, which the wake–plate encounters at reversal set (validation/hf_convergence_uvlm.md).
+    #[serde(default)]
+    pub wake_integration: crate::fluid::uvlm::WakeIntegration,
     /// Fluid steps per structural step (`hf.time_step`): the UVLM advances with `hf.time_step / substeps`,
     /// the structure's motion interpolated within the step (cubic Hermite in position and velocity), and
     /// returns the loads at the step's end; `flapfsi aero` runs at the fluid's step. The UVLM's loads on the
@@ -336,6 +342,7 @@ impl Default for Fluid {
             core_model: Default::default(),
             kernel_precision: default_kernel_precision(),
             far_wake_jump_correction: true,
+            wake_integration: Default::default(),
             substeps: default_substeps(),
             output_interval: default_output_interval(),
         }

@@ -11,7 +11,7 @@
 //!   all-ring run (the far wake only sets the slow tail of the response; measured: 0.04%).
 
 use flapfsi::fluid::lattice::Lattice;
-use flapfsi::fluid::uvlm::{Pose, StepInput, Uvlm, UvlmConfig, UvlmError};
+use flapfsi::fluid::uvlm::{Pose, StepInput, Uvlm, UvlmConfig, UvlmError, WakeIntegration};
 use nalgebra::Vector3;
 
 mod common;
@@ -19,11 +19,23 @@ use common::{impulsive, wagner_exact};
 
 #[test]
 fn trial_solves_then_accept_equal_one_step() {
+    // with both wake integrators: the second-order one keeps a velocity history per point row, which the
+    // undone trials (and the coarsening) must leave aligned
+    let mut wakes = Vec::new();
+    for scheme in [WakeIntegration::Euler, WakeIntegration::AdamsBashforth2] {
+        wakes.push(trials_then_accept(scheme));
+    }
+    assert_ne!(wakes[0], wakes[1], "the two integrators gave the same wake");
+}
+
+/// Runs 30 steps once directly and once with two wrong trial solves before the right one; returns the wake.
+fn trials_then_accept(scheme: WakeIntegration) -> Vec<flapfsi::fluid::biot_savart::Segment> {
     let lat = Lattice::rectangular(0.05, 0.02, 6, 3, 0.25).unwrap();
     let mk = || {
         let mut c = UvlmConfig::all_free_edges(1.25, 1e-3);
         c.core_radius = 2e-3;
         c.coarsen_rows = Some(3);
+        c.wake_integration = scheme;
         Uvlm::new(lat.clone(), c).unwrap()
     };
     let (mut a, mut b) = (mk(), mk());
@@ -45,11 +57,12 @@ fn trial_solves_then_accept_equal_one_step() {
         }
         let lb = b.solve_trial(&StepInput { t, pose, grid_velocity: &gv, moment_point: Vector3::zeros() }).unwrap().clone();
         b.accept().unwrap();
-        assert_eq!(la.force, lb.force, "step {k}");
-        assert_eq!(a.gamma, b.gamma, "step {k}");
+        assert_eq!(la.force, lb.force, "{scheme:?}, step {k}");
+        assert_eq!(a.gamma, b.gamma, "{scheme:?}, step {k}");
     }
     assert_eq!(a.wake_segments(), b.wake_segments());
     assert!(matches!(b.accept(), Err(UvlmError::Config(_))), "accept without a trial must be an error");
+    a.wake_segments()
 }
 
 #[test]

@@ -324,6 +324,7 @@ pub fn run(case: &Case, out: &OutputDir, restart: Option<&Path>) -> Result<(HfRu
             "fluid_time_step_s": dt / case.fluid.substeps.max(1) as f64,
             "kernel_precision": case.fluid.kernel_precision,
             "far_wake_jump_correction": case.fluid.far_wake_jump_correction,
+            "wake_integration": case.fluid.wake_integration,
         },
         "hf": {
             "integrator": format!("{:?}", options.scheme),

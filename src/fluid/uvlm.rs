@@ -12,7 +12,8 @@
 //! **Wake.** Each separating edge owns a wake sheet: rows of points, row 0 always on the edge's ring
 //! vertices, older rows behind it, and a ring between consecutive rows per edge segment. After the solve,
 //! every wake point (row 0 included) is convected with the local velocity of the whole vortex system
-//! (free wake, explicit Euler). At the next step a new row 0 is put on the moved edge, and the ring between
+//! (free wake; explicit Euler, or second-order Adams–Bashforth from a point's second convection on,
+//! [`WakeIntegration`]). At the next step a new row 0 is put on the moved edge, and the ring between
 //! it and the convected old row 0 receives the edge panel's circulation of the previous step (Kutta
 //! condition at the separating edge; Kelvin's theorem holds exactly since everything is closed rings).
 //! Which edges shed is configurable: the trailing edge only (conventional wings), or the leading and
@@ -161,6 +162,25 @@ pub struct UvlmConfig {
     /// particles, amalgamation, dropped rows or particles, coarsening) so that dΓ/dt does not turn the
     /// update's jump into a pressure spike (module docs). No effect without far-wake simplifications.
     pub far_wake_jump_correction: bool,
+    /// Time integration of the wake points' motion ([`WakeIntegration`]).
+    pub wake_integration: WakeIntegration,
+}
+
+/// How the free-wake points are advanced over a step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum WakeIntegration {
+    /// Explicit Euler, x ← x + Δt u(x) (Katz & Plotkin's UVLM): first order in Δt. The default: on the
+    /// paper's coupled case the second-order wake converges no better (validation/hf_convergence_uvlm.md).
+    #[default]
+    Euler,
+    /// Second-order Adams–Bashforth, x ← x + Δt (3/2 uⁿ − 1/2 uⁿ⁻¹), each ring point with its own velocity
+    /// of the step before (a point's first convection, and the far-wake particles, whose identity
+    /// amalgamation does not keep, use Euler). Same cost as Euler (the velocities are the ones the step
+    /// computes anyway); second order in Δt, and on oscillatory motion (a point circling a vortex) its
+    /// growth per step is O((ωΔt)⁴) against Euler's O((ωΔt)²).
+    #[serde(rename = "adams-bashforth-2")]
+    AdamsBashforth2,
 }
 
 /// Wake convection model.
@@ -213,6 +233,7 @@ impl UvlmConfig {
             core_model: CoreModel::Vatistas,
             kernel_precision: KernelPrecision::Double,
             far_wake_jump_correction: true,
+            wake_integration: WakeIntegration::Euler,
         }
     }
     /// All free edges (leading, tip, trailing) shed.
@@ -235,6 +256,10 @@ pub struct WakeSheet {
     pub strength: Vec<Vec<f64>>,
     /// Time steps each ring row spans (1 when shed; doubled by each coarsening merge).
     pub width: Vec<usize>,
+    /// Per point row, the velocity it was convected with at the last accepted step (for
+    /// [`WakeIntegration::AdamsBashforth2`]); empty for a row not yet convected (row 0 after shedding).
+    /// Kept aligned with `rows` through shedding, undo, truncation, coarsening and conversion.
+    velocity: Vec<Vec<Vector3<f64>>>,
 }
 
 impl WakeSheet {
@@ -338,6 +363,9 @@ impl WakeSheet {
                     self.strength[a] = g;
                     self.strength.remove(b);
                     self.rows.remove(b);
+                    if b < self.velocity.len() {
+                        self.velocity.remove(b);
+                    }
                     self.width[a] = 2 * w;
                     self.width.remove(b);
                     merged = true;
@@ -359,6 +387,7 @@ impl WakeSheet {
         self.width.pop();
         let r = self.strength.len();
         let back = self.rows.pop().expect("one more row than rings");
+        self.velocity.truncate(self.rows.len());
         let front = &self.rows[r];
         let (a0, a1) = (ages[r], ages[r + 1]);
         let age_s = 0.5 * (a0 + a1) * dt;
@@ -506,7 +535,7 @@ impl Uvlm {
                 continue;
             }
             let (chain, adj) = lattice.edge_chain(*e);
-            sheets.push(WakeSheet { edge: *e, chain, adj, rows: Vec::new(), strength: Vec::new(), width: Vec::new() });
+            sheets.push(WakeSheet { edge: *e, chain, adj, rows: Vec::new(), strength: Vec::new(), width: Vec::new(), velocity: Vec::new() });
         }
         Ok(Uvlm {
             lattice,
@@ -673,10 +702,12 @@ impl Uvlm {
             if !sh.rows.is_empty() {
                 let g: Vec<f64> = sh.adj.iter().map(|&(p, sign)| -sign * self.gamma[p]).collect();
                 sh.rows.insert(0, row);
+                sh.velocity.insert(0, Vec::new());
                 sh.strength.insert(0, g);
                 sh.width.insert(0, 1);
             } else {
                 sh.rows.push(row);
+                sh.velocity = vec![Vec::new()];
             }
         }
         let wing_speed = input.grid_velocity.iter().map(|v| v.norm()).fold(0.0, f64::max);
@@ -698,8 +729,10 @@ impl Uvlm {
         for (sh, first) in self.sheets.iter_mut().zip(&tr.first) {
             if *first {
                 sh.rows.clear();
+                sh.velocity.clear();
             } else {
                 sh.rows.remove(0);
+                sh.velocity.remove(0);
                 sh.strength.remove(0);
                 sh.width.remove(0);
             }
@@ -896,16 +929,31 @@ impl Uvlm {
         }
         self.wake_speed_max = vmax;
         self.wing_speed_max = wing;
-        let mut it = pts.iter().zip(&vel).map(|(p, v)| p + dt * v);
+        // explicit Euler, or Adams–Bashforth 2 for rows convected at the step before (module docs)
+        let ab2 = self.config.wake_integration == WakeIntegration::AdamsBashforth2;
+        let mut at = 0;
         for sh in &mut self.sheets {
-            for row in &mut sh.rows {
-                for p in row.iter_mut() {
-                    *p = it.next().expect("same count");
+            sh.velocity.resize_with(sh.rows.len(), Vec::new);
+            for (row, last) in sh.rows.iter_mut().zip(sh.velocity.iter_mut()) {
+                let (x, v) = (&pts[at..at + row.len()], &vel[at..at + row.len()]);
+                if ab2 && last.len() == row.len() {
+                    for q in 0..row.len() {
+                        row[q] = x[q] + dt * (1.5 * v[q] - 0.5 * last[q]);
+                    }
+                } else {
+                    for q in 0..row.len() {
+                        row[q] = x[q] + dt * v[q];
+                    }
                 }
+                last.clear();
+                if ab2 {
+                    last.extend_from_slice(v);
+                }
+                at += row.len();
             }
         }
-        for p in &mut self.particles {
-            p.x = it.next().expect("same count");
+        for (p, (x, v)) in self.particles.iter_mut().zip(pts[at..].iter().zip(&vel[at..])) {
+            p.x = x + dt * v;
             p.core = (p.core * p.core + self.config.core_growth * dt).sqrt();
             p.age += dt;
         }
@@ -927,6 +975,7 @@ impl Uvlm {
                 sh.strength.truncate(keep);
                 sh.width.truncate(keep);
                 sh.rows.truncate(keep + 1);
+                sh.velocity.truncate(keep + 1);
             }
             if let Some(k) = c.coarsen_rows {
                 sh.coarsen(k);
