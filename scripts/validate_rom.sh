@@ -8,7 +8,7 @@ cargo build --release --quiet
 bin=${CARGO_TARGET_DIR:-target}/release/flapfsi
 out=validation/rom
 rm -rf "$out"; mkdir -p "$out"
-$bin paper --out "$out/paper" > /dev/null
+$bin paper --rom-only --out "$out/paper" > /dev/null
 for f in 8 12; do
   $bin sweep cases/paper_${f}hz.toml --vary rom.time_step=1e-3,5e-4,2.5e-4,1.25e-4 \
       --set run.steady_tolerance=1e-7 --set run.max_beats=100 --out "$out/dt_${f}hz" > /dev/null

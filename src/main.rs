@@ -159,13 +159,16 @@ enum Command {
         #[command(flatten)]
         common: Common,
     },
-    /// The paper's comparison: 8-12 Hz, models vs experiment, tables and plots.
+    /// The paper's comparison: 8-12 Hz, the ROM and the high-fidelity model with both fluids (hf-uvlm,
+    /// hf-quasi-steady) vs the experiment, tables and plots (about 3.5 min on two cores).
     Paper {
-        /// Also run the high-fidelity model with both fluids (hf-uvlm, hf-quasi-steady) on every case: the
-        /// full comparison, but far slower (minutes per wingbeat per case today, validation/fsi.md).
+        /// The ROM and the experiment only (seconds): skips the ten high-fidelity runs.
         #[arg(long)]
+        rom_only: bool,
+        /// The high-fidelity rows (the default; the flag is kept for older scripts).
+        #[arg(long, hide = true, conflicts_with = "rom_only")]
         hf: bool,
-        /// High-fidelity runs side by side with --hf (0: one per core); the numbers do not depend on it.
+        /// High-fidelity runs side by side (0: one per core); the numbers do not depend on it.
         #[arg(long, default_value_t = 0)]
         jobs: usize,
         #[command(flatten)]
@@ -366,10 +369,10 @@ fn run(cli: Cli) -> Result<()> {
                 if steps > 0 { format!(", {steps} time steps") } else { String::new() },
                 out.file("wing").display());
         }
-        Command::Paper { hf, jobs, common } => {
+        Command::Paper { rom_only, hf: _, jobs, common } => {
             let overrides = app::parse_overrides(&common.set)?;
             let out = OutputDir::create(&common.out.unwrap_or_else(|| PathBuf::from("results/paper")))?;
-            let md = app::paper::run(&overrides, hf, jobs, &out)?;
+            let md = app::paper::run(&overrides, !rom_only, jobs, &out)?;
             println!("{md}");
             println!("wrote {}", out.path.display());
         }

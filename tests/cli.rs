@@ -534,7 +534,7 @@ fn export_ccx_writes_the_exact_root_motion() {
     assert!(err.contains("wing.damping_ratio"), "{err}");
 }
 
-/// `flapfsi paper --hf` (issue 6, item 4): the comparison table of CONTRACT.md holds a row per frequency for
+/// `flapfsi paper` (issue 6, item 4): the comparison table of CONTRACT.md holds a row per frequency for
 /// the ROM and both high-fidelity fluids, and the experiment rows at 8 and 12 Hz, each with the experiment's
 /// peak and the relative error where one exists. Run on a deliberately coarse model (a [4, 2, 1] mesh, a 4 × 2
 /// lattice, one beat of 2 ms steps) so that it takes seconds: this checks the plumbing, not the physics
@@ -543,7 +543,7 @@ fn export_ccx_writes_the_exact_root_motion() {
 fn paper_with_hf_writes_every_model_row() {
     let d = scratch("paper-hf");
     ok_run(&[
-        "paper", "--hf", "--out", s(&d),
+        "paper", "--out", s(&d),
         "--set", "hf.elements=[4, 2, 1]", "--set", "fluid.panels=[4, 2]", "--set", "run.beats=1",
         "--set", "run.auto_extend=false", "--set", "hf.time_step=2e-3",
     ]);
@@ -565,4 +565,11 @@ fn paper_with_hf_writes_every_model_row() {
     }
     assert_eq!(rows.iter().filter(|r| r[1] == "experiment").count(), 2, "{csv}");
     assert!(d.join("hf").join("paper-8hz").join("hf-uvlm").join("summary.json").is_file());
+    // --rom-only: the ROM and experiment rows alone, no high-fidelity runs
+    let r = scratch("paper-rom-only");
+    ok_run(&["paper", "--rom-only", "--out", s(&r)]);
+    let csv = std::fs::read_to_string(r.join("comparison.csv")).unwrap();
+    let models: std::collections::BTreeSet<&str> = csv.lines().skip(1).map(|l| l.split(',').nth(1).unwrap()).collect();
+    assert_eq!(models.into_iter().collect::<Vec<_>>(), ["experiment", "rom"], "{csv}");
+    assert!(!r.join("hf").exists());
 }

@@ -123,7 +123,7 @@ fn calibrate_offset(case: &Case, target: f64) -> Result<Option<f64>> {
     Ok(Some(0.5 * (lo + hi)))
 }
 
-/// The high-fidelity models `paper --hf` adds.
+/// The high-fidelity models `paper` runs (unless `--rom-only`).
 pub const HF_MODELS: [&str; 2] = ["hf-uvlm", "hf-quasi-steady"];
 
 /// Runs the comparison and writes its files into `out`; with `hf`, also the high-fidelity model with both
@@ -235,7 +235,7 @@ pub fn run(overrides: &[Override], hf: bool, jobs: usize, out: &OutputDir) -> Re
             super::compare::side_by_side(jobs, cases.len() * HF_MODELS.len()),
             std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
     } else {
-        let _ = writeln!(md, "\n(ROM only: `flapfsi paper --hf` adds the high-fidelity model with both fluids.)");
+        let _ = writeln!(md, "\n(ROM only: `flapfsi paper` without `--rom-only` adds the high-fidelity model with both fluids.)");
     }
     let r10 = by_f(10.0).map(|i| &runs[i]);
     if let Some(r) = r10 {
