@@ -245,10 +245,11 @@ pub struct Fluid {
     /// validation/uvlm_far_wake_jumps.md).
     #[serde(default = "default_true")]
     pub far_wake_jump_correction: bool,
-    /// UVLM: time integration of the free wake's points: `euler` (the default, first order, the classical
-    /// UVLM's) or `adams-bashforth-2` (second order, same cost). The second-order wake halves the wake's
-    /// self-convergence error before the first reversal but does not change the coupled paper case's
-    /// convergence in Δt, which the wake–plate encounters at reversal set (validation/hf_convergence_uvlm.md).
+    /// UVLM: time integration of the free wake's points: `adams-bashforth-2` (the default: second order,
+    /// same cost) or `euler` (first order, the classical UVLM's; for comparisons). On the paper's rigid wing
+    /// at 24 × 12 the loads' peak and first harmonic move by +2.8 % / +0.5 % from Δt = 0.25 to 0.125 ms with
+    /// it, by +10.9 % / +8.4 % with Euler; the coupled case's convergence, which the wake–plate encounters at
+    /// reversal set, is the same with either (validation/hf_convergence_uvlm.md).
     #[serde(default)]
     pub wake_integration: crate::fluid::uvlm::WakeIntegration,
     /// Fluid steps per structural step (`hf.time_step`): the UVLM advances with `hf.time_step / substeps`,

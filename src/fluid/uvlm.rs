@@ -12,7 +12,7 @@
 //! **Wake.** Each separating edge owns a wake sheet: rows of points, row 0 always on the edge's ring
 //! vertices, older rows behind it, and a ring between consecutive rows per edge segment. After the solve,
 //! every wake point (row 0 included) is convected with the local velocity of the whole vortex system
-//! (free wake; explicit Euler, or second-order Adams–Bashforth from a point's second convection on,
+//! (free wake; second-order Adams–Bashforth from a point's second convection on, or explicit Euler,
 //! [`WakeIntegration`]). At the next step a new row 0 is put on the moved edge, and the ring between
 //! it and the convected old row 0 receives the edge panel's circulation of the previous step (Kutta
 //! condition at the separating edge; Kelvin's theorem holds exactly since everything is closed rings).
@@ -170,15 +170,15 @@ pub struct UvlmConfig {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum WakeIntegration {
-    /// Explicit Euler, x ← x + Δt u(x) (Katz & Plotkin's UVLM): first order in Δt. The default: on the
-    /// paper's coupled case the second-order wake converges no better (validation/hf_convergence_uvlm.md).
-    #[default]
+    /// Explicit Euler, x ← x + Δt u(x) (Katz & Plotkin's UVLM): first order in Δt.
     Euler,
     /// Second-order Adams–Bashforth, x ← x + Δt (3/2 uⁿ − 1/2 uⁿ⁻¹), each ring point with its own velocity
     /// of the step before (a point's first convection, and the far-wake particles, whose identity
     /// amalgamation does not keep, use Euler). Same cost as Euler (the velocities are the ones the step
     /// computes anyway); second order in Δt, and on oscillatory motion (a point circling a vortex) its
-    /// growth per step is O((ωΔt)⁴) against Euler's O((ωΔt)²).
+    /// growth per step is O((ωΔt)⁴) against Euler's O((ωΔt)²). The default: on the paper's rigid
+    /// wing the loads converge in Δt where Euler's do not (validation/hf_convergence_uvlm.md).
+    #[default]
     #[serde(rename = "adams-bashforth-2")]
     AdamsBashforth2,
 }
@@ -233,7 +233,7 @@ impl UvlmConfig {
             core_model: CoreModel::Vatistas,
             kernel_precision: KernelPrecision::Double,
             far_wake_jump_correction: true,
-            wake_integration: WakeIntegration::Euler,
+            wake_integration: WakeIntegration::AdamsBashforth2,
         }
     }
     /// All free edges (leading, tip, trailing) shed.
