@@ -11,10 +11,10 @@
 //! observed order at the finest pair above Euler's by more than 0.25 (0.47 measured). A mis-wired velocity
 //! history (a row paired with another row's velocity) would make AB2 inconsistent: its differences would
 //! stop shrinking.
-use flapfsi::app::aero_cmd::uvlm_config;
+use flapfsi::app::aero_cmd::{rigid_flap_motion, uvlm_config};
 use flapfsi::case::{Case, Override};
 use flapfsi::fluid::lattice::Lattice;
-use flapfsi::fluid::uvlm::{Pose, StepInput, Uvlm};
+use flapfsi::fluid::uvlm::{StepInput, Uvlm};
 use flapfsi::kinematics::Kinematics;
 use nalgebra::Vector3;
 
@@ -32,10 +32,7 @@ fn wake_row(dt: f64, scheme: &str, t_shed: f64, t_end: f64) -> Vec<Vector3<f64>>
     let steps = (t_end / dt).round() as usize;
     for k in 1..=steps {
         let t = k as f64 * dt;
-        let s = kin.at(t);
-        let pose = Pose::flap(s.alpha, axis);
-        let om = Vector3::new(s.alpha_dot, 0.0, 0.0);
-        let gv: Vec<Vector3<f64>> = u.lattice.grid.iter().map(|p| om.cross(&(pose.apply(p) - axis))).collect();
+        let (_, pose, gv) = rigid_flap_motion(&kin, t, axis, &u.lattice.grid);
         u.step(&StepInput { t, pose, grid_velocity: &gv, moment_point: axis }).unwrap();
     }
     // after the accept of step N, row r was put on its edge at step N − r
