@@ -935,21 +935,9 @@ impl Uvlm {
         for sh in &mut self.sheets {
             sh.velocity.resize_with(sh.rows.len(), Vec::new);
             for (row, last) in sh.rows.iter_mut().zip(sh.velocity.iter_mut()) {
-                let (x, v) = (&pts[at..at + row.len()], &vel[at..at + row.len()]);
-                if ab2 && last.len() == row.len() {
-                    for q in 0..row.len() {
-                        row[q] = x[q] + dt * (1.5 * v[q] - 0.5 * last[q]);
-                    }
-                } else {
-                    for q in 0..row.len() {
-                        row[q] = x[q] + dt * v[q];
-                    }
-                }
-                last.clear();
-                if ab2 {
-                    last.extend_from_slice(v);
-                }
-                at += row.len();
+                let n = row.len();
+                advance_points(row, &pts[at..at + n], &vel[at..at + n], last, dt, ab2);
+                at += n;
             }
         }
         for (p, (x, v)) in self.particles.iter_mut().zip(pts[at..].iter().zip(&vel[at..])) {
@@ -998,6 +986,25 @@ impl Uvlm {
         self.step = step;
         self.t = tr.t;
         Ok(())
+    }
+}
+
+/// One step of the wake points `out` from `x` with velocities `v`: Adams–Bashforth 2 with the step
+/// before's velocities `last` when `ab2` and `last` holds one per point, explicit Euler otherwise; `last`
+/// then keeps `v` for the next step (left empty without `ab2`).
+fn advance_points(out: &mut [Vector3<f64>], x: &[Vector3<f64>], v: &[Vector3<f64>], last: &mut Vec<Vector3<f64>>, dt: f64, ab2: bool) {
+    if ab2 && last.len() == out.len() {
+        for q in 0..out.len() {
+            out[q] = x[q] + dt * (1.5 * v[q] - 0.5 * last[q]);
+        }
+    } else {
+        for q in 0..out.len() {
+            out[q] = x[q] + dt * v[q];
+        }
+    }
+    last.clear();
+    if ab2 {
+        last.extend_from_slice(v);
     }
 }
 
@@ -1108,4 +1115,37 @@ pub fn steady(l: &Lattice, u_inf: Vector3<f64>, density: f64, rc: f64, wake_leng
     let zeros = vec![0.0; l.n()];
     let loads = assemble(density, &segs, &gamma, &zeros, &va, &cen, &l.normals, &l.areas, &Vector3::zeros());
     (gamma, loads)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A point carried by the rigid rotation u = ω ẑ × x (a point circling a vortex's axis) for one
+    /// revolution; the exact path returns it to its start. Global error of [`advance_points`] after one
+    /// revolution: Euler O(Δt) (the radius grows by (1 + (ωΔt)²)^{N/2}), Adams–Bashforth 2 O(Δt²) (started
+    /// with one Euler step, as a newly shed point is). Measured orders at the finest pair: Euler 1.01, AB2 2.00 (N = 200 … 1600);
+    /// tolerance ±0.1 on the order of the finest pair.
+    #[test]
+    fn wake_point_integrators_have_their_orders_on_a_circular_path() {
+        let omega = 2.0 * std::f64::consts::PI;
+        let x0 = Vector3::new(0.01, 0.0, 0.0);
+        let error = |n: usize, ab2: bool| {
+            let dt = 1.0 / n as f64;
+            let (mut x, mut last) = (vec![x0], Vec::new());
+            for _ in 0..n {
+                let v = vec![Vector3::new(-omega * x[0].y, omega * x[0].x, 0.0)];
+                let mut next = x.clone();
+                advance_points(&mut next, &x, &v, &mut last, dt, ab2);
+                x = next;
+            }
+            (x[0] - x0).norm()
+        };
+        for (ab2, expect) in [(false, 1.0), (true, 2.0)] {
+            let e: Vec<f64> = [200, 400, 800, 1600].iter().map(|&n| error(n, ab2)).collect();
+            let order = (e[2] / e[3]).log2();
+            println!("ab2 = {ab2}: errors {e:?}, order {order:.3}");
+            assert!((order - expect).abs() < 0.1, "ab2 = {ab2}: observed order {order:.3}, expected {expect}");
+        }
+    }
 }
