@@ -189,6 +189,12 @@ pub struct Fluid {
     /// free wake of the paper's case go unstable within two beats, see validation/fluid.md).
     #[serde(default)]
     pub core_radius: Option<f64>,
+    /// Core radius, m, with which the bound lattice acts on the wake points (its field regularised over a
+    /// panel, so that a wake point passing a bound segment is not flung away); default one chordwise
+    /// panel. Set it (and `core_radius`) to the coarse lattice's values to refine the lattice at a fixed
+    /// regularisation (validation/hf_convergence_uvlm.md).
+    #[serde(default)]
+    pub bound_core_radius: Option<f64>,
     /// Eddy-viscosity factor δ = ν_T/ν of the wake cores' growth (Squire: r_c² = r_c0² + 4·1.25643·ν·δ·age,
     /// ν of air); 0 keeps the cores fixed. Default: the turbulent eddy viscosity of the wing's separated
     /// shear layers, ν_T = 0.02 · (peak tip speed) · chord ([`Case::wake_eddy_factor`]; 80 at the paper's
@@ -330,6 +336,7 @@ impl Default for Fluid {
             panels: default_fluid_panels(),
             shedding: Shedding::default(),
             core_radius: None,
+            bound_core_radius: None,
             core_growth: None,
             wake_truncation: 0,
             tree_opening: default_tree_opening(),
@@ -989,6 +996,12 @@ impl Case {
             positive("fluid.core_radius", rc)?;
             if rc >= 0.5 * self.wing.chord {
                 return Err(Violation::new("fluid.core_radius", rc, "a vortex core must be much smaller than the chord"));
+            }
+        }
+        if let Some(rc) = self.fluid.bound_core_radius {
+            positive("fluid.bound_core_radius", rc)?;
+            if rc >= 0.5 * self.wing.chord {
+                return Err(Violation::new("fluid.bound_core_radius", rc, "a vortex core must be much smaller than the chord"));
             }
         }
         if let Some(d) = self.fluid.core_growth {

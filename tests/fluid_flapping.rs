@@ -4,10 +4,10 @@
 //! Pass criteria: no blow-up, loads repeating from beat to beat, and peak normal forces of the quasi-steady
 //! C_D = 3.4 + added-mass estimate's magnitude (the two models differ in physics, not just numerics).
 
-use flapfsi::app::aero_cmd::uvlm_config;
+use flapfsi::app::aero_cmd::{rigid_flap_motion, uvlm_config};
 use flapfsi::case::{Case, Shedding};
 use flapfsi::fluid::lattice::Lattice;
-use flapfsi::fluid::uvlm::{Pose, StepInput, Uvlm};
+use flapfsi::fluid::uvlm::{StepInput, Uvlm};
 use flapfsi::kinematics::Kinematics;
 use nalgebra::Vector3;
 
@@ -29,10 +29,7 @@ pub fn flap(case: &Case, steps: usize, verbose: bool) -> Vec<(f64, f64, f64)> {
     let mut imp = Vec::new();
     for k in 1..=steps {
         let t = k as f64 * dt;
-        let s = kin.at(t);
-        let pose = Pose::flap(s.alpha, axis);
-        let om = Vector3::new(s.alpha_dot, 0.0, 0.0);
-        let gv: Vec<Vector3<f64>> = u.lattice.grid.iter().map(|p| om.cross(&(pose.apply(p) - axis))).collect();
+        let (_, pose, gv) = rigid_flap_motion(&kin, t, axis, &u.lattice.grid);
         let f = u.step(&StepInput { t, pose, grid_velocity: &gv, moment_point: axis }).unwrap().force;
         let nz = pose.rot * Vector3::z();
         imp.push((u.impulse_at_solve, nz));
@@ -92,6 +89,22 @@ fn default_wake_eddy_factor_and_ring_rows_follow_the_case() {
     let set = paper_case(&["fluid.core_growth=1.0", "fluid.wake_ring_rows=0"]);
     assert_eq!(set.wake_eddy_factor(kin.peak_rate()), 1.0);
     assert_eq!(set.wake_ring_rows(kin.period()), None);
+}
+
+/// The two vortex cores default to the lattice (half a chordwise panel for the wake, one panel for the bound
+/// lattice acting on wake points) and follow the case's keys when set: a lattice refinement at a fixed
+/// regularisation (validation/hf_convergence_uvlm.md) depends on it.
+#[test]
+fn core_radii_default_to_the_lattice_and_follow_the_case() {
+    let c = paper_case(&["fluid.panels=[24, 12]"]);
+    let kin = Kinematics::from_spec(&c.kinematics, &c.base_dir).unwrap();
+    let cfg = uvlm_config(&c, &kin);
+    let panel = 0.02 / 12.0;
+    assert!((cfg.core_radius - 0.5 * panel).abs() < 1e-15, "{}", cfg.core_radius);
+    assert!((cfg.bound_core_for_wake - panel).abs() < 1e-15, "{}", cfg.bound_core_for_wake);
+    let fixed = paper_case(&["fluid.panels=[32, 16]", "fluid.core_radius=8.3333e-4", "fluid.bound_core_radius=1.6667e-3"]);
+    let cfg = uvlm_config(&fixed, &kin);
+    assert_eq!((cfg.core_radius, cfg.bound_core_for_wake), (8.3333e-4, 1.6667e-3));
 }
 
 /// Amplitude of the flap-frequency Fourier component of the normal force over beat `b` (0-based), N.

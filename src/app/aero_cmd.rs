@@ -75,7 +75,7 @@ pub fn uvlm_config(case: &Case, kin: &Kinematics) -> UvlmConfig {
     cfg.core_radius = f.core_radius.unwrap_or(0.5 * case.wing.chord / f.panels[1] as f64);
     cfg.wake_rows = (f.wake_truncation > 0).then_some(f.wake_truncation);
     cfg.theta = f.tree_opening;
-    cfg.bound_core_for_wake = case.wing.chord / f.panels[1] as f64;
+    cfg.bound_core_for_wake = f.bound_core_radius.unwrap_or(case.wing.chord / f.panels[1] as f64);
     cfg.core_growth = crate::fluid::uvlm::squire_growth(crate::fluid::uvlm::NU_AIR, case.wake_eddy_factor(kin.peak_rate()));
     cfg.ring_rows = case.wake_ring_rows(kin.period());
     cfg.coarsen_rows = (f.wake_coarsening > 0).then_some(f.wake_coarsening);
@@ -209,6 +209,7 @@ pub fn run(case: &Case, out: &OutputDir) -> Result<AeroRun> {
             "panels": case.fluid.panels,
             "shedding": case.fluid.shedding,
             "core_radius_m": cfg.core_radius,
+            "bound_core_radius_m": cfg.bound_core_for_wake,
             "wake_eddy_factor": case.wake_eddy_factor(kin.peak_rate()),
             "wake_truncation": case.fluid.wake_truncation,
             "tree_opening": case.fluid.tree_opening,

@@ -325,6 +325,8 @@ pub fn run(case: &Case, out: &OutputDir, restart: Option<&Path>) -> Result<(HfRu
             "kernel_precision": case.fluid.kernel_precision,
             "far_wake_jump_correction": case.fluid.far_wake_jump_correction,
             "wake_integration": case.fluid.wake_integration,
+            "core_radius_m": (case.fluid.model == CaseFluid::Uvlm).then(|| uvlm_config(case, &kin).core_radius),
+            "bound_core_radius_m": (case.fluid.model == CaseFluid::Uvlm).then(|| uvlm_config(case, &kin).bound_core_for_wake),
         },
         "hf": {
             "integrator": format!("{:?}", options.scheme),
