@@ -992,16 +992,12 @@ impl Case {
                 ));
             }
         }
-        if let Some(rc) = self.fluid.core_radius {
-            positive("fluid.core_radius", rc)?;
-            if rc >= 0.5 * self.wing.chord {
-                return Err(Violation::new("fluid.core_radius", rc, "a vortex core must be much smaller than the chord"));
-            }
-        }
-        if let Some(rc) = self.fluid.bound_core_radius {
-            positive("fluid.bound_core_radius", rc)?;
-            if rc >= 0.5 * self.wing.chord {
-                return Err(Violation::new("fluid.bound_core_radius", rc, "a vortex core must be much smaller than the chord"));
+        for (key, core) in [("fluid.core_radius", self.fluid.core_radius), ("fluid.bound_core_radius", self.fluid.bound_core_radius)] {
+            if let Some(rc) = core {
+                positive(key, rc)?;
+                if rc >= 0.5 * self.wing.chord {
+                    return Err(Violation::new(key, rc, "a vortex core must be much smaller than the chord"));
+                }
             }
         }
         if let Some(d) = self.fluid.core_growth {
