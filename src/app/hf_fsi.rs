@@ -281,7 +281,6 @@ pub fn run(case: &Case, out: &OutputDir, restart: Option<&Path>) -> Result<(HfRu
     };
     let warnings = run.periodicity_warnings(case);
     let work_gap = (cs.work_fluid_side_j - cs.work_structure_side_j).abs() / cs.work_fluid_side_j.abs().max(f64::MIN_POSITIVE);
-    let uvlm_cfg = (case.fluid.model == CaseFluid::Uvlm).then(|| uvlm_config(case, &kin));
     let summary = json!({
         "case": case.name,
         "model": "hf",
@@ -301,6 +300,8 @@ pub fn run(case: &Case, out: &OutputDir, restart: Option<&Path>) -> Result<(HfRu
             "drag_coefficient": case.fluid.drag_coefficient,
             "wake_points": c.fluid.uvlm().map(|u| u.wake_size().0),
             "wake_rings": c.fluid.uvlm().map(|u| u.wake_size().1),
+            "core_radius_m": c.fluid.uvlm().map(|u| u.config.core_radius),
+            "bound_core_radius_m": c.fluid.uvlm().map(|u| u.config.bound_core_for_wake),
         },
         "coupling": {
             "scheme": case.fsi.scheme,
@@ -326,8 +327,6 @@ pub fn run(case: &Case, out: &OutputDir, restart: Option<&Path>) -> Result<(HfRu
             "kernel_precision": case.fluid.kernel_precision,
             "far_wake_jump_correction": case.fluid.far_wake_jump_correction,
             "wake_integration": case.fluid.wake_integration,
-            "core_radius_m": uvlm_cfg.as_ref().map(|c| c.core_radius),
-            "bound_core_radius_m": uvlm_cfg.as_ref().map(|c| c.bound_core_for_wake),
         },
         "hf": {
             "integrator": format!("{:?}", options.scheme),
