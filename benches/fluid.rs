@@ -127,7 +127,7 @@ fn bench() {
             let d32 = uv.iter().zip(&u32s).map(|(a, b)| (a - b).norm()).fold(0.0, f64::max) / umax;
             println!("  single precision (fluid.kernel_precision = \"single\") {:.2} ns/evaluation ({:.1}x the f64 SoA; max difference {d32:.1e} of the largest velocity)", 1e9 * t32 / evals, tv / t32);
         } else {
-            println!("  single precision: not available on this CPU (no AVX-512F/DQ)");
+            println!("  single precision: not available on this CPU (neither AVX-512F/DQ nor AVX2/FMA)");
         }
     }
     if parts.contains('1') {

@@ -240,7 +240,8 @@ pub struct Fluid {
     #[serde(default)]
     pub core_model: crate::fluid::biot_savart::CoreModel,
     /// Arithmetic of the UVLM's velocity sums: `single` (the default: f32 terms summed in f64 runs, ≈ 2×
-    /// faster, ≈ 1e-6 relative; used where the CPU has AVX-512, f64 elsewhere) or `double`. The paper case's
+    /// faster on AVX-512, ≈ 3× on AVX2, ≈ 1e-6 relative; used where the CPU has AVX-512F/DQ or AVX2/FMA, f64
+    /// elsewhere) or `double`. The paper case's
     /// free wake amplifies any perturbation into a ≈ 2 % per-beat scatter of the loads, whatever its size;
     /// single and double give the same ensemble (validation/uvlm_wake_study.md).
     #[serde(default = "default_kernel_precision")]

@@ -13,7 +13,8 @@
 //! `a * b + c`); where the CPU has AVX-512 the kernel replaces the three square roots and the division of
 //! an evaluation by refined reciprocal-square-root estimates (≈ 3× faster, a few ulps per term from the
 //! scalar sum). Either way a target's velocity does not depend on the block it falls in or on the number
-//! of threads.
+//! of threads. The single-precision kernels ([`single`], AVX-512 or AVX2) are the faster default of the
+//! UVLM ([`KernelPrecision`]).
 
 use super::biot_savart::{CoreModel, Segment, INV_4PI};
 use nalgebra::Vector3;
@@ -48,10 +49,11 @@ pub enum KernelPrecision {
     /// f64 terms and sums (the reference).
     #[default]
     Double,
-    /// f32 terms in scaled coordinates, summed in f32 over runs of at most 128 segments and in f64 across
-    /// runs: ≈ 2× faster on AVX-512 (16 lanes), relative error ≈ 1e-6 of the sum of the terms' magnitudes
-    /// ([`single`]). Used only where the CPU has AVX-512F/DQ and every segment has a positive core (a
-    /// singular kernel needs the f64 cut-offs); elsewhere the f64 kernel runs.
+    /// f32 terms in scaled coordinates, summed in f32 over runs of at most 128 segments (AVX-512; 64 on
+    /// AVX2) and in f64 across runs: ≈ 2× faster than the f64 kernel on AVX-512 (16 lanes), ≈ 3× on AVX2
+    /// (8 lanes, against the f64 kernel's exact square roots), relative error ≈ 1e-6 of the sum of the
+    /// terms' magnitudes ([`single`]). Used where the CPU has AVX-512F/DQ or AVX2/FMA and every segment
+    /// has a positive core (a singular kernel needs the f64 cut-offs); elsewhere the f64 kernel runs.
     Single,
 }
 
@@ -146,13 +148,11 @@ impl SegmentSoa {
 
     /// Adds to `u` the velocity the segments `range` induce at the targets `x` (one block).
     pub fn accumulate(&self, range: std::ops::Range<usize>, x: &Block, u: &mut Block) {
+        if let Some(sp) = &self.single {
+            return single::accumulate(sp, range, &sp.block(x), u);
+        }
         #[cfg(target_arch = "x86_64")]
         {
-            if let Some(sp) = &self.single {
-                let x32 = sp.block(x);
-                // SAFETY: `single` exists only where the CPU has AVX-512F and DQ (`single::available`).
-                return unsafe { single::accumulate(sp, range, &x32, u) };
-            }
             if std::arch::is_x86_feature_detected!("avx512f") {
                 // SAFETY: the CPU supports AVX-512F (checked above).
                 return unsafe { avx512::accumulate(self, range, x, u) };
@@ -301,10 +301,11 @@ pub(in crate::fluid) mod avx512 {
 /// segments' bounding box and scaled by its half side L (so they are O(1) and the core terms stay far from
 /// f32's under- and overflow), Γ is stored as Γ/L (the scaled kernel is L times the true one, so the sums
 /// are velocities in m/s directly). The cross product is formed as r₀ × r₁ (no cancellation for distant
-/// targets; r₁ × r₂ = r₀ × r₁). One 16-lane register holds the eight targets of a block twice: even lanes
-/// with segment j, odd lanes with segment j + 1, so the block interface ([`Block`]) is the f64 one. Each
-/// run of at most `2 RUN_PAIRS` segments is summed in f32, its two halves added in f64 and then added to
-/// the f64 velocity: the error of a sum is ≈ (a few f32 ulps per term) × (the distance-to-length
+/// targets; r₁ × r₂ = r₀ × r₁). On AVX-512 one 16-lane register holds the eight targets of a block twice:
+/// even lanes with segment j, odd lanes with segment j + 1, so the block interface ([`Block`]) is the f64
+/// one; each run of at most `2 RUN_PAIRS` segments is summed in f32, its two halves added in f64 and then
+/// added to the f64 velocity. On AVX2 (8 lanes, one segment per pass) a run is `RUN_PAIRS` segments, so
+/// every f32 sum has the same number of terms on both. The error of a sum is ≈ (a few f32 ulps per term) × (the distance-to-length
 /// cancellation of the far terms) × Σ|terms|, ≈ 1e-6 on a wake (test
 /// `single_precision_sum_matches_the_double_sum`), and does not depend on the thread count.
 pub(in crate::fluid) mod single {
@@ -337,11 +338,29 @@ pub(in crate::fluid) mod single {
         vatistas: bool,
     }
 
-    /// Whether this CPU runs the single-precision kernel (AVX-512F and DQ).
+    /// Whether this CPU runs the single-precision kernel: AVX-512F and DQ (16 lanes, two segments per
+    /// pass) or AVX2 and FMA (8 lanes, one segment per pass).
     pub fn available() -> bool {
+        wide() || narrow()
+    }
+
+    /// AVX-512F and DQ.
+    fn wide() -> bool {
         #[cfg(target_arch = "x86_64")]
         {
             std::arch::is_x86_feature_detected!("avx512f") && std::arch::is_x86_feature_detected!("avx512dq")
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            false
+        }
+    }
+
+    /// AVX2 and FMA.
+    fn narrow() -> bool {
+        #[cfg(target_arch = "x86_64")]
+        {
+            std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
         }
         #[cfg(not(target_arch = "x86_64"))]
         {
@@ -467,13 +486,129 @@ pub(in crate::fluid) mod single {
         }
     }
 
-    /// Adds to `u` the velocity the segments `range` induce at the targets `x`.
+    /// Adds to `u` the velocity the segments `range` induce at the targets `x`, on the widest kernel the
+    /// CPU has (a copy exists only where [`available`]).
+    pub fn accumulate(s: &Single, range: std::ops::Range<usize>, x: &Block32, u: &mut Block) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if wide() {
+                // SAFETY: the CPU supports AVX-512F and DQ (checked above).
+                return unsafe { accumulate_avx512(s, range, x, u) };
+            }
+            if narrow() {
+                // SAFETY: the CPU supports AVX2 and FMA (checked above).
+                return unsafe { accumulate_avx2(s, range, x, u) };
+            }
+        }
+        unreachable!("a single-precision copy exists only on a CPU with AVX-512F/DQ or AVX2/FMA")
+    }
+
+    /// The AVX2 kernel: the eight targets of a block in one 8-lane register, one segment per pass, the
+    /// operations of the AVX-512 kernel with the 12-bit reciprocal (square-root) estimates refined by one
+    /// Newton step (error ≈ 2e-7, a few f32 ulps), each f32 run sum over at most `RUN_PAIRS` segments (as
+    /// many terms per f32 sum as the AVX-512 kernel's) added to the f64 velocity.
     ///
     /// # Safety
-    /// The CPU must support AVX-512F and AVX-512DQ ([`available`]).
+    /// The CPU must support AVX2 and FMA.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn accumulate_avx2(s: &Single, range: std::ops::Range<usize>, x: &Block32, u: &mut Block) {
+        use std::arch::x86_64::*;
+        // the block's targets: the even lanes of the duplicated layout
+        let targets = |v: &[f32; 2 * LANES]| {
+            let mut t = [0.0f32; LANES];
+            for (l, t) in t.iter_mut().enumerate() {
+                *t = v[2 * l];
+            }
+            _mm256_loadu_ps(t.as_ptr())
+        };
+        let (xx, xy, xz) = (targets(&x[0]), targets(&x[1]), targets(&x[2]));
+        let load = |v: &[f64; LANES]| (_mm256_loadu_pd(v.as_ptr()), _mm256_loadu_pd(v.as_ptr().add(4)));
+        let (mut ux, mut uy, mut uz) = (load(&u[0]), load(&u[1]), load(&u[2]));
+        let zero = _mm256_setzero_ps();
+        let half = _mm256_set1_ps(0.5);
+        let three_halves = _mm256_set1_ps(1.5);
+        let two = _mm256_set1_ps(2.0);
+        let rsqrt = |v: __m256| {
+            let y = _mm256_rsqrt_ps(v);
+            _mm256_mul_ps(y, _mm256_fnmadd_ps(_mm256_mul_ps(half, v), _mm256_mul_ps(y, y), three_halves))
+        };
+        let mut j = range.start;
+        let end = range.end;
+        assert!(end < s.gamma.len(), "segment range {range:?} beyond the set's {} segments", s.gamma.len() - 1);
+        // SAFETY: every per-segment array has the set's length plus the padding (`columns`), and k < end
+        let b1 = |v: &[f32], k: usize| _mm256_set1_ps(unsafe { *v.get_unchecked(k) });
+        while j < end {
+            let run_end = (j + RUN_PAIRS).min(end);
+            let (mut sx, mut sy, mut sz) = (zero, zero, zero);
+            for k in j..run_end {
+                if s.l2[k] == 0.0 {
+                    continue;
+                }
+                let r1x = _mm256_sub_ps(xx, b1(&s.a[0], k));
+                let r1y = _mm256_sub_ps(xy, b1(&s.a[1], k));
+                let r1z = _mm256_sub_ps(xz, b1(&s.a[2], k));
+                let (r0x, r0y, r0z) = (b1(&s.r0[0], k), b1(&s.r0[1], k), b1(&s.r0[2], k));
+                let r2x = _mm256_sub_ps(xx, b1(&s.b[0], k));
+                let r2y = _mm256_sub_ps(xy, b1(&s.b[1], k));
+                let r2z = _mm256_sub_ps(xz, b1(&s.b[2], k));
+                let q1 = _mm256_fmadd_ps(r1z, r1z, _mm256_fmadd_ps(r1y, r1y, _mm256_mul_ps(r1x, r1x)));
+                let q2 = _mm256_fmadd_ps(r2z, r2z, _mm256_fmadd_ps(r2y, r2y, _mm256_mul_ps(r2x, r2x)));
+                let cx = _mm256_fmsub_ps(r0y, r1z, _mm256_mul_ps(r0z, r1y));
+                let cy = _mm256_fmsub_ps(r0z, r1x, _mm256_mul_ps(r0x, r1z));
+                let cz = _mm256_fmsub_ps(r0x, r1y, _mm256_mul_ps(r0y, r1x));
+                let c2 = _mm256_fmadd_ps(cz, cz, _mm256_fmadd_ps(cy, cy, _mm256_mul_ps(cx, cx)));
+                let d1 = _mm256_fmadd_ps(r0z, r1z, _mm256_fmadd_ps(r0y, r1y, _mm256_mul_ps(r0x, r1x)));
+                let d2 = _mm256_fmadd_ps(r0z, r2z, _mm256_fmadd_ps(r0y, r2y, _mm256_mul_ps(r0x, r2x)));
+                let term = b1(&s.term, k);
+                let iden = if s.vatistas {
+                    rsqrt(_mm256_fmadd_ps(c2, c2, term))
+                } else {
+                    let t = _mm256_add_ps(c2, term);
+                    let y = _mm256_rcp_ps(t);
+                    _mm256_mul_ps(y, _mm256_fnmadd_ps(t, y, two))
+                };
+                let f = _mm256_mul_ps(_mm256_fmsub_ps(d1, rsqrt(q1), _mm256_mul_ps(d2, rsqrt(q2))), iden);
+                // the f64 kernel's cut-offs: a target on an end point or on the segment's line (the mask's
+                // zero bits also clear the NaN such a lane computes)
+                let keep = _mm256_and_ps(
+                    _mm256_and_ps(_mm256_cmp_ps::<_CMP_NEQ_UQ>(q1, zero), _mm256_cmp_ps::<_CMP_NEQ_UQ>(q2, zero)),
+                    _mm256_cmp_ps::<_CMP_NLE_UQ>(c2, b1(&s.lim, k)),
+                );
+                let gf = _mm256_and_ps(keep, _mm256_mul_ps(b1(&s.gamma, k), f));
+                sx = _mm256_fmadd_ps(gf, cx, sx);
+                sy = _mm256_fmadd_ps(gf, cy, sy);
+                sz = _mm256_fmadd_ps(gf, cz, sz);
+            }
+            j = run_end;
+            // the run's sums in f64, added to u
+            let widen = |v: __m256, (lo, hi): (__m256d, __m256d)| {
+                (
+                    _mm256_add_pd(lo, _mm256_cvtps_pd(_mm256_castps256_ps128(v))),
+                    _mm256_add_pd(hi, _mm256_cvtps_pd(_mm256_extractf128_ps::<1>(v))),
+                )
+            };
+            ux = widen(sx, ux);
+            uy = widen(sy, uy);
+            uz = widen(sz, uz);
+        }
+        let store = |v: &mut [f64; LANES], (lo, hi): (__m256d, __m256d)| {
+            _mm256_storeu_pd(v.as_mut_ptr(), lo);
+            _mm256_storeu_pd(v.as_mut_ptr().add(4), hi);
+        };
+        let [u0, u1, u2] = u;
+        store(u0, ux);
+        store(u1, uy);
+        store(u2, uz);
+    }
+
+    /// The AVX-512 kernel (the layout of [`Single`]'s docs).
+    ///
+    /// # Safety
+    /// The CPU must support AVX-512F and AVX-512DQ.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f,avx512dq")]
-    pub unsafe fn accumulate(s: &Single, range: std::ops::Range<usize>, x: &Block32, u: &mut Block) {
+    pub(super) unsafe fn accumulate_avx512(s: &Single, range: std::ops::Range<usize>, x: &Block32, u: &mut Block) {
         use std::arch::x86_64::*;
         let (xx, xy, xz) = (_mm512_loadu_ps(x[0].as_ptr()), _mm512_loadu_ps(x[1].as_ptr()), _mm512_loadu_ps(x[2].as_ptr()));
         let (mut ux, mut uy, mut uz) = (_mm512_loadu_pd(u[0].as_ptr()), _mm512_loadu_pd(u[1].as_ptr()), _mm512_loadu_pd(u[2].as_ptr()));
@@ -556,11 +691,6 @@ pub(in crate::fluid) mod single {
         _mm512_storeu_pd(u[2].as_mut_ptr(), uz);
     }
 
-    /// Not reached: [`available`] is false off x86_64.
-    #[cfg(not(target_arch = "x86_64"))]
-    pub unsafe fn accumulate(_: &Single, _: std::ops::Range<usize>, _: &Block32, _: &mut Block) {
-        unreachable!("the single-precision kernel exists only on x86_64")
-    }
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -681,12 +811,26 @@ mod tests {
     /// distances reach ≈ 30 segment lengths (the cancellation of r₀·(r₁/|r₁| − r₂/|r₂|) costs ≈ log₂ 30 of
     /// f32's 24 bits), targets on end points and on a segment's line included: within 1e-5 of the sum of
     /// the terms' magnitudes (f32 rounding ≈ 6e-8 per operation × ≈ 10 operations × that cancellation);
-    /// measured 1.2e-6. A set with a zero core keeps the f64 sums.
+    /// measured 1.2e-6 (AVX-512, 14-bit estimates), 7.2e-7 (AVX2, 12-bit estimates: its one Newton step
+    /// leaves ≈ 2e-7 per reciprocal square root, below the f32 rounding of the rest). Every kernel the CPU
+    /// can run is checked, not only the one the dispatch picks. A set with a zero core keeps the f64 sums.
     #[test]
     fn single_precision_sum_matches_the_double_sum() {
         if !single::available() {
-            eprintln!("no AVX-512F/DQ on this CPU: the single-precision kernel is not used here");
+            eprintln!("no AVX-512F/DQ or AVX2/FMA on this CPU: the single-precision kernel is not used here");
             return;
+        }
+        // every single-precision kernel this CPU can run (the dispatch picks the widest)
+        type Kernel = unsafe fn(&single::Single, std::ops::Range<usize>, &single::Block32, &mut Block);
+        let mut kernels: Vec<(&str, Kernel)> = Vec::new();
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx512f") && std::arch::is_x86_feature_detected!("avx512dq") {
+                kernels.push(("AVX-512", single::accumulate_avx512));
+            }
+            if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+                kernels.push(("AVX2", single::accumulate_avx2));
+            }
         }
         let mut r = Lcg(11);
         let segs = random_segments(&mut r, 0.3, -0.2);
@@ -701,26 +845,54 @@ mod tests {
             let mut single = double.clone();
             single.set_precision(KernelPrecision::Single);
             assert!(single.is_single());
-            let (u64s, u32s) = (double.velocities(&targets), single.velocities(&targets));
-            for (x, (v, w)) in targets.iter().zip(u64s.iter().zip(&u32s)) {
-                let scale: f64 = segs.iter().map(|s| (s.gamma * segment_with(x, &s.a, &s.b, s.core.max(1e-3), model)).norm()).sum();
-                let err = (v - w).norm() / scale;
-                worst = worst.max(err);
-                assert!(err <= 1e-5, "{model:?} at {x:?}: {v:?} vs {w:?} (scale {scale:e})");
+            let sp = single.single().expect("the single-precision copy");
+            let u64s = double.velocities(&targets);
+            // the dispatched sum, then each kernel on its own
+            let mut sums = vec![("dispatched", single.velocities(&targets))];
+            for &(name, kernel) in &kernels {
+                let mut out = vec![Vector3::zeros(); targets.len()];
+                for (o, t) in out.chunks_mut(LANES).zip(targets.chunks(LANES)) {
+                    let mut u = [[0.0; LANES]; 3];
+                    // SAFETY: the CPU has the kernel's features (checked when it was listed)
+                    unsafe { kernel(sp, 0..segs.len(), &sp.block(&load_block(t)), &mut u) };
+                    store_block(&u, o);
+                }
+                sums.push((name, out));
             }
-            // a sub-range that starts on an odd segment and has an odd length (the masked last pair)
+            for (name, u32s) in &sums {
+                for (x, (v, w)) in targets.iter().zip(u64s.iter().zip(u32s)) {
+                    let scale: f64 = segs.iter().map(|s| (s.gamma * segment_with(x, &s.a, &s.b, s.core.max(1e-3), model)).norm()).sum();
+                    let err = (v - w).norm() / scale;
+                    worst = worst.max(err);
+                    assert!(err <= 1e-5, "{name} {model:?} at {x:?}: {v:?} vs {w:?} (scale {scale:e})");
+                }
+            }
+            // a sub-range that starts on an odd segment and has an odd length (AVX-512: the masked last
+            // pair) and spans more than one f32 run
             let x = load_block(&targets[..LANES]);
-            let (mut a, mut b) = ([[0.0; LANES]; 3], [[0.0; LANES]; 3]);
-            double.accumulate(3..104, &x, &mut a);
-            single.accumulate(3..104, &x, &mut b);
-            for l in 0..LANES {
-                let p = targets[l];
-                let scale: f64 = segs[3..104].iter().map(|s| (s.gamma * segment_with(&p, &s.a, &s.b, s.core.max(1e-3), model)).norm()).sum();
-                let d = Vector3::new(a[0][l] - b[0][l], a[1][l] - b[1][l], a[2][l] - b[2][l]).norm();
-                assert!(d <= 1e-5 * scale, "{model:?} sub-range, lane {l}: {d:e} vs scale {scale:e}");
+            let mut a = [[0.0; LANES]; 3];
+            double.accumulate(3..204, &x, &mut a);
+            let mut subs = Vec::new();
+            let mut b = [[0.0; LANES]; 3];
+            single.accumulate(3..204, &x, &mut b);
+            subs.push(("dispatched", b));
+            for &(name, kernel) in &kernels {
+                let mut b = [[0.0; LANES]; 3];
+                // SAFETY: as above
+                unsafe { kernel(sp, 3..204, &sp.block(&x), &mut b) };
+                subs.push((name, b));
+            }
+            for (name, b) in &subs {
+                for l in 0..LANES {
+                    let p = targets[l];
+                    let scale: f64 = segs[3..204].iter().map(|s| (s.gamma * segment_with(&p, &s.a, &s.b, s.core.max(1e-3), model)).norm()).sum();
+                    let d = Vector3::new(a[0][l] - b[0][l], a[1][l] - b[1][l], a[2][l] - b[2][l]).norm();
+                    assert!(d <= 1e-5 * scale, "{name} {model:?} sub-range, lane {l}: {d:e} vs scale {scale:e}");
+                }
             }
         }
-        eprintln!("single vs double: worst {worst:.2e} of the sum of the terms' magnitudes");
+        let names: Vec<&str> = kernels.iter().map(|k| k.0).collect();
+        eprintln!("single vs double ({names:?}): worst {worst:.2e} of the sum of the terms' magnitudes");
         // no core: the f64 kernel's exact cut-offs are needed
         let mut bare = SegmentSoa::new(&segs, 0.0);
         bare.set_precision(KernelPrecision::Single);

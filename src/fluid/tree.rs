@@ -298,6 +298,19 @@ impl SegmentTree {
     }
 
     fn eval(&self, list: &[Interaction], x: &Block, u: &mut Block) {
+        if let Some(sp) = self.soa.single() {
+            let x32 = sp.block(x);
+            for it in list {
+                match *it {
+                    Interaction::Near(s, e) => super::kernel::single::accumulate(sp, s..e, &x32, u),
+                    Interaction::Far(id) => {
+                        let nd = &self.nodes[id];
+                        far_lanes(&nd.centre, &nd.mom, x, u);
+                    }
+                }
+            }
+            return;
+        }
         #[cfg(target_arch = "x86_64")]
         {
             if std::arch::is_x86_feature_detected!("avx512f") {
@@ -316,20 +329,6 @@ impl SegmentTree {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
 unsafe fn eval_avx512(t: &SegmentTree, list: &[Interaction], x: &Block, u: &mut Block) {
-    if let Some(sp) = t.soa.single() {
-        let x32 = sp.block(x);
-        for it in list {
-            match *it {
-                // SAFETY: the single-precision copy exists only where the CPU has AVX-512F and DQ.
-                Interaction::Near(s, e) => unsafe { super::kernel::single::accumulate(sp, s..e, &x32, u) },
-                Interaction::Far(id) => {
-                    let nd = &t.nodes[id];
-                    far_lanes(&nd.centre, &nd.mom, x, u);
-                }
-            }
-        }
-        return;
-    }
     for it in list {
         match *it {
             // SAFETY: this function is only called on CPUs with AVX-512F.

@@ -156,7 +156,7 @@ pub struct UvlmConfig {
     /// PteraSoftware's).
     pub core_model: CoreModel,
     /// Arithmetic of the velocity sums over the wake (the rhs, the loads and the convection): f64, or f32
-    /// terms with f64 run sums where the CPU has AVX-512 ([`KernelPrecision`]).
+    /// terms with f64 run sums where the CPU has AVX-512 or AVX2 ([`KernelPrecision`]).
     pub kernel_precision: KernelPrecision,
     /// Shift the circulation history by the bound response to each far-wake update (ring rows to
     /// particles, amalgamation, dropped rows or particles, coarsening) so that dΓ/dt does not turn the
