@@ -298,19 +298,6 @@ impl SegmentTree {
     }
 
     fn eval(&self, list: &[Interaction], x: &Block, u: &mut Block) {
-        if let Some(sp) = self.soa.single() {
-            let x32 = sp.block(x);
-            for it in list {
-                match *it {
-                    Interaction::Near(s, e) => super::kernel::single::accumulate(sp, s..e, &x32, u),
-                    Interaction::Far(id) => {
-                        let nd = &self.nodes[id];
-                        far_lanes(&nd.centre, &nd.mom, x, u);
-                    }
-                }
-            }
-            return;
-        }
         #[cfg(target_arch = "x86_64")]
         {
             if std::arch::is_x86_feature_detected!("avx512f") {
@@ -329,6 +316,9 @@ impl SegmentTree {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
 unsafe fn eval_avx512(t: &SegmentTree, list: &[Interaction], x: &Block, u: &mut Block) {
+    if t.soa.is_single() {
+        return eval_single(t, list, x, u);
+    }
     for it in list {
         match *it {
             // SAFETY: this function is only called on CPUs with AVX-512F.
@@ -344,7 +334,27 @@ unsafe fn eval_avx512(t: &SegmentTree, list: &[Interaction], x: &Block, u: &mut 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn eval_avx2(t: &SegmentTree, list: &[Interaction], x: &Block, u: &mut Block) {
+    if t.soa.is_single() {
+        return eval_single(t, list, x, u);
+    }
     eval_lanes(t, list, x, u)
+}
+
+/// The interaction list with the single-precision near field (inlined into the ISA wrappers above, so the
+/// far-field expansions are compiled for the same instruction set as before).
+#[inline(always)]
+fn eval_single(t: &SegmentTree, list: &[Interaction], x: &Block, u: &mut Block) {
+    let sp = t.soa.single().expect("a single-precision copy");
+    let x32 = sp.block(x);
+    for it in list {
+        match *it {
+            Interaction::Near(s, e) => super::kernel::single::accumulate(sp, s..e, &x32, u),
+            Interaction::Far(id) => {
+                let nd = &t.nodes[id];
+                far_lanes(&nd.centre, &nd.mom, x, u);
+            }
+        }
+    }
 }
 
 #[inline(always)]
