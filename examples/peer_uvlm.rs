@@ -29,7 +29,7 @@ use clap::{Parser, ValueEnum};
 use flapfsi::fluid::biot_savart::CoreModel;
 use flapfsi::fluid::kernel::{KernelPrecision, SegmentSoa};
 use flapfsi::fluid::lattice::Lattice;
-use flapfsi::fluid::uvlm::{squire_growth, steady, Pose, StepInput, Uvlm, UvlmConfig, WakeConvection};
+use flapfsi::fluid::uvlm::{squire_growth, steady, Pose, StepInput, Uvlm, UvlmConfig, WakeConvection, WakeShedding};
 use nalgebra::{Matrix3, Vector3};
 use std::io::Write;
 use std::time::Instant;
@@ -44,6 +44,15 @@ enum Mode {
 enum Wake {
     Prescribed,
     Free,
+}
+
+/// Strength of the ring shed over a step (`fluid::uvlm::WakeShedding`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum Shedding {
+    /// The edge circulation of the step before: PteraSoftware's (and Katz & Plotkin's) explicit shedding.
+    Lagged,
+    /// The mean of the edge circulations at the step's two ends (flapfsi's default; second order).
+    Midpoint,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -105,6 +114,10 @@ struct Args {
     steps: usize,
     #[arg(long, value_enum, default_value = "prescribed")]
     wake: Wake,
+    /// Shed-ring strength (`lagged`, the default, is Ptera's, so that the two tools solve the same
+    /// discrete problem; `midpoint` is flapfsi's second-order default).
+    #[arg(long, value_enum, default_value = "lagged")]
+    shedding: Shedding,
     #[arg(long, value_enum, default_value = "backward")]
     kinematics: Kinematics,
     /// Vortex core radius, m (default 3% of the chord, Ptera's r_c0).
@@ -189,6 +202,10 @@ fn config(a: &Args, dt: f64) -> UvlmConfig {
     cfg.kernel_precision = match a.precision {
         Precision::Single => KernelPrecision::Single,
         Precision::Double => KernelPrecision::Double,
+    };
+    cfg.wake_shedding = match a.shedding {
+        Shedding::Lagged => WakeShedding::Lagged,
+        Shedding::Midpoint => WakeShedding::Midpoint,
     };
     cfg.wake_convection = match a.wake {
         Wake::Prescribed => WakeConvection::Freestream,

@@ -259,6 +259,11 @@ pub struct Fluid {
     /// reversal set, is the same with either (validation/hf_convergence_uvlm.md).
     #[serde(default)]
     pub wake_integration: crate::fluid::uvlm::WakeIntegration,
+    /// UVLM: strength of the ring shed over a step: `lagged` (the edge circulation of the step before,
+    /// Katz & Plotkin's and PteraSoftware's explicit shedding; first order in Δt) or `midpoint` (the mean
+    /// of the edge circulations at the step's two ends; second order, implicit).
+    #[serde(default)]
+    pub wake_shedding: crate::fluid::uvlm::WakeShedding,
     /// Fluid steps per structural step (`hf.time_step`): the UVLM advances with `hf.time_step / substeps`,
     /// the structure's motion interpolated within the step (cubic Hermite in position and velocity), and
     /// returns the loads at the step's end; `flapfsi aero` runs at the fluid's step. The UVLM's loads on the
@@ -352,6 +357,7 @@ impl Default for Fluid {
             kernel_precision: default_kernel_precision(),
             far_wake_jump_correction: true,
             wake_integration: Default::default(),
+            wake_shedding: Default::default(),
             substeps: default_substeps(),
             output_interval: default_output_interval(),
         }

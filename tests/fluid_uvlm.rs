@@ -1,5 +1,5 @@
 //! Unsteady vortex-lattice checks: impulsively started wing vs the Wagner function, forces two ways,
-//! one factorisation under rigid motion, input errors.
+//! one influence-matrix evaluation under rigid motion, input errors.
 //!
 //! Sources and tolerances:
 //! - Wagner function Φ(s) (exact values, BENCHMARKS.md): s = 4: 0.7580, 10: 0.8750, 20: 0.9366. A UVLM at
@@ -61,7 +61,7 @@ fn two_ways(substeps: usize) -> (f64, f64) {
         f_kj.push(l.force);
         imp.push(uvlm.impulse_at_solve);
     }
-    assert_eq!(uvlm.factorisations, 1, "rigid motion must not refactorise");
+    assert_eq!(uvlm.influence_builds, 1, "rigid motion must not re-evaluate the influence matrix");
     let half = steps / 2;
     let peak = f_kj[half..].iter().map(|f| f.z.abs()).fold(0.0, f64::max);
     let mut worst: f64 = 0.0;

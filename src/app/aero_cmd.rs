@@ -87,6 +87,7 @@ pub fn uvlm_config(case: &Case, kin: &Kinematics) -> UvlmConfig {
     cfg.kernel_precision = f.kernel_precision;
     cfg.far_wake_jump_correction = f.far_wake_jump_correction;
     cfg.wake_integration = f.wake_integration;
+    cfg.wake_shedding = f.wake_shedding;
     cfg.particle_lifetime = (f.wake_lifetime > 0.0).then(|| f.wake_lifetime / case.kinematics.frequency);
     cfg
 }
@@ -217,6 +218,7 @@ pub fn run(case: &Case, out: &OutputDir) -> Result<AeroRun> {
             "core_model": case.fluid.core_model,
             "far_wake_jump_correction": cfg.far_wake_jump_correction,
             "wake_integration": cfg.wake_integration,
+            "wake_shedding": cfg.wake_shedding,
             "wake_ring_rows": case.wake_ring_rows(kin.period()).unwrap_or(0),
             "wake_coarsening": case.fluid.wake_coarsening,
             "wake_cell_m": cfg.particle_cell,

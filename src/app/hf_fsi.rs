@@ -327,6 +327,7 @@ pub fn run(case: &Case, out: &OutputDir, restart: Option<&Path>) -> Result<(HfRu
             "kernel_precision": case.fluid.kernel_precision,
             "far_wake_jump_correction": case.fluid.far_wake_jump_correction,
             "wake_integration": case.fluid.wake_integration,
+            "wake_shedding": case.fluid.wake_shedding,
         },
         "hf": {
             "integrator": format!("{:?}", options.scheme),

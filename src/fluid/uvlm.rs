@@ -7,15 +7,21 @@
 //!
 //! with v_k the caller's kinematic velocity of collocation point k and u_wake the velocity of all wake
 //! rings, whose strengths are known. A is evaluated in the body frame; it is invariant under rigid motion,
-//! so its dense LU (faer, partial pivoting) is refactorised only when the body-frame shape changes.
+//! so it is evaluated only when the body-frame shape changes; its dense LU (faer, partial pivoting) is
+//! reused as long as A is with the lagged shedding, and made at every solve of A plus the new wake ring's
+//! influence with the midpoint shedding (below).
 //!
 //! **Wake.** Each separating edge owns a wake sheet: rows of points, row 0 always on the edge's ring
 //! vertices, older rows behind it, and a ring between consecutive rows per edge segment. After the solve,
 //! every wake point (row 0 included) is convected with the local velocity of the whole vortex system
 //! (free wake; second-order Adams–Bashforth from a point's second convection on, or explicit Euler,
 //! [`WakeIntegration`]). At the next step a new row 0 is put on the moved edge, and the ring between
-//! it and the convected old row 0 receives the edge panel's circulation of the previous step (Kutta
-//! condition at the separating edge; Kelvin's theorem holds exactly since everything is closed rings).
+//! it and the convected old row 0 receives the circulation the edge panel had while that ring left the edge
+//! (Kutta condition at the separating edge; Kelvin's theorem holds exactly since everything is closed
+//! rings): the mean of the step's two end values, ½ (Γⁿ⁺¹ + Γⁿ), with Γⁿ⁺¹ solved for together with the
+//! bound circulations (the midpoint rule, second order in Δt, the default), or Γⁿ, the value of the step
+//! before (Katz & Plotkin's and PteraSoftware's explicit shedding, first order: the whole wake lags the
+//! edge by half a step) ([`WakeShedding`]). The first ring, the starting vortex's, takes Γ of step 1.
 //! Which edges shed is configurable: the trailing edge only (conventional wings), or the leading and
 //! trailing edges and the tip (the paper's plate, moving normal to itself, separates at all its free edges).
 //! The root edge is attached to the drive in the paper's case and does not shed there; a free plate (the
@@ -62,7 +68,7 @@
 //! and the wake points are evaluated with the tree code of [`super::tree`] (θ = 0 gives the vectorised
 //! direct sum of [`super::kernel`]).
 
-use super::biot_savart::{ring_with, CoreModel, Segment};
+use super::biot_savart::{ring_with, segment_with, CoreModel, Segment};
 use super::lattice::{Edge, Lattice, LatticeError};
 use super::loads::{assemble, vector_area, Loads, SegmentLoadInput};
 use super::particles::{amalgamate, Particle};
@@ -164,6 +170,36 @@ pub struct UvlmConfig {
     pub far_wake_jump_correction: bool,
     /// Time integration of the wake points' motion ([`WakeIntegration`]).
     pub wake_integration: WakeIntegration,
+    /// Strength given to the ring shed over a step ([`WakeShedding`]).
+    pub wake_shedding: WakeShedding,
+}
+
+/// The strength of the wake ring shed over the last step (between the edge at t_n and the edge's
+/// position of t_(n−1), convected): the wake's potential jump there is the edge circulation at the time
+/// each part of the ring left the edge, Γ_edge(t_n − τ), τ ∈ [0, Δt].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum WakeShedding {
+    /// Γ_edge(t_(n−1)), the circulation of the step before (Katz & Plotkin §13.12, PteraSoftware): explicit,
+    /// but the whole wake then lags the edge by half a step, a first-order error in Δt of the circulation
+    /// the wake carries and of the loads (for comparisons with tools that shed so).
+    Lagged,
+    /// The ring's mid-time value, ½ (Γ_edge(t_n) + Γ_edge(t_(n−1))) (midpoint rule over τ): second order
+    /// (`tests/fluid_wake_shedding.rs`); implicit in Γ(t_n), so the no-penetration system gains the new
+    /// ring's influence in the edge panels' columns and is factorised at every solve (the body's influence
+    /// matrix is still evaluated once per shape). The default.
+    #[default]
+    Midpoint,
+}
+
+impl WakeShedding {
+    /// Weight of the current edge circulation in the new ring's strength.
+    pub fn current_weight(self) -> f64 {
+        match self {
+            WakeShedding::Lagged => 0.0,
+            WakeShedding::Midpoint => 0.5,
+        }
+    }
 }
 
 /// How the free-wake points are advanced over a step.
@@ -234,6 +270,7 @@ impl UvlmConfig {
             kernel_precision: KernelPrecision::Double,
             far_wake_jump_correction: true,
             wake_integration: WakeIntegration::AdamsBashforth2,
+            wake_shedding: WakeShedding::Midpoint,
         }
     }
     /// All free edges (leading, tip, trailing) shed.
@@ -418,8 +455,14 @@ pub struct Uvlm {
     pub lattice: Lattice,
     pub config: UvlmConfig,
     lu: Option<PartialPivLu<f64>>,
-    /// Number of LU factorisations done (for tests: rigid motion needs one).
+    /// The body's influence matrix, kept for [`WakeShedding::Midpoint`] (whose system adds the new
+    /// ring's influence at every solve); `None` with the lagged shedding or after a shape change.
+    influence_body: Option<Mat<f64>>,
+    /// Number of LU factorisations done (rigid motion with the lagged shedding needs one; the midpoint
+    /// shedding factorises at every solve).
     pub factorisations: usize,
+    /// Number of evaluations of the body's influence matrix (for tests: rigid motion needs one).
+    pub influence_builds: usize,
     /// Number of no-penetration solves done (trial and final; for the work counters and tests).
     pub solves: usize,
     pub sheets: Vec<WakeSheet>,
@@ -541,7 +584,9 @@ impl Uvlm {
             lattice,
             config,
             lu: None,
+            influence_body: None,
             factorisations: 0,
+            influence_builds: 0,
             solves: 0,
             sheets,
             gamma: vec![0.0; n],
@@ -567,6 +612,7 @@ impl Uvlm {
     pub fn set_shape(&mut self, grid: Vec<Vector3<f64>>) -> Result<(), UvlmError> {
         self.lattice.set_shape(grid)?;
         self.lu = None;
+        self.influence_body = None;
         Ok(())
     }
 
@@ -696,11 +742,13 @@ impl Uvlm {
         // shed (provisionally): a new row 0 on the moved edge, the ring behind it with the last accepted
         // edge circulation
         let mut first = Vec::with_capacity(self.sheets.len());
+        // the part of the new ring's strength known before the solve; solve_and_load adds w Γ(t_n)
+        let lagged = 1.0 - self.shed_weight(step);
         for sh in &mut self.sheets {
             let row: Vec<Vector3<f64>> = sh.chain.iter().map(|&g| self.rings_inertial[g]).collect();
             first.push(sh.rows.is_empty());
             if !sh.rows.is_empty() {
-                let g: Vec<f64> = sh.adj.iter().map(|&(p, sign)| -sign * self.gamma[p]).collect();
+                let g: Vec<f64> = sh.adj.iter().map(|&(p, sign)| -sign * lagged * self.gamma[p]).collect();
                 sh.rows.insert(0, row);
                 sh.velocity.insert(0, Vec::new());
                 sh.strength.insert(0, g);
@@ -712,7 +760,7 @@ impl Uvlm {
         }
         let wing_speed = input.grid_velocity.iter().map(|v| v.norm()).fold(0.0, f64::max);
         let tr = Trial { committed, first, t: input.t, wing_speed };
-        match self.solve_and_load(input, step) {
+        match self.solve_and_load(input, step, &tr.first) {
             Ok(()) => {
                 self.trial = Some(tr);
                 Ok(&self.loads)
@@ -722,6 +770,50 @@ impl Uvlm {
                 Err(e)
             }
         }
+    }
+
+    /// Weight of the current edge circulation in the strength of the ring shed at `step`: the first ring
+    /// (step 2) is the starting vortex's and takes the circulation of step 1 whatever the scheme (the sheet
+    /// shed over step 1, before any ring exists, is not represented; the midpoint value would put an O(Δt)
+    /// error into the starting vortex's strength).
+    fn shed_weight(&self, step: usize) -> f64 {
+        if step >= 3 {
+            self.config.wake_shedding.current_weight()
+        } else {
+            0.0
+        }
+    }
+
+    /// The rings shed over the step being solved (ring 0 of each sheet that had a row before this step),
+    /// as (edge panel, the ring's four segments with strength w × −(the sign of the panel's edge segment
+    /// along the chain) and the cores the wake's segments get there): the new ring's strength is
+    /// −sign (w Γ_p(t_n) + (1 − w) Γ_p(t_(n−1))).
+    fn new_rings(&self, w: f64, first: &[bool]) -> Vec<(usize, [Segment; 4])> {
+        let c = &self.config;
+        let mut out = Vec::new();
+        for (sh, first) in self.sheets.iter().zip(first) {
+            if *first || sh.rows.len() < 2 {
+                continue;
+            }
+            // the cores of WakeSheet::segments: rows 0 and 1 by their ages, the legs by the mean age
+            let ages = sh.ages();
+            let core = |age: f64| (c.core_radius * c.core_radius + c.core_growth * age * c.dt).sqrt();
+            let (c0, c1, cl) = (core(ages[0]), core(ages[1]), core(0.5 * (ages[0] + ages[1])));
+            for (s, &(p, sign)) in sh.adj.iter().enumerate() {
+                let (a, b, cc, d) = (sh.rows[0][s], sh.rows[0][s + 1], sh.rows[1][s + 1], sh.rows[1][s]);
+                let g = -sign * w;
+                out.push((
+                    p,
+                    [
+                        Segment { a, b, gamma: g, core: c0 },
+                        Segment { a: b, b: cc, gamma: g, core: cl },
+                        Segment { a: cc, b: d, gamma: g, core: c1 },
+                        Segment { a: d, b: a, gamma: g, core: cl },
+                    ],
+                ));
+            }
+        }
+        out
     }
 
     /// Restores the state before a trial solve (removes the provisional wake row).
@@ -749,12 +841,53 @@ impl Uvlm {
     }
 
     /// No-penetration solve and loads with the (provisionally shed) wake.
-    fn solve_and_load(&mut self, input: &StepInput, step: usize) -> Result<(), UvlmError> {
+    fn solve_and_load(&mut self, input: &StepInput, step: usize, first: &[bool]) -> Result<(), UvlmError> {
         self.solves += 1;
         let n = self.lattice.n();
         let rc = self.config.core_radius;
-        if self.lu.is_none() {
-            self.lu = Some(influence(&self.lattice, rc, self.config.core_model, &[]).partial_piv_lu());
+        let w = self.shed_weight(step);
+        // the rings shed over this step, whose strength takes w Γ(t_n) of their edge panel
+        let shed: Vec<(usize, [Segment; 4])> = if w > 0.0 { self.new_rings(w, first) } else { Vec::new() };
+        let mut lu_step = None;
+        if shed.is_empty() {
+            if self.lu.is_none() {
+                let a = self.influence_body.take().unwrap_or_else(|| {
+                    self.influence_builds += 1;
+                    influence(&self.lattice, rc, self.config.core_model, &[])
+                });
+                self.lu = Some(a.partial_piv_lu());
+                self.factorisations += 1;
+                if self.config.wake_shedding.current_weight() > 0.0 {
+                    self.influence_body = Some(a);
+                }
+            }
+        } else {
+            if self.influence_body.is_none() {
+                self.influence_body = Some(influence(&self.lattice, rc, self.config.core_model, &[]));
+                self.influence_builds += 1;
+            }
+            let mut a = self.influence_body.clone().expect("built above");
+            let model = self.config.core_model;
+            let (x, nrm) = (&self.colloc_inertial, &self.normals_inertial);
+            // the new rings' influence (evaluated in the inertial frame, where the rings are; the entries
+            // are frame-invariant) added to their edge panels' columns
+            let rows: Vec<Vec<f64>> = (0..n)
+                .into_par_iter()
+                .map(|k| {
+                    shed.iter()
+                        .map(|(_, segs)| {
+                            let u: Vector3<f64> = segs.iter().map(|s| s.gamma * segment_with(&x[k], &s.a, &s.b, rc.max(s.core), model)).sum();
+                            u.dot(&nrm[k])
+                        })
+                        .collect()
+                })
+                .collect();
+            for (k, row) in rows.iter().enumerate() {
+                for ((p, _), v) in shed.iter().zip(row) {
+                    a[(k, *p)] += v;
+                }
+            }
+            lu_step = Some(a.partial_piv_lu());
             self.factorisations += 1;
         }
         let l = &self.lattice;
@@ -770,10 +903,24 @@ impl Uvlm {
         self.scratch.segments = segs;
         let u_wake = tree.velocities(&self.colloc_inertial);
         let rhs: Vec<f64> = (0..n).map(|k| -(u_wake[k] - colloc_v[k]).dot(&self.normals_inertial[k])).collect();
-        let gamma = solve(self.lu.as_ref().expect("factorised above"), &rhs);
+        let gamma = solve(lu_step.as_ref().or(self.lu.as_ref()).expect("factorised above"), &rhs);
         let t_rhs = tp.elapsed().as_secs_f64();
         if let Some(k) = gamma.iter().position(|g| !g.is_finite()) {
             return Err(UvlmError::Diverged { step, t: input.t, what: format!("circulation of panel {k} is not finite") });
+        }
+        if !shed.is_empty() {
+            // the new rings take their share of Γ(t_n); the loads' sums then see the completed wake
+            for (sh, first) in self.sheets.iter_mut().zip(first) {
+                if !*first && !sh.strength.is_empty() {
+                    for (s, &(p, sign)) in sh.adj.iter().enumerate() {
+                        sh.strength[0][s] += -sign * w * gamma[p];
+                    }
+                }
+            }
+            let mut segs = std::mem::take(&mut self.scratch.segments);
+            self.wake_segments_into(&mut segs);
+            tree.rebuild(&segs, self.config.theta, rc, self.config.core_model, self.config.kernel_precision);
+            self.scratch.segments = segs;
         }
         let dt = self.config.dt;
         self.gamma_dot = if step >= 3 {
@@ -843,7 +990,8 @@ impl Uvlm {
     }
 
     /// The bound circulations' response to a far-wake update (module docs): with `before` the wake segment
-    /// runs before it ([`Uvlm::wake_segment_runs`]), solves A ΔΓ = −Δu · n at the step's collocation points
+    /// runs before it ([`Uvlm::wake_segment_runs`]), solves A ΔΓ = −Δu · n (the body's matrix: the newest
+    /// ring's strength is fixed once accepted) at the step's collocation points
     /// for the velocity Δu of the segments the update added minus those it removed (unchanged segments,
     /// bitwise equal, cancel: first each run's common prefix — an update changes a sheet's oldest rows, its
     /// tail — then by matching what is left), and adds ΔΓ to Γⁿ and Γⁿ⁻¹.
@@ -856,10 +1004,18 @@ impl Uvlm {
             new.extend_from_slice(&a[common..]);
         }
         let (removed, mut diff) = changed_segments(&old, &new);
-        let Some(lu) = self.lu.as_ref() else { return };
         if removed.is_empty() && diff.is_empty() {
             return;
         }
+        // after the accept the whole wake is known (the newest ring's strength too): the response is
+        // through the body's matrix A alone
+        if self.lu.is_none() {
+            if let Some(a) = &self.influence_body {
+                self.lu = Some(a.partial_piv_lu());
+                self.factorisations += 1;
+            }
+        }
+        let Some(lu) = self.lu.as_ref() else { return };
         // one sum over the added segments and the removed ones with their strengths negated
         diff.extend(removed.into_iter().map(|s| Segment { gamma: -s.gamma, ..s }));
         let c = &self.config;

@@ -1,0 +1,109 @@
+//! Temporal order of the wake shedding: the lagged (explicit) ring strength against the midpoint one.
+//!
+//! Self-convergence in Δt at a fixed lattice (no closed-form 3-D reference exists): a rectangular plate of
+//! aspect ratio 4 (8 × 4 panels) surging at U = 1 and heaving h = h₀ cos ωt (h₀ = 0.05 c, reduced
+//! frequency k = ωc / 2U = 1), two periods T, trailing-edge shedding, for Δt = T/32, T/64, T/128, T/256;
+//! the metric is the largest difference of the normal force between successive Δt at the coarsest run's
+//! sample times of the second period, relative to the force's amplitude. The wake is prescribed (carried
+//! by the undisturbed air), so that the shedding and the dΓ/dt difference are the only temporal errors.
+//!
+//! Measured (this machine, 2026-12-20):
+//! - thin cores (1 % of the chord, fixed): lagged 2.88e-2 / 1.57e-2 / 8.16e-3, observed orders 0.87 / 0.95
+//!   (the half-step lag of the whole wake); midpoint 1.86e-3 / 3.94e-4 / 9.6e-5, orders 2.24 / 2.04; the
+//!   lagged runs' first-order Richardson extrapolation and the finest midpoint run agree to 2.7e-4 of the
+//!   amplitude (one limit). Asserted: lagged order at the finest pair in (0.8, 1.3), midpoint's above 1.7,
+//!   midpoint's finest difference below 0.1 of the lagged one's, the limits within 3e-3.
+//! - one-panel cores (c/4) growing fast (core area +100 % over a period, the paper case's regime of cores
+//!   as large as a panel): midpoint orders 1.99 / 2.00; with the new ring's influence evaluated at the
+//!   initial core instead of the cores its segments get in the wake (a defect found while building this)
+//!   1.97 / 1.79. Asserted: both orders above 1.9.
+use flapfsi::fluid::lattice::Lattice;
+use flapfsi::fluid::uvlm::{Pose, StepInput, Uvlm, UvlmConfig, WakeConvection, WakeShedding};
+use nalgebra::Vector3;
+
+/// Wake core: initial radius (m) and growth of its square over one period (m²).
+#[derive(Clone, Copy)]
+struct Cores {
+    radius: f64,
+    growth_per_period: f64,
+}
+
+/// Normal force at the sample times t = T (1 + i/32), i = 0..32, for `n` steps per period.
+fn heave_force(n: usize, shedding: WakeShedding, convection: WakeConvection, cores: Cores) -> Vec<f64> {
+    let lat = Lattice::rectangular(4.0, 1.0, 8, 4, 0.25).unwrap();
+    let omega = 2.0;
+    let period = 2.0 * std::f64::consts::PI / omega;
+    let dt = period / n as f64;
+    let mut cfg = UvlmConfig::trailing_edge(1.0, dt);
+    cfg.core_radius = cores.radius;
+    cfg.core_growth = cores.growth_per_period / period;
+    cfg.wake_convection = convection;
+    cfg.wake_shedding = shedding;
+    let mut uvlm = Uvlm::new(lat, cfg).unwrap();
+    let h0 = 0.05;
+    let mut out = Vec::new();
+    for k in 1..=2 * n {
+        let t = k as f64 * dt;
+        let z = h0 * (omega * t).cos();
+        let w = -h0 * omega * (omega * t).sin();
+        let pose = Pose { rot: nalgebra::Matrix3::identity(), trans: Vector3::new(-t, 0.0, z) };
+        let gv = vec![Vector3::new(-1.0, 0.0, w); uvlm.lattice.grid.len()];
+        let l = uvlm.step(&StepInput { t, pose, grid_velocity: &gv, moment_point: Vector3::zeros() }).unwrap();
+        if k >= n && (k - n) % (n / 32) == 0 {
+            out.push(l.force.z);
+        }
+    }
+    out
+}
+
+/// The runs for Δt = T/32 … T/256, successive differences (relative to the finest run's amplitude) and
+/// observed orders.
+fn orders(shedding: WakeShedding, convection: WakeConvection, cores: Cores) -> (Vec<Vec<f64>>, Vec<f64>, Vec<f64>) {
+    let runs: Vec<Vec<f64>> = [32, 64, 128, 256].iter().map(|&n| heave_force(n, shedding, convection, cores)).collect();
+    let amp = runs[3].iter().fold(0.0f64, |a, f| a.max(f.abs()));
+    let e: Vec<f64> = (0..3).map(|i| runs[i].iter().zip(&runs[i + 1]).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max) / amp).collect();
+    let p: Vec<f64> = (0..2).map(|i| (e[i] / e[i + 1]).log2()).collect();
+    println!(
+        "{shedding:?}, {convection:?} wake, core {} c: differences {:.3e} / {:.3e} / {:.3e} of the amplitude {amp:.4}, orders {:.2} / {:.2}",
+        cores.radius, e[0], e[1], e[2], p[0], p[1]
+    );
+    (runs, e, p)
+}
+
+/// Largest difference between the lagged runs' first-order Richardson extrapolation (2 F_256 − F_128) and
+/// the finest midpoint run, relative to the latter's amplitude.
+fn limit_gap(lag: &[Vec<f64>], mid: &[Vec<f64>]) -> f64 {
+    let amp = mid[3].iter().fold(0.0f64, |a, f| a.max(f.abs()));
+    lag[3].iter().zip(&lag[2]).zip(&mid[3]).map(|((a, b), m)| (2.0 * a - b - m).abs()).fold(0.0, f64::max) / amp
+}
+
+const THIN: Cores = Cores { radius: 1e-2, growth_per_period: 0.0 };
+
+#[test]
+fn midpoint_shedding_is_second_order_in_the_time_step() {
+    let (lag, el, pl) = orders(WakeShedding::Lagged, WakeConvection::Freestream, THIN);
+    let (mid, em, pm) = orders(WakeShedding::Midpoint, WakeConvection::Freestream, THIN);
+    let gap = limit_gap(&lag, &mid);
+    println!("lagged extrapolated vs midpoint at T/256: {gap:.3e} of the amplitude");
+    assert!(pl[1] > 0.8 && pl[1] < 1.3, "lagged shedding's observed order {:.2} (expected first order)", pl[1]);
+    assert!(pm[1] > 1.7, "midpoint shedding's observed order {:.2} (expected second order)", pm[1]);
+    assert!(em[2] < 0.1 * el[2], "midpoint's finest difference {:.3e} against the lagged one's {:.3e}", em[2], el[2]);
+    assert!(gap < 3e-3, "the two schemes' limits differ by {gap:.3e} of the amplitude");
+}
+
+#[test]
+fn midpoint_shedding_stays_second_order_with_growing_panel_sized_cores() {
+    let cores = Cores { radius: 0.25, growth_per_period: 0.0625 };
+    let (_, _, p) = orders(WakeShedding::Midpoint, WakeConvection::Freestream, cores);
+    assert!(p[0] > 1.9 && p[1] > 1.9, "midpoint shedding's observed orders {:.2} / {:.2} with growing cores", p[0], p[1]);
+}
+
+/// The free wake (not run by default: ≈ 1 min): measured lagged orders 0.92 / 0.99, midpoint 1.52 / 1.84 at
+/// 12 × 6 panels, differences at T/256 1.1e-2 and 2.9e-4 of the amplitude.
+#[test]
+#[ignore]
+fn midpoint_shedding_with_the_free_wake() {
+    let (lag, _, _) = orders(WakeShedding::Lagged, WakeConvection::Free, THIN);
+    let (mid, _, _) = orders(WakeShedding::Midpoint, WakeConvection::Free, THIN);
+    println!("lagged extrapolated vs midpoint at T/256: {:.3e} of the amplitude", limit_gap(&lag, &mid));
+}
