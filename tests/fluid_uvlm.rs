@@ -3,21 +3,29 @@
 //!
 //! Sources and tolerances:
 //! - Wagner function Φ(s) (exact values, BENCHMARKS.md): s = 4: 0.7580, 10: 0.8750, 20: 0.9366. A UVLM at
-//!   high aspect ratio, normalised by the same lattice's steady lift, must be within 5% from s = 4 on
-//!   (issue 5; BENCHMARKS.md expects about 2%). s = 1–2 are printed, not asserted (discrete starting vortex).
+//!   high aspect ratio (AR 200, 20 × nc panels, U dt = one chordwise panel, the classical choice),
+//!   normalised by the same lattice's steady lift, must be within 5% from s = 4 on (issue 5; BENCHMARKS.md
+//!   expects about 2%) with the default (midpoint) shedding at nc = 16 and with the lagged one at nc = 8, and
+//!   the midpoint shedding's error at s = 4 must fall from nc = 8 to 16. s = 1–2 are printed, not asserted (discrete starting vortex).
+//!   Measured at s = 4: midpoint +4.68 / +3.93 % (nc = 8 / 16), lagged +1.47 / +1.34 %. The lagged
+//!   shedding's better figure is a cancellation, not accuracy: its half-step lag offsets the lattice's
+//!   error at one panel per step, and refining Δt alone moves it away from Wagner (nc = 8, U dt = c/8,
+//!   c/16, c/32: lagged +1.47, +4.37, +5.59 %, midpoint +4.68, +5.91, +6.35 %, both towards ≈ +6.6 %;
+//!   nc = 32 at c/32, c/64: lagged +1.28, +2.78 %, midpoint +3.27, +3.76 %): the semi-discrete answer
+//!   approaches Wagner slowly with the chordwise lattice (validation/fluid.md).
 //! - Forces two ways: Kutta–Joukowski + dΓ/dt (loads.rs) against −dI/dt of the vortex impulse on the same run
 //!   at dt = c/(48 U), heave at reduced frequency pi (potential-flow identity; the difference falls at first
 //!   order in dt, the vorticity shed within a step, down to dt = c/(48 U)): rms difference over the second half
-//!   within 2% of the peak force, worst sample within 5%. Measured (second-order wake, the default): rms 11.4 /
-//!   4.0 / 1.45 / 1.58 / 1.58 % at dt = c/U / 12, 24, 48, 96, worst 16.3 / 6.1 / 3.8 / 5.4 %; Euler wake: rms 11.4 /
-//!   3.9 / 1.46 / 1.66 %, worst 16.3 / 5.9 / 2.5 / 5.8 %. Below c/(48 U) neither falls further: the free
-//!   wake's roll-up (core 1 % of the chord, rows c/96 apart) puts step-to-step noise into the central
-//!   difference of I, amplified by 1/dt; the worst sample is an extreme of that noise (the earlier 3 % on the
-//!   worst sample passed with Euler's 2.5 % and failed with the second-order wake's 3.8 %), the rms is the
-//!   statistic that converges.
+//!   within 2% of the peak force, worst sample within 5%. Measured (midpoint shedding and second-order wake,
+//!   the defaults): rms 8.8 / 2.2 / 1.18 / 1.93 % at dt = c/U / 12, 24, 48, 96, worst 12.9 / 3.6 / 2.7 /
+//!   6.4 %; lagged shedding: rms 11.4 / 4.0 / 1.45 / 1.58 %, worst 16.3 / 6.1 / 3.8 / 5.4 %; lagged with the
+//!   Euler wake: rms 11.4 / 3.9 / 1.46 / 1.66 %, worst 16.3 / 5.9 / 2.5 / 5.8 %. Below c/(48 U) none falls
+//!   further: the free wake's roll-up (core 1 % of the chord, rows c/96 apart) puts step-to-step noise into
+//!   the central difference of I, amplified by 1/dt; the worst sample is an extreme of that noise, the rms
+//!   is the statistic that converges.
 
 use flapfsi::fluid::lattice::Lattice;
-use flapfsi::fluid::uvlm::{Pose, StepInput, Uvlm, UvlmConfig};
+use flapfsi::fluid::uvlm::{Pose, StepInput, Uvlm, UvlmConfig, WakeShedding};
 use nalgebra::Vector3;
 
 mod common;
@@ -25,17 +33,27 @@ use common::{impulsive, wagner_exact};
 
 #[test]
 fn impulsive_start_follows_wagner() {
-    let r = impulsive(200.0, 20, 8, 2f64.to_radians(), 80, |_| {});
-    println!("AR 200, 20 x 8 panels, {} wake rings", r.uvlm.wake_size().1);
-    for s in [1.0, 2.0, 4.0, 10.0, 20.0] {
-        let k = r.s.iter().position(|ss| (ss - s).abs() < 1e-9).unwrap();
-        let v = r.lift_ratio[k];
-        let w = wagner_exact(s);
-        println!("s = {s:>4}: C_L/C_L,steady {v:.4}, Wagner {w:.4} ({:+.2}%)", 100.0 * (v / w - 1.0));
-        if s >= 4.0 {
-            assert!((v / w - 1.0).abs() < 0.05, "s = {s}: {v} vs {w}");
+    // s = 4 error per lattice (nc chordwise panels, U dt = one panel) and scheme
+    let mut err = Vec::new();
+    for (nc, shedding) in [(8, WakeShedding::Midpoint), (16, WakeShedding::Midpoint), (8, WakeShedding::Lagged)] {
+        let r = impulsive(200.0, 20, nc, 2f64.to_radians(), 10 * nc, |c| c.wake_shedding = shedding);
+        println!("AR 200, 20 x {nc} panels, {shedding:?} shedding, {} wake rings", r.uvlm.wake_size().1);
+        for s in [1.0, 2.0, 4.0, 10.0, 20.0] {
+            let k = r.s.iter().position(|ss| (ss - s).abs() < 1e-9).unwrap();
+            let v = r.lift_ratio[k];
+            let w = wagner_exact(s);
+            println!("  s = {s:>4}: C_L/C_L,steady {v:.4}, Wagner {w:.4} ({:+.2}%)", 100.0 * (v / w - 1.0));
+            if s == 4.0 {
+                err.push((nc, shedding, v / w - 1.0));
+            }
+            if (nc == 16 || shedding == WakeShedding::Lagged) && s >= 4.0 {
+                assert!((v / w - 1.0).abs() < 0.05, "{shedding:?}, 20 x {nc}, s = {s}: {v} vs {w}");
+            }
         }
     }
+    // the default (midpoint) shedding approaches Wagner as the lattice is refined
+    let mid: Vec<f64> = err.iter().filter(|e| e.1 == WakeShedding::Midpoint).map(|e| e.2.abs()).collect();
+    assert!(mid[1] < mid[0], "midpoint shedding's error at s = 4 does not fall with the lattice: {mid:?}");
 }
 
 /// Rms and worst |F_KJ - F_impulse| over the second half of a heaving/surging run, relative to the peak.

@@ -3,12 +3,14 @@
 //! Self-convergence (no analytic solution exists for a free wake): the paper's rigid plate at 10 Hz (8 × 4,
 //! all free edges shedding), the point row shed at t = 8 ms seen at t = 14 ms (before the first reversal,
 //! so no wake–plate encounter), for Δt = 1, 0.5, 0.25, 0.125 ms; the metric is the median over the row's
-//! points of the distance between successive Δt. Both schemes share the explicit shedding (the newest ring
-//! takes the edge circulation of the step before, a first-order lag) and the impulsive start, so neither
-//! shows a clean second order; what the test asks is that removing Euler's first-order convection error
-//! shows (measured: Euler 1.57e-3 / 6.71e-4 / 3.01e-4 m, orders 1.23 / 1.16; AB2 1.15e-3 / 4.31e-4 /
-//! 1.39e-4 m, orders 1.42 / 1.63): AB2's finest difference below 0.6 of Euler's (0.46 measured) and its
-//! observed order at the finest pair above Euler's by more than 0.25 (0.47 measured). A mis-wired velocity
+//! points of the distance between successive Δt. Both share the case's shedding and the start from rest,
+//! and the row's points near the rolled-up edge vortices are sensitive to everything upstream, so neither
+//! shows a clean order; what the test asks is that removing Euler's first-order convection error shows.
+//! Measured with the midpoint shedding (the default): Euler 1.44e-3 / 6.34e-4 / 3.38e-4 m, orders 1.19 /
+//! 0.91; AB2 1.18e-3 / 5.59e-4 / 1.46e-4 m, orders 1.07 / 1.93 (with the lagged shedding, before it was
+//! the default: Euler orders 1.23 / 1.16, AB2 1.42 / 1.63). Asserted: AB2's finest difference below 0.6
+//! of Euler's (0.43 measured) and its observed order at the finest pair above Euler's by more than 0.25
+//! (1.02 measured). A mis-wired velocity
 //! history (a row paired with another row's velocity) would make AB2 inconsistent: its differences would
 //! stop shrinking.
 use flapfsi::app::aero_cmd::{rigid_flap_motion, uvlm_config};

@@ -16,7 +16,7 @@ pub struct Impulsive {
 
 /// Flat wing of chord 1 and span `ar` (ns × nc panels, quarter-panel tip insets) impulsively started at
 /// angle `a` with unit speed, trailing-edge shedding, core 1e-3, one chordwise panel per step; `tune`
-/// edits the configuration.
+/// edits the configuration (its time step included).
 pub fn impulsive(ar: f64, ns: usize, nc: usize, a: f64, steps: usize, tune: impl Fn(&mut UvlmConfig)) -> Impulsive {
     let lat = Lattice::rectangular(ar, 1.0, ns, nc, 0.25).unwrap().with_span_inset(0.25, 0.25).unwrap();
     let u_rel = Vector3::new(a.cos(), 0.0, a.sin());
@@ -27,6 +27,7 @@ pub fn impulsive(ar: f64, ns: usize, nc: usize, a: f64, steps: usize, tune: impl
     let mut cfg = UvlmConfig::trailing_edge(1.0, dt);
     cfg.core_radius = 1e-3;
     tune(&mut cfg);
+    let dt = cfg.dt;
     let mut uvlm = Uvlm::new(lat, cfg).unwrap();
     let gv = vec![-u_rel; uvlm.lattice.grid.len()];
     let (mut s, mut lift_ratio, mut forces) = (Vec::new(), Vec::new(), Vec::new());
