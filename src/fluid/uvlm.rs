@@ -68,7 +68,7 @@
 //! and the wake points are evaluated with the tree code of [`super::tree`] (θ = 0 gives the vectorised
 //! direct sum of [`super::kernel`]).
 
-use super::biot_savart::{ring_with, segment_with, CoreModel, Segment};
+use super::biot_savart::{direct_sum_with, ring_with, CoreModel, Segment};
 use super::lattice::{Edge, Lattice, LatticeError};
 use super::loads::{assemble, vector_area, Loads, SegmentLoadInput};
 use super::particles::{amalgamate, Particle};
@@ -739,10 +739,10 @@ impl Uvlm {
         self.rings_inertial = self.lattice.rings.iter().map(|p| pose.apply(p)).collect();
         self.colloc_inertial = self.lattice.colloc.iter().map(|p| pose.apply(p)).collect();
         self.normals_inertial = self.lattice.normals.iter().map(|v| pose.rot * v).collect();
-        // shed (provisionally): a new row 0 on the moved edge, the ring behind it with the last accepted
-        // edge circulation
+        // shed (provisionally): a new row 0 on the moved edge, the ring behind it with the part of its
+        // strength known before the solve, (1 − w) × the last accepted edge circulation
         let mut first = Vec::with_capacity(self.sheets.len());
-        // the part of the new ring's strength known before the solve; solve_and_load adds w Γ(t_n)
+        // solve_and_load adds the rest, w Γ(t_n)
         let lagged = 1.0 - self.shed_weight(step);
         for sh in &mut self.sheets {
             let row: Vec<Vector3<f64>> = sh.chain.iter().map(|&g| self.rings_inertial[g]).collect();
@@ -874,12 +874,7 @@ impl Uvlm {
             let rows: Vec<Vec<f64>> = (0..n)
                 .into_par_iter()
                 .map(|k| {
-                    shed.iter()
-                        .map(|(_, segs)| {
-                            let u: Vector3<f64> = segs.iter().map(|s| s.gamma * segment_with(&x[k], &s.a, &s.b, rc.max(s.core), model)).sum();
-                            u.dot(&nrm[k])
-                        })
-                        .collect()
+                    shed.iter().map(|(_, segs)| direct_sum_with(&x[k], segs, rc, model).dot(&nrm[k])).collect()
                 })
                 .collect();
             for (k, row) in rows.iter().enumerate() {
