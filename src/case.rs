@@ -186,7 +186,8 @@ pub struct Fluid {
     #[serde(default)]
     pub shedding: Shedding,
     /// Vatistas vortex-core radius of the wake, m; default half a chordwise panel (smaller cores let the
-    /// free wake of the paper's case go unstable within two beats, see validation/fluid.md).
+    /// free wake of the paper's case go unstable within two beats, see validation/fluid.md). At most 1.2
+    /// shortest panel edges: the body's influence matrix uses the same core and turns singular near 1.3.
     #[serde(default)]
     pub core_radius: Option<f64>,
     /// Core radius, m, with which the bound lattice acts on the wake points (its field regularised over a
@@ -1005,6 +1006,24 @@ impl Case {
                 if rc >= 0.5 * self.wing.chord {
                     return Err(Violation::new(key, rc, "a vortex core must be much smaller than the chord"));
                 }
+            }
+        }
+        if let Some(rc) = self.fluid.core_radius {
+            // the body's influence matrix uses the wake core (crate::fluid::uvlm::MAX_CORE_PER_PANEL_EDGE)
+            let [ns, nc] = self.fluid.panels;
+            let h = (self.wing.chord / nc as f64).min(self.wing.length / ns as f64);
+            let limit = crate::fluid::uvlm::MAX_CORE_PER_PANEL_EDGE;
+            if rc > limit * h {
+                return Err(Violation::new(
+                    "fluid.core_radius",
+                    rc,
+                    &format!(
+                        "it is {:.2} times the shortest panel edge of the {ns} x {nc} lattice ({h:.4e} m); above {limit} the cored \
+                         bound rings make the UVLM's no-penetration system singular: use a core of at most {:.4e} m or fewer panels",
+                        rc / h,
+                        limit * h
+                    ),
+                ));
             }
         }
         if let Some(d) = self.fluid.core_growth {

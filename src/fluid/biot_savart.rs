@@ -10,8 +10,10 @@
 //! is replaced by l² (h⁴ + r_c⁴)^{1/2}. Why this model: it is algebraic (no exponential, as cheap as the
 //! singular kernel), smooth and monotone in h, fits measured tip-vortex swirl profiles better than the
 //! Rankine or Scully (n = 1) cores, and its far field converges to the singular kernel as (r_c/h)⁴ — so
-//! the core only touches close encounters (wake–wake, wake–wing) and leaves the bound-lattice influence
-//! matrix, whose collocation points are half a panel away from every segment, practically unchanged.
+//! the core mostly touches close encounters (wake–wake, wake–wing). The bound lattice's influence matrix,
+//! whose collocation points are half a panel from the nearest segments, does feel it: at a core of half a
+//! panel those segments act with 1/√2 of their singular strength, and at about 1.3 panels the matrix
+//! turns singular ([`super::uvlm::MAX_CORE_PER_PANEL_EDGE`] bounds the core a UVLM accepts).
 //! A segment's velocity on its own line (h → 0) is zero, which is what the Kutta–Joukowski force
 //! evaluation at segment midpoints needs.
 

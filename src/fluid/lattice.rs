@@ -163,6 +163,21 @@ impl Lattice {
         Ok(())
     }
 
+    /// The shortest edge of any panel of the grid, m (the length the vortex core is measured against,
+    /// [`super::uvlm::MAX_CORE_PER_PANEL_EDGE`]).
+    pub fn shortest_panel_edge(&self) -> f64 {
+        let mut h = f64::INFINITY;
+        for j in 0..self.ns {
+            for i in 0..self.nc {
+                let p = self.panel_corners(i, j);
+                for e in 0..4 {
+                    h = h.min((p[(e + 1) % 4] - p[e]).norm());
+                }
+            }
+        }
+        h
+    }
+
     /// The panel's grid corners `P(i,j), P(i,j+1), P(i+1,j+1), P(i+1,j)`.
     pub fn panel_corners(&self, i: usize, j: usize) -> [Vector3<f64>; 4] {
         [self.grid[self.gi(i, j)], self.grid[self.gi(i, j + 1)], self.grid[self.gi(i + 1, j + 1)], self.grid[self.gi(i + 1, j)]]

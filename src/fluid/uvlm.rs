@@ -515,6 +515,20 @@ pub struct StepInput<'a> {
     pub moment_point: Vector3<f64>,
 }
 
+/// Largest ratio of the vortex core radius to the lattice's shortest panel edge that a UVLM accepts.
+///
+/// The body's influence matrix is evaluated with the wake's core (the newest shed ring's edge segment must
+/// cancel the bound ring's with the same kernel). The segments nearest a collocation point are half a panel
+/// away, so a core of the order of a panel weakens the matrix's near field, and at about 1.3 panels one of
+/// its eigenvalues passes through zero: smallest over largest singular value of a flat rectangular lattice
+/// (16 × 8 … 32 × 16 and 8 × 8, panel aspect ratios 0.5–2, test
+/// `influence_matrix_turns_singular_when_the_core_exceeds_a_panel`) stays within a factor 2 of the singular
+/// kernel's up to a core of 1.1 panel edges and falls by 10–100× between 1.2 and 1.35. The paper case at
+/// 32 × 16 with a 1.667 mm core (1.33 panels) had 10× the circulation of a 1.5 mm core at step 1 and blew
+/// up at step 2; 1.2 is the last ratio at which every lattice tried kept within 3× of its singular-kernel
+/// conditioning.
+pub const MAX_CORE_PER_PANEL_EDGE: f64 = 1.2;
+
 /// Influence matrix A_kl = u_ring l(x_k) · n_k of a lattice (body frame), plus optional extra
 /// influence of rings tied to panels (steady wake), as (panel, ring, factor).
 fn influence(l: &Lattice, rc: f64, model: CoreModel, extra: &[(usize, [Vector3<f64>; 4], f64)]) -> Mat<f64> {
@@ -569,6 +583,15 @@ impl Uvlm {
             return Err(UvlmError::Config(format!(
                 "core radius {} and density {} must be non-negative and theta {} in [0, 1)",
                 config.core_radius, config.density, config.theta
+            )));
+        }
+        let h = lattice.shortest_panel_edge();
+        if config.core_radius > MAX_CORE_PER_PANEL_EDGE * h {
+            return Err(UvlmError::Config(format!(
+                "core radius {:.4e} m is {:.2} times the lattice's shortest panel edge ({h:.4e} m): above {MAX_CORE_PER_PANEL_EDGE} \
+                 the cored bound rings make the no-penetration system singular (validation/fluid.md); refine the core or coarsen the lattice",
+                config.core_radius,
+                config.core_radius / h
             )));
         }
         let n = lattice.n();
@@ -1271,6 +1294,37 @@ pub fn steady(l: &Lattice, u_inf: Vector3<f64>, density: f64, rc: f64, wake_leng
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The body's influence matrix with a cored kernel (the wake core, see [`MAX_CORE_PER_PANEL_EDGE`]):
+    /// its conditioning (smallest / largest singular value) holds up to about one panel edge and collapses
+    /// between 1.2 and 1.5 panel edges, on flat rectangular lattices with panel aspect ratios 0.5–2. Asserted:
+    /// at the accepted limit (1.2) within 3× of the singular kernel's, at its worst in 1.25–1.5 below 1/10 of
+    /// it; and a
+    /// [`Uvlm::new`] above the limit is refused with the ratio in the message.
+    #[test]
+    fn influence_matrix_turns_singular_when_the_core_exceeds_a_panel() {
+        for (ns, nc, length) in [(16, 8, 0.05), (32, 16, 0.05), (16, 8, 0.02), (8, 8, 0.01), (16, 8, 0.04)] {
+            let l = Lattice::rectangular(length, 0.02, ns, nc, 0.25).unwrap();
+            let h = l.shortest_panel_edge();
+            let inv_cond = |f: f64| {
+                let s = influence(&l, f * h, CoreModel::Vatistas, &[]).singular_values().unwrap();
+                s.iter().cloned().fold(f64::INFINITY, f64::min) / s.iter().cloned().fold(0.0, f64::max)
+            };
+            let (c0, c1, c12) = (inv_cond(0.0), inv_cond(1.0), inv_cond(MAX_CORE_PER_PANEL_EDGE));
+            // the eigenvalue's zero crossing lies between 1.25 and 1.5 panel edges, by lattice
+            let worst = [1.25, 1.3, 1.35, 1.4, 1.5].iter().map(|&f| inv_cond(f)).fold(f64::INFINITY, f64::min);
+            println!("{ns} x {nc}, length {length}: 1/cond {c0:.2e} (singular), {c1:.2e} (1 panel), {c12:.2e} (1.2), {worst:.2e} (worst of 1.25-1.5)");
+            assert!(c1 > 0.5 * c0 && c12 > c0 / 3.0, "{ns} x {nc}: conditioning lost below the limit");
+            assert!(worst < 0.1 * c0, "{ns} x {nc}: still well conditioned at 1.25-1.5 panel edges ({worst:.2e} against {c0:.2e})");
+        }
+        let l = Lattice::rectangular(0.05, 0.02, 32, 16, 0.25).unwrap();
+        let config = UvlmConfig { core_radius: 1.6666666667e-3, ..UvlmConfig::trailing_edge(1.25, 1e-3) };
+        match Uvlm::new(l, config) {
+            Err(UvlmError::Config(m)) => assert!(m.contains("1.33 times the lattice's shortest panel edge"), "{m}"),
+            Err(e) => panic!("wrong error {e}"),
+            Ok(_) => panic!("a core of 1.33 panel edges was accepted"),
+        }
+    }
 
     /// A point carried by the rigid rotation u = ω ẑ × x (a point circling a vortex's axis) for one
     /// revolution; the exact path returns it to its start. Global error of [`advance_points`] after one
