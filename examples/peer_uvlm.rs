@@ -192,6 +192,8 @@ fn lattice(a: &Args) -> anyhow::Result<Lattice> {
 fn config(a: &Args, dt: f64) -> UvlmConfig {
     let mut cfg = UvlmConfig::trailing_edge(a.density, dt);
     cfg.core_radius = a.core.unwrap_or(0.03 * a.chord);
+    // PteraSoftware cores every filament, the bound ones included
+    cfg.lattice_core_radius = Some(cfg.core_radius);
     cfg.core_growth = squire_growth(a.nu, 1.0);
     cfg.wake_rows = (a.wake_rows > 0).then_some(a.wake_rows);
     cfg.theta = a.theta;

@@ -186,10 +186,16 @@ pub struct Fluid {
     #[serde(default)]
     pub shedding: Shedding,
     /// Vatistas vortex-core radius of the wake, m; default half a chordwise panel (smaller cores let the
-    /// free wake of the paper's case go unstable within two beats, see validation/fluid.md). At most 1.2
-    /// shortest panel edges: the body's influence matrix uses the same core and turns singular near 1.3.
+    /// free wake of the paper's case go unstable within two beats, see validation/fluid.md).
     #[serde(default)]
     pub core_radius: Option<f64>,
+    /// Core radius, m, of the bound lattice on its own collocation points and loads (the body's influence
+    /// matrix; the newest shed segments on the edges take it too); default the wake's `core_radius` (as
+    /// PteraSoftware), 0 the classical singular lattice (validation/fluid.md: the wake's core over-predicts
+    /// the plate's lift; the singular lattice is first order in Δt with panel-sized cores). At most 1.2
+    /// shortest panel edges: the matrix turns singular near 1.3.
+    #[serde(default)]
+    pub lattice_core_radius: Option<f64>,
     /// Core radius, m, with which the bound lattice acts on the wake points (its field regularised over a
     /// panel, so that a wake point passing a bound segment is not flung away); default one chordwise
     /// panel. Set it (and `core_radius`) to the coarse lattice's values to refine the lattice at a fixed
@@ -343,6 +349,7 @@ impl Default for Fluid {
             panels: default_fluid_panels(),
             shedding: Shedding::default(),
             core_radius: None,
+            lattice_core_radius: None,
             bound_core_radius: None,
             core_growth: None,
             wake_truncation: 0,
@@ -1008,20 +1015,30 @@ impl Case {
                 }
             }
         }
-        if let Some(rc) = self.fluid.core_radius {
-            // the body's influence matrix uses the wake core (crate::fluid::uvlm::MAX_CORE_PER_PANEL_EDGE)
+        // the lattice's own core: its key, or the wake core's when it is unset
+        let lattice_core = match (self.fluid.lattice_core_radius, self.fluid.core_radius) {
+            (Some(rc), _) => Some(("fluid.lattice_core_radius", rc)),
+            (None, Some(rc)) => Some(("fluid.core_radius", rc)),
+            (None, None) => None,
+        };
+        if let Some(rc) = self.fluid.lattice_core_radius {
+            non_negative("fluid.lattice_core_radius", rc)?;
+        }
+        if let Some((key, rc)) = lattice_core {
+            // the body's influence matrix turns singular (crate::fluid::uvlm::MAX_CORE_PER_PANEL_EDGE)
             let [ns, nc] = self.fluid.panels;
             let h = (self.wing.chord / nc as f64).min(self.wing.length / ns as f64);
             let limit = crate::fluid::uvlm::MAX_CORE_PER_PANEL_EDGE;
             if rc > limit * h {
                 return Err(Violation::new(
-                    "fluid.core_radius",
+                    key,
                     rc,
                     &format!(
                         "it is {:.2} times the shortest panel edge of the {ns} x {nc} lattice ({h:.4e} m); above {limit} the cored \
-                         bound rings make the UVLM's no-penetration system singular: use a core of at most {:.4e} m or fewer panels",
+                         bound rings make the UVLM's no-penetration system singular: use a core of at most {:.4e} m or fewer panels{}",
                         rc / h,
-                        limit * h
+                        limit * h,
+                        if key == "fluid.core_radius" { ", or give the lattice its own core (fluid.lattice_core_radius, e.g. 0)" } else { "" }
                     ),
                 ));
             }

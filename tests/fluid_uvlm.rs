@@ -56,6 +56,36 @@ fn impulsive_start_follows_wagner() {
     assert!(mid[1] < mid[0], "midpoint shedding's error at s = 4 does not fall with the lattice: {mid:?}");
 }
 
+/// The wake's core must not change the plate's lift: an impulsively started flat wing (AR 2.5, the paper's
+/// planform, 15 × 8 panels, 1°, trailing-edge shedding, free wake) with the cores the paper case uses
+/// (half a chordwise panel, the default, and one panel, the coupled Δt study's) must reach the steady lift
+/// of the same lattice (singular kernel, [`flapfsi::fluid::uvlm::steady`]; itself −0.37 % from the
+/// lifting-surface slope, `fluid_vlm`) after 20 chords (s = 40, where Wagner's deficit is below 0.2 % on
+/// this aspect ratio: a 0.008-panel core reads 0.9986 at s = 20) — with the singular bound lattice
+/// (`lattice_core_radius = Some(0.0)`). Tolerance 1.5 %: the wake's core still acts on the plate through the
+/// shed rows a panel behind the trailing edge. Measured (s = 40): 1.0022 (half panel), 1.0099 (one panel).
+/// The default lattice takes the wake's core (`None`) and over-predicts: 1.060 (s = 60) / 1.2577 (validation/fluid.md,
+/// why it is still the default); the one-panel case is asserted to stay above 1.15, so the test can tell.
+#[test]
+fn singular_lattice_keeps_the_steady_lift_the_wake_core_does_not() {
+    let (ar, ns, nc) = (2.5f64, 15usize, 8usize);
+    let h = (1.0 / nc as f64).min(ar / ns as f64);
+    // (wake core in panels, the lattice with the wake's core: the default)
+    for (panels, lattice_core_too) in [(0.5, false), (1.0, false), (1.0, true)] {
+        let r = impulsive(ar, ns, nc, 1f64.to_radians(), 20 * nc, |c| {
+            c.core_radius = panels * h;
+            c.lattice_core_radius = if lattice_core_too { None } else { Some(0.0) };
+        });
+        let last = *r.lift_ratio.last().unwrap();
+        println!("wake core {panels} panels (the lattice with it too, the default: {lattice_core_too}): lift / the lattice's steady lift at s = 40: {last:.4}");
+        if lattice_core_too {
+            assert!(last > 1.15, "the default (cored) lattice no longer over-predicts ({last}): is the test still sensitive?");
+        } else {
+            assert!((last - 1.0).abs() < 0.015, "wake core {panels} panels: lift ratio {last} at s = 40");
+        }
+    }
+}
+
 /// Rms and worst |F_KJ - F_impulse| over the second half of a heaving/surging run, relative to the peak.
 fn two_ways(substeps: usize) -> (f64, f64) {
     // Kutta–Joukowski + dΓ/dt vs −dI/dt (central difference) on the same run

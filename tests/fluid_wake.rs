@@ -199,8 +199,9 @@ fn uvlm_is_bitwise_deterministic_across_thread_counts() {
 /// to the largest |v · n|, with the stored circulations and the wake as they are after `accept`.
 fn no_penetration_residual(u: &Uvlm, gv: &[Vector3<f64>]) -> f64 {
     use flapfsi::fluid::biot_savart::direct_sum_with;
-    let rc = u.config.core_radius;
-    let (bound, wake) = (u.bound_segments(), u.wake_segments());
+    // the body's view: the lattice's core on the bound segments and on the wake's edge segments
+    let rc = u.config.lattice_core();
+    let (bound, wake) = (u.bound_segments(), u.body_wake_segments());
     let v = u.lattice.colloc_field(gv);
     let mut worst = 0.0f64;
     let mut scale = 0.0f64;
@@ -214,7 +215,9 @@ fn no_penetration_residual(u: &Uvlm, gv: &[Vector3<f64>]) -> f64 {
 
 /// The far-wake update (ring rows to particles, amalgamation, expiry) re-represents the wake between
 /// steps; with `far_wake_jump_correction` the stored circulations are shifted by the bound response to
-/// it, so they satisfy no-penetration with the updated wake (what keeps the jump out of the next dΓ/dt).
+/// it, so they satisfy no-penetration with the updated wake (what keeps the jump out of the next dΓ/dt),
+/// evaluated as the body sees the wake ([`Uvlm::body_wake_segments`], the lattice's core on the bound and
+/// edge segments).
 /// Checked with a frozen (freestream) wake, where nothing else moves between the solve and the end of
 /// `accept`: corrected, the residual is round-off (tolerance 1e-9 of the normal velocity: the dense LU and
 /// the direct sums in f64 give ≈ 4e-15); uncorrected, it is the jump the update makes (measured 0.7 here:

@@ -73,6 +73,7 @@ pub fn uvlm_config(case: &Case, kin: &Kinematics) -> UvlmConfig {
         Shedding::TrailingEdge => UvlmConfig::trailing_edge(f.density, dt),
     };
     cfg.core_radius = f.core_radius.unwrap_or(0.5 * case.wing.chord / f.panels[1] as f64);
+    cfg.lattice_core_radius = f.lattice_core_radius;
     cfg.wake_rows = (f.wake_truncation > 0).then_some(f.wake_truncation);
     cfg.theta = f.tree_opening;
     cfg.bound_core_for_wake = f.bound_core_radius.unwrap_or(case.wing.chord / f.panels[1] as f64);
@@ -210,6 +211,7 @@ pub fn run(case: &Case, out: &OutputDir) -> Result<AeroRun> {
             "panels": case.fluid.panels,
             "shedding": case.fluid.shedding,
             "core_radius_m": cfg.core_radius,
+            "lattice_core_radius_m": cfg.lattice_core(),
             "bound_core_radius_m": cfg.bound_core_for_wake,
             "wake_eddy_factor": case.wake_eddy_factor(kin.peak_rate()),
             "wake_truncation": case.fluid.wake_truncation,

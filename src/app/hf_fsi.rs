@@ -301,6 +301,7 @@ pub fn run(case: &Case, out: &OutputDir, restart: Option<&Path>) -> Result<(HfRu
             "wake_points": c.fluid.uvlm().map(|u| u.wake_size().0),
             "wake_rings": c.fluid.uvlm().map(|u| u.wake_size().1),
             "core_radius_m": c.fluid.uvlm().map(|u| u.config.core_radius),
+            "lattice_core_radius_m": c.fluid.uvlm().map(|u| u.config.lattice_core()),
             "bound_core_radius_m": c.fluid.uvlm().map(|u| u.config.bound_core_for_wake),
         },
         "coupling": {

@@ -121,8 +121,19 @@ impl Pose {
 pub struct UvlmConfig {
     /// Fluid density, kg/m^3.
     pub density: f64,
-    /// Vatistas core radius, m.
+    /// Vatistas core radius of the wake, m (initial; the cores grow with age by `core_growth`).
     pub core_radius: f64,
+    /// Core radius of the bound lattice acting on its own collocation points and loads, m: the body's
+    /// influence matrix, the bound segments in the load sums and the newest shed rings' segments lying on
+    /// the shedding edges (which must cancel the bound edge segments with the same kernel). `None` (the
+    /// default) is the wake's `core_radius`, as PteraSoftware cores every filament; `Some(0.0)` is the
+    /// classical singular lattice. The collocation points lie half a panel from the nearest segments, so
+    /// the wake's core there over-predicts the plate's circulation (steady lift +6 % at half a panel, +26 %
+    /// at one panel on 8 chordwise panels, `tests/fluid_uvlm.rs`) and turns the matrix singular near 1.3
+    /// panels ([`MAX_CORE_PER_PANEL_EDGE`]); the singular lattice removes that but is not yet the default:
+    /// the segment leaving the edge changes its core in one step (lattice core → wake core), which makes the
+    /// shedding first order in Δt with panel-sized cores (validation/fluid.md).
+    pub lattice_core_radius: Option<f64>,
     /// Edges that shed wake.
     pub shedding: Vec<Edge>,
     /// Keep at most this many wake rows (steps) per edge; `None` keeps the whole wake.
@@ -253,6 +264,7 @@ impl UvlmConfig {
         UvlmConfig {
             density,
             core_radius: 1e-4,
+            lattice_core_radius: None,
             shedding: vec![Edge::Trailing],
             wake_rows: None,
             theta: 0.0,
@@ -272,6 +284,10 @@ impl UvlmConfig {
             wake_integration: WakeIntegration::AdamsBashforth2,
             wake_shedding: WakeShedding::Midpoint,
         }
+    }
+    /// The bound lattice's core on itself ([`UvlmConfig::lattice_core_radius`]; the wake's when unset).
+    pub fn lattice_core(&self) -> f64 {
+        self.lattice_core_radius.unwrap_or(self.core_radius)
     }
     /// All free edges (leading, tip, trailing) shed.
     pub fn all_free_edges(density: f64, dt: f64) -> UvlmConfig {
@@ -310,7 +326,10 @@ impl WakeSheet {
     /// The sheet's vortex segments with net strengths (shared segments merged); the core of a segment of
     /// age τ is (rc0² + g τ)^½ with g = 4 · 1.25643 · ν δ (`core_growth`, Squire's diffusion of a
     /// Lamb–Oseen core; τ = the age of the point row in steps times dt).
-    fn segments(&self, out: &mut Vec<Segment>, rc0: f64, growth: f64, dt: f64) {
+    ///
+    /// With `edge_core`, the segments along row 0 (on the shedding edge, where they coincide with the bound
+    /// edge segments) take that core instead: the body's view of the wake ([`UvlmConfig::lattice_core_radius`]).
+    fn segments(&self, out: &mut Vec<Segment>, rc0: f64, growth: f64, dt: f64, edge_core: Option<f64>) {
         let ages = self.ages();
         let core = |r: f64| {
             let age = if r.fract() == 0.0 { ages[r as usize] } else { 0.5 * (ages[r as usize] + ages[r as usize + 1]) };
@@ -330,7 +349,11 @@ impl WakeSheet {
                 // along row r: ring r's front minus ring r-1's back
                 let gam = g(r as isize, s as isize) - g(r as isize - 1, s as isize);
                 if gam != 0.0 {
-                    out.push(Segment { a: self.rows[r][s], b: self.rows[r][s + 1], gamma: gam, core: core(r as f64) });
+                    let c = match edge_core {
+                        Some(c) if r == 0 => c,
+                        _ => core(r as f64),
+                    };
+                    out.push(Segment { a: self.rows[r][s], b: self.rows[r][s + 1], gamma: gam, core: c });
                 }
             }
             if r + 1 < nr {
@@ -517,16 +540,16 @@ pub struct StepInput<'a> {
 
 /// Largest ratio of the vortex core radius to the lattice's shortest panel edge that a UVLM accepts.
 ///
-/// The body's influence matrix is evaluated with the wake's core (the newest shed ring's edge segment must
-/// cancel the bound ring's with the same kernel). The segments nearest a collocation point are half a panel
-/// away, so a core of the order of a panel weakens the matrix's near field, and at about 1.3 panels one of
-/// its eigenvalues passes through zero: smallest over largest singular value of a flat rectangular lattice
+/// The body's influence matrix is evaluated with [`UvlmConfig::lattice_core_radius`] (until 2026-12-20 with
+/// the wake's core). The segments nearest a collocation point are half a panel away, so a core of the order
+/// of a panel weakens the matrix's near field, and at about 1.3 panels one of its eigenvalues passes through
+/// zero: smallest over largest singular value of a flat rectangular lattice
 /// (16 × 8 … 32 × 16 and 8 × 8, panel aspect ratios 0.5–2, test
 /// `influence_matrix_turns_singular_when_the_core_exceeds_a_panel`) stays within a factor 2 of the singular
 /// kernel's up to a core of 1.1 panel edges and falls by 10–100× between 1.2 and 1.35. The paper case at
-/// 32 × 16 with a 1.667 mm core (1.33 panels) had 10× the circulation of a 1.5 mm core at step 1 and blew
-/// up at step 2; 1.2 is the last ratio at which every lattice tried kept within 3× of its singular-kernel
-/// conditioning.
+/// 32 × 16 with a 1.667 mm core (1.33 panels) in its matrix had 10× the circulation of a 1.5 mm core at
+/// step 1 and blew up at step 2; 1.2 is the last ratio at which every lattice tried kept within 3× of its
+/// singular-kernel conditioning.
 pub const MAX_CORE_PER_PANEL_EDGE: f64 = 1.2;
 
 /// Influence matrix A_kl = u_ring l(x_k) · n_k of a lattice (body frame), plus optional extra
@@ -586,12 +609,13 @@ impl Uvlm {
             )));
         }
         let h = lattice.shortest_panel_edge();
-        if config.core_radius > MAX_CORE_PER_PANEL_EDGE * h {
+        let lattice_core = config.lattice_core();
+        if !(lattice_core >= 0.0) || lattice_core > MAX_CORE_PER_PANEL_EDGE * h {
             return Err(UvlmError::Config(format!(
-                "core radius {:.4e} m is {:.2} times the lattice's shortest panel edge ({h:.4e} m): above {MAX_CORE_PER_PANEL_EDGE} \
-                 the cored bound rings make the no-penetration system singular (validation/fluid.md); refine the core or coarsen the lattice",
-                config.core_radius,
-                config.core_radius / h
+                "lattice core radius {:.4e} m is {:.2} times the lattice's shortest panel edge ({h:.4e} m): it must be non-negative and at most \
+                 {MAX_CORE_PER_PANEL_EDGE}, above which the cored bound rings make the no-penetration system singular (validation/fluid.md)",
+                lattice_core,
+                lattice_core / h
             )));
         }
         let n = lattice.n();
@@ -646,6 +670,14 @@ impl Uvlm {
         out
     }
 
+    /// All wake segments as the body sees them (the no-penetration right-hand side and the loads): those on
+    /// the shedding edges with [`UvlmConfig::lattice_core_radius`], the particles with at least the wake's core.
+    pub fn body_wake_segments(&self) -> Vec<Segment> {
+        let mut out = Vec::new();
+        self.body_wake_segments_into(&mut out);
+        out
+    }
+
     /// The wake segments as runs: one per sheet (rows in order) and the particles last.
     fn wake_segment_runs(&self) -> Vec<Vec<Segment>> {
         let c = &self.config;
@@ -654,7 +686,7 @@ impl Uvlm {
             .iter()
             .map(|s| {
                 let mut v = Vec::new();
-                s.segments(&mut v, c.core_radius, c.core_growth, c.dt);
+                s.segments(&mut v, c.core_radius, c.core_growth, c.dt, None);
                 v
             })
             .collect();
@@ -664,12 +696,32 @@ impl Uvlm {
 
     /// [`Uvlm::wake_segments`] into `out` (cleared first).
     fn wake_segments_into(&self, out: &mut Vec<Segment>) {
+        self.wake_segments_with(out, None);
+    }
+
+    /// The wake's segments as the body sees them (the no-penetration right-hand side and the loads): the
+    /// segments on the shedding edges with the lattice's core ([`UvlmConfig::lattice_core_radius`]).
+    fn body_wake_segments_into(&self, out: &mut Vec<Segment>) {
+        self.wake_segments_with(out, self.config.lattice_core_radius);
+    }
+
+    fn wake_segments_with(&self, out: &mut Vec<Segment>, edge_core: Option<f64>) {
         out.clear();
         let c = &self.config;
         for s in &self.sheets {
-            s.segments(out, c.core_radius, c.core_growth, c.dt);
+            s.segments(out, c.core_radius, c.core_growth, c.dt, edge_core);
         }
-        out.extend(self.particles.iter().filter_map(|p| p.as_segment()));
+        let particles = self.particles.iter().filter_map(|p| p.as_segment());
+        if edge_core.is_some() {
+            // the body's sums run with the lattice's core as their floor: the particles keep the wake's
+            // floor they had there (and have in the far-wake correction's sums)
+            out.extend(particles.map(|mut s| {
+                s.core = s.core.max(c.core_radius);
+                s
+            }));
+        } else {
+            out.extend(particles);
+        }
     }
 
     /// Number of wake points (ring-sheet points and particles) and wake rings.
@@ -821,7 +873,9 @@ impl Uvlm {
             // the cores of WakeSheet::segments: rows 0 and 1 by their ages, the legs by the mean age
             let ages = sh.ages();
             let core = |age: f64| (c.core_radius * c.core_radius + c.core_growth * age * c.dt).sqrt();
-            let (c0, c1, cl) = (core(ages[0]), core(ages[1]), core(0.5 * (ages[0] + ages[1])));
+            // the segment on the edge with the lattice's core, as the bound edge segment it cancels
+            let c0 = c.lattice_core_radius.unwrap_or_else(|| core(ages[0]));
+            let (c1, cl) = (core(ages[1]), core(0.5 * (ages[0] + ages[1])));
             for (s, &(p, sign)) in sh.adj.iter().enumerate() {
                 let (a, b, cc, d) = (sh.rows[0][s], sh.rows[0][s + 1], sh.rows[1][s + 1], sh.rows[1][s]);
                 let g = -sign * w;
@@ -867,7 +921,8 @@ impl Uvlm {
     fn solve_and_load(&mut self, input: &StepInput, step: usize, first: &[bool]) -> Result<(), UvlmError> {
         self.solves += 1;
         let n = self.lattice.n();
-        let rc = self.config.core_radius;
+        // the body's kernel: its matrix, the wake on its collocation points and the load sums
+        let lc = self.config.lattice_core();
         let w = self.shed_weight(step);
         // the rings shed over this step, whose strength takes w Γ(t_n) of their edge panel
         let shed: Vec<(usize, [Segment; 4])> = if w > 0.0 { self.new_rings(w, first) } else { Vec::new() };
@@ -876,7 +931,7 @@ impl Uvlm {
             if self.lu.is_none() {
                 let a = self.influence_body.take().unwrap_or_else(|| {
                     self.influence_builds += 1;
-                    influence(&self.lattice, rc, self.config.core_model, &[])
+                    influence(&self.lattice, lc, self.config.core_model, &[])
                 });
                 self.lu = Some(a.partial_piv_lu());
                 self.factorisations += 1;
@@ -886,7 +941,7 @@ impl Uvlm {
             }
         } else {
             if self.influence_body.is_none() {
-                self.influence_body = Some(influence(&self.lattice, rc, self.config.core_model, &[]));
+                self.influence_body = Some(influence(&self.lattice, lc, self.config.core_model, &[]));
                 self.influence_builds += 1;
             }
             let mut a = self.influence_body.clone().expect("built above");
@@ -897,7 +952,7 @@ impl Uvlm {
             let rows: Vec<Vec<f64>> = (0..n)
                 .into_par_iter()
                 .map(|k| {
-                    shed.iter().map(|(_, segs)| direct_sum_with(&x[k], segs, rc, model).dot(&nrm[k])).collect()
+                    shed.iter().map(|(_, segs)| direct_sum_with(&x[k], segs, lc, model).dot(&nrm[k])).collect()
                 })
                 .collect();
             for (k, row) in rows.iter().enumerate() {
@@ -915,9 +970,9 @@ impl Uvlm {
         let tp = std::time::Instant::now();
         // the wake's segments for the right-hand side; the bound ones (with the new Γ) are added for the loads
         let mut segs = std::mem::take(&mut self.scratch.segments);
-        self.wake_segments_into(&mut segs);
+        self.body_wake_segments_into(&mut segs);
         let mut tree = self.scratch.solve.take().unwrap_or_else(SegmentTree::empty);
-        tree.rebuild(&segs, self.config.theta, rc, self.config.core_model, self.config.kernel_precision);
+        tree.rebuild(&segs, self.config.theta, lc, self.config.core_model, self.config.kernel_precision);
         self.scratch.segments = segs;
         let u_wake = tree.velocities(&self.colloc_inertial);
         let rhs: Vec<f64> = (0..n).map(|k| -(u_wake[k] - colloc_v[k]).dot(&self.normals_inertial[k])).collect();
@@ -936,8 +991,8 @@ impl Uvlm {
                 }
             }
             let mut segs = std::mem::take(&mut self.scratch.segments);
-            self.wake_segments_into(&mut segs);
-            tree.rebuild(&segs, self.config.theta, rc, self.config.core_model, self.config.kernel_precision);
+            self.body_wake_segments_into(&mut segs);
+            tree.rebuild(&segs, self.config.theta, lc, self.config.core_model, self.config.kernel_precision);
             self.scratch.segments = segs;
         }
         let dt = self.config.dt;
