@@ -196,6 +196,11 @@ pub struct Fluid {
     /// shortest panel edges: the matrix turns singular near 1.3.
     #[serde(default)]
     pub lattice_core_radius: Option<f64>,
+    /// Age, s, over which a shed segment's core, as the body sees it, grows from `lattice_core_radius` to the
+    /// wake's (with `lattice_core_radius` set); default the time the tip takes to travel one chordwise panel
+    /// at the peak flap rate.
+    #[serde(default)]
+    pub lattice_core_transition: Option<f64>,
     /// Core radius, m, with which the bound lattice acts on the wake points (its field regularised over a
     /// panel, so that a wake point passing a bound segment is not flung away); default one chordwise
     /// panel. Set it (and `core_radius`) to the coarse lattice's values to refine the lattice at a fixed
@@ -350,6 +355,7 @@ impl Default for Fluid {
             shedding: Shedding::default(),
             core_radius: None,
             lattice_core_radius: None,
+            lattice_core_transition: None,
             bound_core_radius: None,
             core_growth: None,
             wake_truncation: 0,
@@ -1023,6 +1029,9 @@ impl Case {
         };
         if let Some(rc) = self.fluid.lattice_core_radius {
             non_negative("fluid.lattice_core_radius", rc)?;
+        }
+        if let Some(t) = self.fluid.lattice_core_transition {
+            non_negative("fluid.lattice_core_transition", t)?;
         }
         if let Some((key, rc)) = lattice_core {
             // the body's influence matrix turns singular (crate::fluid::uvlm::MAX_CORE_PER_PANEL_EDGE)

@@ -63,7 +63,9 @@ fn impulsive_start_follows_wagner() {
 /// lifting-surface slope, `fluid_vlm`) after 20 chords (s = 40, where Wagner's deficit is below 0.2 % on
 /// this aspect ratio: a 0.008-panel core reads 0.9986 at s = 20) — with the singular bound lattice
 /// (`lattice_core_radius = Some(0.0)`). Tolerance 1.5 %: the wake's core still acts on the plate through the
-/// shed rows a panel behind the trailing edge. Measured (s = 40): 1.0022 (half panel), 1.0099 (one panel).
+/// shed rows a panel behind the trailing edge. Measured (s = 40, the edge segment's core growing to the wake's
+/// over one panel's travel, `lattice_core_transition`): 1.0008 (half panel), 1.0068 (one panel); changed in
+/// one step instead, 1.0022 / 1.0099.
 /// The default lattice takes the wake's core (`None`) and over-predicts: 1.060 (s = 60) / 1.2577 (validation/fluid.md,
 /// why it is still the default); the one-panel case is asserted to stay above 1.15, so the test can tell.
 #[test]
@@ -75,6 +77,8 @@ fn singular_lattice_keeps_the_steady_lift_the_wake_core_does_not() {
         let r = impulsive(ar, ns, nc, 1f64.to_radians(), 20 * nc, |c| {
             c.core_radius = panels * h;
             c.lattice_core_radius = if lattice_core_too { None } else { Some(0.0) };
+            // the time the shed sheet takes to travel one chordwise panel at U = 1
+            c.lattice_core_transition = 1.0 / nc as f64;
         });
         let last = *r.lift_ratio.last().unwrap();
         println!("wake core {panels} panels (the lattice with it too, the default: {lattice_core_too}): lift / the lattice's steady lift at s = 40: {last:.4}");

@@ -30,6 +30,11 @@ struct Cores {
 
 /// Normal force at the sample times t = T (1 + i/32), i = 0..32, for `n` steps per period.
 fn heave_force(n: usize, shedding: WakeShedding, convection: WakeConvection, cores: Cores) -> Vec<f64> {
+    heave_force_with(n, shedding, convection, cores, None)
+}
+
+/// [`heave_force`] with the bound lattice's own core (`Some((core, transition))`, [`UvlmConfig::lattice_core_radius`]).
+fn heave_force_with(n: usize, shedding: WakeShedding, convection: WakeConvection, cores: Cores, lattice: Option<(f64, f64)>) -> Vec<f64> {
     let lat = Lattice::rectangular(4.0, 1.0, 8, 4, 0.25).unwrap();
     let omega = 2.0;
     let period = 2.0 * std::f64::consts::PI / omega;
@@ -39,6 +44,10 @@ fn heave_force(n: usize, shedding: WakeShedding, convection: WakeConvection, cor
     cfg.core_growth = cores.growth_per_period / period;
     cfg.wake_convection = convection;
     cfg.wake_shedding = shedding;
+    if let Some((core, transition)) = lattice {
+        cfg.lattice_core_radius = Some(core);
+        cfg.lattice_core_transition = transition;
+    }
     let mut uvlm = Uvlm::new(lat, cfg).unwrap();
     let h0 = 0.05;
     let mut out = Vec::new();
@@ -96,6 +105,28 @@ fn midpoint_shedding_stays_second_order_with_growing_panel_sized_cores() {
     let cores = Cores { radius: 0.25, growth_per_period: 0.0625 };
     let (_, _, p) = orders(WakeShedding::Midpoint, WakeConvection::Freestream, cores);
     assert!(p[0] > 1.9 && p[1] > 1.9, "midpoint shedding's observed orders {:.2} / {:.2} with growing cores", p[0], p[1]);
+}
+
+/// The same with the singular bound lattice (`lattice_core_radius = 0`): the shed segment's core, as the
+/// plate sees it, must grow from the lattice's to the wake's over a fixed age (here one panel's travel,
+/// 0.25 s at U = 1), not in one step. Measured orders 2.38 / 2.17; changed in one step 0.67 / 0.86 (the
+/// O(1) jump in the velocity the segment leaving the edge induces on the trailing panels). Asserted > 1.9
+/// with the transition, < 1.2 at the finest pair without it (so the test sees the mechanism).
+#[test]
+fn singular_lattice_needs_the_core_transition_to_stay_second_order() {
+    let cores = Cores { radius: 0.25, growth_per_period: 0.0625 };
+    let run = |transition: f64| {
+        let runs: Vec<Vec<f64>> = [32, 64, 128, 256].iter().map(|&n| heave_force_with(n, WakeShedding::Midpoint, WakeConvection::Freestream, cores, Some((0.0, transition)))).collect();
+        let amp = runs[3].iter().fold(0.0f64, |a, f| a.max(f.abs()));
+        let e: Vec<f64> = (0..3).map(|i| runs[i].iter().zip(&runs[i + 1]).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max) / amp).collect();
+        let p: Vec<f64> = (0..2).map(|i| (e[i] / e[i + 1]).log2()).collect();
+        println!("singular lattice, transition {transition} s: differences {:.3e} / {:.3e} / {:.3e}, orders {:.2} / {:.2}", e[0], e[1], e[2], p[0], p[1]);
+        p
+    };
+    let with = run(0.25);
+    let without = run(0.0);
+    assert!(with[0] > 1.9 && with[1] > 1.9, "orders {:.2} / {:.2} with the core transition", with[0], with[1]);
+    assert!(without[1] < 1.2, "order {:.2} without the transition: the test no longer sees the jump", without[1]);
 }
 
 /// The free wake (not run by default: ≈ 1 min): measured lagged orders 0.92 / 0.99, midpoint 1.52 / 1.84 at

@@ -74,6 +74,10 @@ pub fn uvlm_config(case: &Case, kin: &Kinematics) -> UvlmConfig {
     };
     cfg.core_radius = f.core_radius.unwrap_or(0.5 * case.wing.chord / f.panels[1] as f64);
     cfg.lattice_core_radius = f.lattice_core_radius;
+    // one chordwise panel of the tip's travel at the peak flap rate
+    let tip_speed = kin.peak_rate() * (case.wing.length + case.wing.root_offset);
+    let panel = case.wing.chord / f.panels[1] as f64;
+    cfg.lattice_core_transition = f.lattice_core_transition.unwrap_or(if tip_speed > 0.0 { panel / tip_speed } else { 0.0 });
     cfg.wake_rows = (f.wake_truncation > 0).then_some(f.wake_truncation);
     cfg.theta = f.tree_opening;
     cfg.bound_core_for_wake = f.bound_core_radius.unwrap_or(case.wing.chord / f.panels[1] as f64);
@@ -212,6 +216,7 @@ pub fn run(case: &Case, out: &OutputDir) -> Result<AeroRun> {
             "shedding": case.fluid.shedding,
             "core_radius_m": cfg.core_radius,
             "lattice_core_radius_m": cfg.lattice_core(),
+            "lattice_core_transition_s": cfg.lattice_core_transition,
             "bound_core_radius_m": cfg.bound_core_for_wake,
             "wake_eddy_factor": case.wake_eddy_factor(kin.peak_rate()),
             "wake_truncation": case.fluid.wake_truncation,

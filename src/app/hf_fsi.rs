@@ -302,6 +302,7 @@ pub fn run(case: &Case, out: &OutputDir, restart: Option<&Path>) -> Result<(HfRu
             "wake_rings": c.fluid.uvlm().map(|u| u.wake_size().1),
             "core_radius_m": c.fluid.uvlm().map(|u| u.config.core_radius),
             "lattice_core_radius_m": c.fluid.uvlm().map(|u| u.config.lattice_core()),
+            "lattice_core_transition_s": c.fluid.uvlm().map(|u| u.config.lattice_core_transition),
             "bound_core_radius_m": c.fluid.uvlm().map(|u| u.config.bound_core_for_wake),
         },
         "coupling": {

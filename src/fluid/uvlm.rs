@@ -130,10 +130,14 @@ pub struct UvlmConfig {
     /// classical singular lattice. The collocation points lie half a panel from the nearest segments, so
     /// the wake's core there over-predicts the plate's circulation (steady lift +6 % at half a panel, +26 %
     /// at one panel on 8 chordwise panels, `tests/fluid_uvlm.rs`) and turns the matrix singular near 1.3
-    /// panels ([`MAX_CORE_PER_PANEL_EDGE`]); the singular lattice removes that but is not yet the default:
-    /// the segment leaving the edge changes its core in one step (lattice core → wake core), which makes the
-    /// shedding first order in Δt with panel-sized cores (validation/fluid.md).
+    /// panels ([`MAX_CORE_PER_PANEL_EDGE`]); the singular lattice removes that (validation/fluid.md) and
+    /// wants `lattice_core_transition`.
     pub lattice_core_radius: Option<f64>,
+    /// Age, s, over which a shed segment's core as the body sees it grows from `lattice_core_radius` to the
+    /// wake's (smoothstep; with `lattice_core_radius` set). 0 changes it in one step, which with panel-sized
+    /// cores makes the shedding first order in Δt (heaving plate: orders 0.67 / 0.86 against 2.38 / 2.17
+    /// with the time of one panel's travel) and the loads rough after far-wake updates.
+    pub lattice_core_transition: f64,
     /// Edges that shed wake.
     pub shedding: Vec<Edge>,
     /// Keep at most this many wake rows (steps) per edge; `None` keeps the whole wake.
@@ -265,6 +269,7 @@ impl UvlmConfig {
             density,
             core_radius: 1e-4,
             lattice_core_radius: None,
+            lattice_core_transition: 0.0,
             shedding: vec![Edge::Trailing],
             wake_rows: None,
             theta: 0.0,
@@ -329,11 +334,17 @@ impl WakeSheet {
     ///
     /// With `edge_core`, the segments along row 0 (on the shedding edge, where they coincide with the bound
     /// edge segments) take that core instead: the body's view of the wake ([`UvlmConfig::lattice_core_radius`]).
-    fn segments(&self, out: &mut Vec<Segment>, rc0: f64, growth: f64, dt: f64, edge_core: Option<f64>) {
+    /// The body's view also takes `transition` (s, [`UvlmConfig::lattice_core_transition`]): a shed
+    /// segment's core grows from `edge_core` to the wake's over that age.
+    fn segments(&self, out: &mut Vec<Segment>, rc0: f64, growth: f64, dt: f64, edge_core: Option<f64>, transition: f64) {
         let ages = self.ages();
         let core = |r: f64| {
             let age = if r.fract() == 0.0 { ages[r as usize] } else { 0.5 * (ages[r as usize] + ages[r as usize + 1]) };
-            (rc0 * rc0 + growth * age * dt).sqrt()
+            let cw2 = rc0 * rc0 + growth * age * dt;
+            match edge_core {
+                Some(lc) if transition > 0.0 => blend_core(lc, cw2, age * dt / transition),
+                _ => cw2.sqrt(),
+            }
         };
         let nr = self.rows.len();
         let ns = self.chain.len() - 1;
@@ -538,6 +549,14 @@ pub struct StepInput<'a> {
     pub moment_point: Vector3<f64>,
 }
 
+/// A shed segment's core as the body sees it, `x` = its age over the transition time: from the lattice's
+/// core `lc` at the edge to the wake's (`cw2` its square) along a smoothstep.
+fn blend_core(lc: f64, cw2: f64, x: f64) -> f64 {
+    let x = x.clamp(0.0, 1.0);
+    let w = x * x * (3.0 - 2.0 * x);
+    (lc * lc + (cw2 - lc * lc) * w).max(0.0).sqrt()
+}
+
 /// Largest ratio of the vortex core radius to the lattice's shortest panel edge that a UVLM accepts.
 ///
 /// The body's influence matrix is evaluated with [`UvlmConfig::lattice_core_radius`] (until 2026-12-20 with
@@ -686,7 +705,7 @@ impl Uvlm {
             .iter()
             .map(|s| {
                 let mut v = Vec::new();
-                s.segments(&mut v, c.core_radius, c.core_growth, c.dt, None);
+                s.segments(&mut v, c.core_radius, c.core_growth, c.dt, None, 0.0);
                 v
             })
             .collect();
@@ -709,7 +728,7 @@ impl Uvlm {
         out.clear();
         let c = &self.config;
         for s in &self.sheets {
-            s.segments(out, c.core_radius, c.core_growth, c.dt, edge_core);
+            s.segments(out, c.core_radius, c.core_growth, c.dt, edge_core, c.lattice_core_transition);
         }
         let particles = self.particles.iter().filter_map(|p| p.as_segment());
         if edge_core.is_some() {
@@ -872,7 +891,13 @@ impl Uvlm {
             }
             // the cores of WakeSheet::segments: rows 0 and 1 by their ages, the legs by the mean age
             let ages = sh.ages();
-            let core = |age: f64| (c.core_radius * c.core_radius + c.core_growth * age * c.dt).sqrt();
+            let core = |age: f64| {
+                let cw2 = c.core_radius * c.core_radius + c.core_growth * age * c.dt;
+                match c.lattice_core_radius {
+                    Some(lc) if c.lattice_core_transition > 0.0 => blend_core(lc, cw2, age * c.dt / c.lattice_core_transition),
+                    _ => cw2.sqrt(),
+                }
+            };
             // the segment on the edge with the lattice's core, as the bound edge segment it cancels
             let c0 = c.lattice_core_radius.unwrap_or_else(|| core(ages[0]));
             let (c1, cl) = (core(ages[1]), core(0.5 * (ages[0] + ages[1])));
