@@ -559,8 +559,8 @@ fn blend_core(lc: f64, cw2: f64, x: f64) -> f64 {
 
 /// Largest ratio of the vortex core radius to the lattice's shortest panel edge that a UVLM accepts.
 ///
-/// The body's influence matrix is evaluated with [`UvlmConfig::lattice_core_radius`] (until 2026-12-20 with
-/// the wake's core). The segments nearest a collocation point are half a panel away, so a core of the order
+/// The body's influence matrix is evaluated with [`UvlmConfig::lattice_core`] (by default the wake's
+/// core). The segments nearest a collocation point are half a panel away, so a core of the order
 /// of a panel weakens the matrix's near field, and at about 1.3 panels one of its eigenvalues passes through
 /// zero: smallest over largest singular value of a flat rectangular lattice
 /// (16 × 8 … 32 × 16 and 8 × 8, panel aspect ratios 0.5–2, test
