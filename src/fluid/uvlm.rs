@@ -338,13 +338,10 @@ impl WakeSheet {
     /// segment's core grows from `edge_core` to the wake's over that age.
     fn segments(&self, out: &mut Vec<Segment>, rc0: f64, growth: f64, dt: f64, edge_core: Option<f64>, transition: f64) {
         let ages = self.ages();
+        let body = edge_core.map(|lc| (lc, transition));
         let core = |r: f64| {
             let age = if r.fract() == 0.0 { ages[r as usize] } else { 0.5 * (ages[r as usize] + ages[r as usize + 1]) };
-            let cw2 = rc0 * rc0 + growth * age * dt;
-            match edge_core {
-                Some(lc) if transition > 0.0 => blend_core(lc, cw2, age * dt / transition),
-                _ => cw2.sqrt(),
-            }
+            shed_core(rc0, growth, age, dt, body)
         };
         let nr = self.rows.len();
         let ns = self.chain.len() - 1;
@@ -549,12 +546,19 @@ pub struct StepInput<'a> {
     pub moment_point: Vector3<f64>,
 }
 
-/// A shed segment's core as the body sees it, `x` = its age over the transition time: from the lattice's
-/// core `lc` at the edge to the wake's (`cw2` its square) along a smoothstep.
-fn blend_core(lc: f64, cw2: f64, x: f64) -> f64 {
-    let x = x.clamp(0.0, 1.0);
-    let w = x * x * (3.0 - 2.0 * x);
-    (lc * lc + (cw2 - lc * lc) * w).max(0.0).sqrt()
+/// The core of a wake segment `age` steps of `dt` old: (rc0² + g · age)^½ (Squire, [`WakeSheet::segments`]);
+/// as the body sees it, with `body = Some((lattice core, transition s))`, grown from the lattice's core at
+/// the edge to that along a smoothstep over the transition ([`UvlmConfig::lattice_core_transition`]).
+fn shed_core(rc0: f64, growth: f64, age: f64, dt: f64, body: Option<(f64, f64)>) -> f64 {
+    let cw2 = rc0 * rc0 + growth * age * dt;
+    match body {
+        Some((lc, transition)) if transition > 0.0 => {
+            let x = (age * dt / transition).clamp(0.0, 1.0);
+            let w = x * x * (3.0 - 2.0 * x);
+            (lc * lc + (cw2 - lc * lc) * w).max(0.0).sqrt()
+        }
+        _ => cw2.sqrt(),
+    }
 }
 
 /// Largest ratio of the vortex core radius to the lattice's shortest panel edge that a UVLM accepts.
@@ -891,13 +895,8 @@ impl Uvlm {
             }
             // the cores of WakeSheet::segments: rows 0 and 1 by their ages, the legs by the mean age
             let ages = sh.ages();
-            let core = |age: f64| {
-                let cw2 = c.core_radius * c.core_radius + c.core_growth * age * c.dt;
-                match c.lattice_core_radius {
-                    Some(lc) if c.lattice_core_transition > 0.0 => blend_core(lc, cw2, age * c.dt / c.lattice_core_transition),
-                    _ => cw2.sqrt(),
-                }
-            };
+            let body = c.lattice_core_radius.map(|lc| (lc, c.lattice_core_transition));
+            let core = |age: f64| shed_core(c.core_radius, c.core_growth, age, c.dt, body);
             // the segment on the edge with the lattice's core, as the bound edge segment it cancels
             let c0 = c.lattice_core_radius.unwrap_or_else(|| core(ages[0]));
             let (c1, cl) = (core(ages[1]), core(0.5 * (ages[0] + ages[1])));
