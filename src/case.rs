@@ -1033,7 +1033,8 @@ impl Case {
         if let Some(t) = self.fluid.lattice_core_transition {
             non_negative("fluid.lattice_core_transition", t)?;
         }
-        if let Some((key, rc)) = lattice_core {
+        // (only the UVLM has a bound lattice; `Uvlm::new` checks the same wherever one is built)
+        if let Some((key, rc)) = lattice_core.filter(|_| self.fluid.model == FluidModel::Uvlm) {
             // the body's influence matrix turns singular (crate::fluid::uvlm::MAX_CORE_PER_PANEL_EDGE)
             let [ns, nc] = self.fluid.panels;
             let h = (self.wing.chord / nc as f64).min(self.wing.length / ns as f64);

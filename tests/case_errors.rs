@@ -323,3 +323,16 @@ fn a_valid_table_waveform_loads() {
     std::fs::remove_dir_all(&dir).unwrap();
     c.unwrap();
 }
+
+/// The lattice-core limit (1.2 shortest panel edges, `flapfsi::fluid::uvlm::MAX_CORE_PER_PANEL_EDGE`) is a
+/// property of the UVLM's bound lattice: the same over-large `fluid.core_radius` is refused for the UVLM
+/// (`fluid_core_radius_above_panel.toml`) and accepted where the case's fluid has no lattice.
+#[test]
+fn the_lattice_core_limit_applies_to_the_uvlm_only() {
+    let path = corpus_dir().join("fluid_core_radius_above_panel.toml");
+    assert!(load_err(&path, &[]).contains("1.33 times the shortest panel edge"));
+    for model in ["quasi-steady", "vacuum"] {
+        let set = format!("fluid.model=\"{model}\"");
+        assert!(Case::load(&path, &sets(&[&set])).is_ok(), "{model}: refused a core it never uses");
+    }
+}
