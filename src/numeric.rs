@@ -67,3 +67,16 @@ pub fn on_worker<R: Send>(op: impl FnOnce() -> R + Send) -> R {
     let _ = rayon::ThreadPoolBuilder::new().stack_size(WORKER_STACK).build_global();
     rayon::scope(|_| op())
 }
+
+/// Runs `op` on a pool of its own with `threads` workers ([`WORKER_STACK`]-sized stacks), on one of them:
+/// for runs side by side (`compare`, `paper`). Each run's parallel loops then stay on its own workers:
+/// sharing the global pool, a run's element pass waited for a worker busy with the other run's pass and
+/// paid the wake-ups [`on_worker`] avoids — `paper`'s two runs at once kept 1.3 of the 2 cores busy
+/// (validation/dynamics.md, "Seventh round"). Results are bitwise those of any other thread count. Falls
+/// back to [`on_worker`] if the pool cannot be built.
+pub fn on_own_pool<R: Send>(threads: usize, op: impl FnOnce() -> R + Send) -> R {
+    match rayon::ThreadPoolBuilder::new().num_threads(threads.max(1)).stack_size(WORKER_STACK).build() {
+        Ok(pool) => pool.install(op),
+        Err(_) => on_worker(op),
+    }
+}

@@ -271,7 +271,8 @@ fn iqn_ils_reuse_of_past_steps_saves_iterations() {
 /// `flapfsi compare`: one row per model and case plus the experiment, the error against the experiment as
 /// (model − experiment)/experiment (to round-off: 1e-12), the table and the Fig. 5-style plot written, and
 /// an unknown model an error naming it, and the same numbers with the runs side by side (`jobs` 2) as one
-/// after the other (1). Coarse [4, 2, 1] / 4 × 2, one beat: the numbers are not physics.
+/// after the other (1), also when two cases' runs start in cost order. Coarse [4, 2, 1] / 4 × 2, one beat:
+/// the numbers are not physics.
 #[test]
 fn compare_runs_models_side_by_side() {
     let c = case_file("cases/paper_8hz.toml", &["hf.elements=[4, 2, 1]", "fluid.panels=[4, 2]", "run.beats=1", "run.auto_extend=false", "hf.time_step=2e-3", "hf.output_interval=1.0"]);
@@ -292,6 +293,19 @@ fn compare_runs_models_side_by_side() {
     let two = flapfsi::app::compare::run(std::slice::from_ref(&c), &models, &tmp_out("compare-two"), 2).unwrap();
     for (a, b) in one.iter().zip(&two).chain(one.iter().zip(&rows)) {
         assert_eq!((a.peak_m.to_bits(), a.h1_m.to_bits(), &a.model), (b.peak_m.to_bits(), b.h1_m.to_bits(), &b.model));
+    }
+    // two cases: the runs start costliest first (the coupled model, lowest frequency) but the rows stay in
+    // case-then-model order with each run's own numbers
+    let c12 = case_file("cases/paper_12hz.toml", &["hf.elements=[4, 2, 1]", "fluid.panels=[4, 2]", "run.beats=1", "run.auto_extend=false", "hf.time_step=2e-3", "hf.output_interval=1.0"]);
+    let both = flapfsi::app::compare::run(&[c12.clone(), c.clone()], &models, &tmp_out("compare-both"), 2).unwrap();
+    let order: Vec<(String, String)> = both.iter().map(|r| (r.case.clone(), r.model.clone())).collect();
+    let want: Vec<(String, String)> = [&c12, &c]
+        .iter()
+        .flat_map(|k| ["rom", "hf-quasi-steady", "experiment"].map(|m| (k.name.clone(), m.to_string())))
+        .collect();
+    assert_eq!(order, want);
+    for (a, b) in one.iter().zip(&both[3..]) {
+        assert_eq!((a.peak_m.to_bits(), a.h1_m.to_bits()), (b.peak_m.to_bits(), b.h1_m.to_bits()), "{}", a.model);
     }
     let e = flapfsi::app::compare::run(&[c], &["cfd".to_string()], &out, 0).unwrap_err().to_string();
     assert!(e.contains("unknown model 'cfd'"), "{e}");

@@ -63,9 +63,10 @@ pub fn side_by_side(jobs: usize, runs: usize) -> usize {
 }
 
 /// Runs `models` on every case and writes the comparison into `out` (module notes). With `jobs` > 1 (0:
-/// one per core) that many model runs go side by side, each on its own thread sharing the rayon pool:
-/// every run's numbers are those of a run alone (results do not depend on the thread count), its wall
-/// time per beat is then that of a shared machine.
+/// one per core) that many model runs go side by side, each worker thread on a rayon pool of its own with
+/// its share of the cores ([`crate::numeric::on_own_pool`]), the costliest runs first: every run's numbers
+/// are those of a run alone (results do not depend on the thread count), its wall time per beat is then
+/// that of a shared machine.
 pub fn run(cases: &[Case], models: &[String], out: &OutputDir, jobs: usize) -> Result<Vec<Row>> {
     if let Some(m) = models.iter().find(|m| !MODELS.contains(&m.as_str())) {
         bail!("unknown model '{m}' for compare; choose from {}", MODELS.join(", "));
@@ -82,16 +83,38 @@ pub fn run(cases: &[Case], models: &[String], out: &OutputDir, jobs: usize) -> R
     }
     let n_jobs = dirs.len();
     let results: Vec<std::sync::Mutex<Option<JobResult>>> = (0..n_jobs).map(|_| std::sync::Mutex::new(None)).collect();
+    // the costliest runs first (longest-processing-time order), so that no long run starts last and
+    // runs alone while the other workers idle: by model, then by time steps per beat (lowest frequency)
+    let cost_rank = |m: &str| match m {
+        "hf-uvlm" => 0,
+        "hf-quasi-steady" => 1,
+        "hf-vacuum" => 2,
+        _ => 3,
+    };
+    let mut order: Vec<usize> = (0..n_jobs).collect();
+    order.sort_by(|&a, &b| {
+        let (ca, cb) = (&kins[a / models.len()], &kins[b / models.len()]);
+        cost_rank(&models[a % models.len()])
+            .cmp(&cost_rank(&models[b % models.len()]))
+            .then(ca.frequency().total_cmp(&cb.frequency()))
+            .then(a.cmp(&b))
+    });
     let next = std::sync::atomic::AtomicUsize::new(0);
+    let workers = side_by_side(jobs, n_jobs);
+    let cores = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
     std::thread::scope(|scope| {
-        for _ in 0..side_by_side(jobs, n_jobs) {
-            scope.spawn(|| loop {
-                let j = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                if j >= n_jobs {
-                    break;
-                }
-                let r = run_model(&cases[j / models.len()], &models[j % models.len()], &dirs[j]);
-                *results[j].lock().unwrap_or_else(|e| e.into_inner()) = Some(r);
+        for _ in 0..workers {
+            // each worker's runs on a pool of their own (numeric::on_own_pool): the cores shared out
+            scope.spawn(|| {
+                crate::numeric::on_own_pool((cores / workers).max(1), || loop {
+                    let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    if k >= n_jobs {
+                        break;
+                    }
+                    let j = order[k];
+                    let r = run_model(&cases[j / models.len()], &models[j % models.len()], &dirs[j]);
+                    *results[j].lock().unwrap_or_else(|e| e.into_inner()) = Some(r);
+                })
             });
         }
     });
