@@ -210,13 +210,15 @@ fn restart_equals_uninterrupted_run() {
     assert_eq!(full.tip.peak_m, resumed.tip.peak_m);
 }
 
-/// `flapfsi hf --restart` of a coupled run is refused with a message naming the cause (the fluid state is
-/// not checkpointed), rather than restarting the structure alone.
+/// `flapfsi hf --restart` from an in-vacuo checkpoint into a coupled run is refused with a message naming
+/// the cause (the file is not a coupled run's checkpoint), rather than restarting the structure alone.
 #[test]
-fn hf_restart_with_fluid_is_refused() {
-    let e = flapfsi::app::hf_cmd::run(&case_with(&[]), &tmp_out("uvlm"), Some(std::path::Path::new("somewhere"))).unwrap_err();
+fn hf_restart_of_a_coupled_run_from_a_vacuum_checkpoint_is_refused() {
+    let first = tmp_out("vacuum-ck");
+    flapfsi::app::hf_cmd::run(&case_with(&["fluid.model=vacuum", "hf.elements=[4, 2, 1]", "hf.time_step=2.5e-3", "run.beats=1", "run.auto_extend=false", "hf.output_interval=0.05"]), &first, None).unwrap();
+    let e = flapfsi::app::hf_cmd::run(&case_with(&["hf.elements=[4, 2, 1]", "fluid.panels=[4, 2]", "hf.time_step=2.5e-3"]), &tmp_out("uvlm"), Some(&first.path)).unwrap_err();
     let m = format!("{e:#}");
-    assert!(m.contains("--restart") && m.contains("not checkpointed"), "{m}");
+    assert!(m.contains("checkpoint.bin") && m.contains("not a checkpoint of a coupled"), "{m}");
 }
 
 /// Observed temporal convergence order of the in-vacuo flapping response (issue 4): W_tip at t = 0.05 s

@@ -311,6 +311,44 @@ fn compare_runs_models_side_by_side() {
     assert!(e.contains("unknown model 'cfd'"), "{e}");
 }
 
+/// Checkpoint and restart of a coupled run (both fluids): 2 beats uninterrupted against 1 beat, then a
+/// restart from its `checkpoint.bin` to 2 beats, must give the same tip, force and coupling histories
+/// bitwise (the whole coupled state is in the checkpoint: structure, external load, UVLM wake and
+/// circulation history, IQN-ILS columns of past steps, load predictor; both runs refactorize at the beat
+/// boundary). A restart with the other fluid model, or from a folder without a checkpoint, is refused with
+/// a message naming the cause. Coarse [4, 2, 1] / 4 × 2, 2 ms steps at 8 Hz.
+#[test]
+fn coupled_restart_equals_the_uninterrupted_run() {
+    let sets = |model: &str, beats: &str| {
+        let m = format!("fluid.model={model}");
+        let b = format!("run.beats={beats}");
+        case_file("cases/paper_8hz.toml", &["hf.elements=[4, 2, 1]", "fluid.panels=[4, 2]", "run.auto_extend=false", "hf.time_step=2e-3", "hf.output_interval=1.0", &m, &b])
+    };
+    let read = |o: &OutputDir, f: &str| std::fs::read_to_string(o.file(f)).unwrap();
+    for model in ["uvlm", "quasi-steady"] {
+        let (full, first, resumed) = (tmp_out(&format!("ck-full-{model}")), tmp_out(&format!("ck-first-{model}")), tmp_out(&format!("ck-resumed-{model}")));
+        let a = flapfsi::app::hf_cmd::run(&sets(model, "2"), &full, None).unwrap();
+        flapfsi::app::hf_cmd::run(&sets(model, "1"), &first, None).unwrap();
+        assert!(first.file("checkpoint.bin").exists(), "{model}: no checkpoint written");
+        let b = flapfsi::app::hf_cmd::run(&sets(model, "2"), &resumed, Some(&first.path)).unwrap();
+        let bits = |r: &flapfsi::app::hf_cmd::HfRun| r.history.w_tip.iter().map(|w| w.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&a), bits(&b), "{model}: the restarted tip history differs");
+        for f in ["tip.csv", "forces.csv", "coupling.csv"] {
+            assert_eq!(read(&full, f), read(&resumed, f), "{model}: {f} differs after the restart");
+        }
+        let (fa, fb) = (a.fluid.as_ref().unwrap(), b.fluid.as_ref().unwrap());
+        assert_eq!((fa.coupling.iterations, fa.coupling.work_fluid_side_j.to_bits()), (fb.coupling.iterations, fb.coupling.work_fluid_side_j.to_bits()), "{model}");
+        assert_eq!(a.stats.iterations, b.stats.iterations, "{model}: Newton iterations");
+    }
+    // the other fluid's checkpoint, and none at all
+    let qs = tmp_out("ck-first-quasi-steady");
+    let e = format!("{:#}", flapfsi::app::hf_cmd::run(&sets("uvlm", "2"), &tmp_out("ck-wrong"), Some(&qs.path)).unwrap_err());
+    assert!(e.contains("quasi-steady run") && e.contains("uvlm"), "{e}");
+    let empty = tmp_out("ck-empty");
+    let e = format!("{:#}", flapfsi::app::hf_cmd::run(&sets("uvlm", "2"), &tmp_out("ck-none"), Some(&empty.path)).unwrap_err());
+    assert!(e.contains("checkpoint.bin"), "{e}");
+}
+
 /// Auto-extension of a coupled run stops when the beat-to-beat change stalls above the tolerance (the
 /// free-wake UVLM's jitter: here a tolerance of 1e-9 that no run reaches), instead of running to
 /// `run.max_beats`; the settled estimate (mean of the peaks of beats 3 to the last) is then in the summary.

@@ -8,7 +8,10 @@
 //! deformed structure (`vtk/state_*.vtu`, displacement, velocity, fluid load, Cauchy stress), the lattice
 //! (`vtk/lattice_*.vtp`, pressure jump) and, for the UVLM, the wake (`vtk/wake_*.vtp`). A run that fails
 //! (structure, fluid or coupling; NaN) writes the histories up to the last accepted step and stops with
-//! an error naming the step and what failed. Restart is refused: the fluid state is not checkpointed.
+//! an error naming the step and what failed. Every `hf.checkpoint_interval` beats the whole coupled state
+//! (structure, fluid wake and circulations, accelerator, histories) goes to `checkpoint.bin`
+//! ([`crate::fsi::CouplerCheckpoint`], bincode), from which `flapfsi hf CASE --restart DIR` continues
+//! bitwise as the uninterrupted run.
 
 use crate::app::aero_cmd::{planform_grid, save, uvlm_config, vtp, write_lattice_vtp, write_wake_vtp};
 use crate::app::hf_cmd::{structure_setup, HfRun, StructureSetup};
@@ -83,6 +86,7 @@ pub fn coupling_options(case: &Case) -> CouplingOptions {
     }
 }
 
+#[derive(serde::Serialize, serde::Deserialize)]
 struct Histories {
     tip: TipHistory,
     force: Vec<[f64; 4]>,
@@ -146,18 +150,48 @@ fn write_frame(vtk_dir: &OutputDir, c: &Coupler, step: usize, alpha: f64, axis: 
     Ok(())
 }
 
-/// Runs the coupled high-fidelity model of a case (module notes).
-pub fn run(case: &Case, out: &OutputDir, restart: Option<&Path>) -> Result<(HfRun, FsiSummary)> {
-    if let Some(dir) = restart {
+const CHECKPOINT: &str = "checkpoint.bin";
+/// Tag of the coupled checkpoint's format (the in-vacuo run's differs).
+const CHECKPOINT_FORMAT: &str = "flapfsi hf coupled checkpoint 1";
+
+/// A coupled run's checkpoint at the end of a beat.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct CoupledCheckpoint {
+    format: String,
+    case: String,
+    fluid_model: String,
+    beats_done: usize,
+    histories: Histories,
+    frames: Vec<(f64, usize, String)>,
+    coupler: crate::fsi::CouplerCheckpoint,
+}
+
+fn read_checkpoint(case: &Case, dir: &Path, model_name: &str, period: f64) -> Result<CoupledCheckpoint> {
+    let path = dir.join(CHECKPOINT);
+    let bytes = std::fs::read(&path).with_context(|| format!("case {}: reading the checkpoint {}", case.name, path.display()))?;
+    let ck: CoupledCheckpoint = bincode::deserialize(&bytes)
+        .ok()
+        .filter(|ck: &CoupledCheckpoint| ck.format == CHECKPOINT_FORMAT)
+        .ok_or_else(|| anyhow::anyhow!("case {}: {} is truncated or not a checkpoint of a coupled flapfsi hf run", case.name, path.display()))?;
+    if ck.fluid_model != model_name {
+        bail!("case {}: the checkpoint in {} is of a {} run, this case runs fluid.model = {model_name}", case.name, dir.display(), ck.fluid_model);
+    }
+    let t = ck.coupler.time();
+    if (t - ck.beats_done as f64 * period).abs() > 1e-9 * period {
         bail!(
-            "case {}: --restart {} is not supported for a coupled run (fluid.model = {:?}): the fluid state (wake, \
-             circulation history) is not checkpointed, and restarting the structure alone would give a wrong answer; \
-             rerun without --restart",
+            "case {}: the checkpoint in {} ends at t = {t} s, which is not the end of beat {} of this case's kinematics \
+             (period {period} s): it was written for a different case",
             case.name,
             dir.display(),
-            case.fluid.model
+            ck.beats_done
         );
     }
+    Ok(ck)
+}
+
+/// Runs the coupled high-fidelity model of a case (module notes); with `restart`, continues from the
+/// checkpoint in that folder (written by an earlier run of the same case).
+pub fn run(case: &Case, out: &OutputDir, restart: Option<&Path>) -> Result<(HfRun, FsiSummary)> {
     if !(case.fluid.density > 0.0) {
         bail!("case {}: a coupled run needs fluid.density > 0, got {}", case.name, case.fluid.density);
     }
@@ -183,14 +217,25 @@ pub fn run(case: &Case, out: &OutputDir, restart: Option<&Path>) -> Result<(HfRu
     }
     let axis = Vector3::new(0.0, -case.wing.root_offset, 0.0);
     let mut h = Histories { tip: TipHistory::default(), force: Vec::new(), coupling: Vec::new() };
-    h.tip.push(0.0, kin.at(0.0).alpha, c.integ.tip_deflection(&tip_nodes));
     let interval = if case.hf.output_interval > 0.0 { case.hf.output_interval } else { period / 20.0 };
     let frame_every = ((interval / dt).round() as usize).max(1);
     let vtk_dir = OutputDir::create(&out.path.join("vtk"))?;
     let mut frames = Vec::new();
-    write_frame(&vtk_dir, &c, 0, kin.at(0.0).alpha, axis, &mut frames)?;
-    vtk::write_pvd_parts(&out.file("hf.pvd"), &frames)?;
-    let mut target_beats = case.run.beats.max(1);
+    let mut beats_done = 0;
+    if let Some(dir) = restart {
+        let ck = read_checkpoint(case, dir, model_name, period)?;
+        c.restore(ck.coupler).with_context(|| format!("case {}: restarting from {}: the checkpoint does not fit this case", case.name, dir.display()))?;
+        beats_done = ck.beats_done;
+        h = ck.histories;
+        frames = ck.frames;
+        vtk::write_pvd_parts(&out.file("hf.pvd"), &frames)?;
+    } else {
+        h.tip.push(0.0, kin.at(0.0).alpha, c.integ.tip_deflection(&tip_nodes));
+        write_frame(&vtk_dir, &c, 0, kin.at(0.0).alpha, axis, &mut frames)?;
+        vtk::write_pvd_parts(&out.file("hf.pvd"), &frames)?;
+    }
+    let beats_start = beats_done;
+    let mut target_beats = case.run.beats.max(1).max(beats_done);
     let max_beats = if case.run.auto_extend { case.run.max_beats.max(target_beats) } else { target_beats };
     let bar = indicatif::ProgressBar::new((target_beats * steps_per_beat) as u64);
     bar.set_style(
@@ -198,8 +243,8 @@ pub fn run(case: &Case, out: &OutputDir, restart: Option<&Path>) -> Result<(HfRu
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     bar.set_message(format!("{} hf-{model_name}", case.name));
+    bar.set_position((beats_done * steps_per_beat) as u64);
     let t_int = Instant::now();
-    let mut beats_done = 0;
     while beats_done < target_beats {
         c.integ.force_refactor();
         for k in 1..=steps_per_beat {
@@ -237,6 +282,20 @@ pub fn run(case: &Case, out: &OutputDir, restart: Option<&Path>) -> Result<(HfRu
         }
         beats_done += 1;
         write_histories(out, &h)?;
+        if case.hf.checkpoint_interval > 0 && beats_done % case.hf.checkpoint_interval == 0 {
+            let ck = CoupledCheckpoint {
+                format: CHECKPOINT_FORMAT.into(),
+                case: case.name.clone(),
+                fluid_model: model_name.into(),
+                beats_done,
+                histories: h,
+                frames,
+                coupler: c.checkpoint().with_context(|| format!("case {}: checkpoint after beat {beats_done}", case.name))?,
+            };
+            let bytes = bincode::serialize(&ck).with_context(|| format!("case {}: encoding the checkpoint after beat {beats_done}", case.name))?;
+            out.write(CHECKPOINT, &bytes)?;
+            (h, frames) = (ck.histories, ck.frames);
+        }
         if beats_done == target_beats && target_beats < max_beats {
             let change = beat_change(&h.tip, period, beats_done - 1);
             // extend while the response is still settling; stop when the beat-to-beat change has stalled
@@ -291,7 +350,7 @@ pub fn run(case: &Case, out: &OutputDir, restart: Option<&Path>) -> Result<(HfRu
         "tip": run.tip,
         "beats": run.beats,
         "wall_time_s": run.wall_time_s,
-        "wall_time_per_beat_s": wall_int / beats_f,
+        "wall_time_per_beat_s": wall_int / ((beats_done - beats_start).max(1) as f64),
         "fluid": {
             "peak_normal_force_n": fsum.peak_normal_force_n,
             "peak_root_moment_nm": fsum.peak_root_moment_nm,

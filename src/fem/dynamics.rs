@@ -338,7 +338,7 @@ pub fn rayleigh_coefficients(zeta: f64, w1: f64, w2: f64) -> (f64, f64) {
 }
 
 /// Work counters of a run.
-#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Stats {
     /// Accepted (sub-)steps.
     pub steps: usize,
@@ -373,7 +373,7 @@ pub struct Stats {
 }
 
 /// Everything needed to continue a run exactly (a checkpoint).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct State {
     /// Time (s).
     pub t: f64,

@@ -40,7 +40,7 @@ pub enum LatticeError {
 }
 
 /// The four free edges of the structured lattice, for wake shedding.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 pub enum Edge {
     /// i = 0.
     Leading,
@@ -53,7 +53,7 @@ pub enum Edge {
 }
 
 /// Quadrilateral vortex rings on a structured mid-surface grid.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Lattice {
     /// Span panels.
     pub ns: usize,

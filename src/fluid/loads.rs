@@ -27,7 +27,7 @@
 use nalgebra::Vector3;
 
 /// Loads of one time step.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 pub struct Loads {
     /// Force on each panel (N), inertial frame.
     pub panel_force: Vec<Vector3<f64>>,

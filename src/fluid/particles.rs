@@ -24,7 +24,7 @@ use nalgebra::Vector3;
 use std::collections::BTreeMap;
 
 /// A vortex particle of the far wake.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Particle {
     /// Position (inertial), m.
     pub x: Vector3<f64>,

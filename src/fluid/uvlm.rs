@@ -301,7 +301,7 @@ impl UvlmConfig {
 }
 
 /// The wake sheet shed from one edge.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct WakeSheet {
     pub edge: Edge,
     /// Ring-vertex indices of the edge, in chain order.
@@ -525,6 +525,28 @@ pub struct Uvlm {
     trial: Option<Trial>,
     /// Reused allocations of the per-step velocity sums.
     scratch: Scratch,
+}
+
+/// The time-dependent state of a [`Uvlm`] ([`Uvlm::snapshot`], [`Uvlm::restore`]): what a checkpoint holds.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct UvlmSnapshot {
+    lattice: Lattice,
+    sheets: Vec<WakeSheet>,
+    gamma: Vec<f64>,
+    gamma_dot: Vec<f64>,
+    gamma_prev: Vec<f64>,
+    step: usize,
+    t: f64,
+    rings_inertial: Vec<Vector3<f64>>,
+    colloc_inertial: Vec<Vector3<f64>>,
+    normals_inertial: Vec<Vector3<f64>>,
+    loads: Loads,
+    impulse_at_solve: Vector3<f64>,
+    particles: Vec<Particle>,
+    wake_speed_max: f64,
+    wing_speed_max: f64,
+    /// Factorisations, influence builds and solves so far.
+    counters: [usize; 3],
 }
 
 /// Buffers of the segment sets a step rebuilds (kept to avoid reallocating ~1 MB twice per step).
@@ -1130,6 +1152,73 @@ impl Uvlm {
     /// Whether a trial solve ([`Uvlm::solve_trial`]) is pending (not yet accepted or undone).
     pub fn has_trial(&self) -> bool {
         self.trial.is_some()
+    }
+
+    /// The time-dependent state (a checkpoint between steps): lattice shape, circulations and their
+    /// history, the wake sheets and particles, the last step's inertial geometry and loads. The caches (the
+    /// influence matrix and its LU, the velocity-sum trees) are left out: every step rebuilds them, so a
+    /// restored model continues exactly as the original. Refused while a trial solve is pending.
+    pub fn snapshot(&self) -> Result<UvlmSnapshot, UvlmError> {
+        if self.trial.is_some() {
+            return Err(UvlmError::Config("a UVLM with a pending trial solve cannot be checkpointed".into()));
+        }
+        Ok(UvlmSnapshot {
+            lattice: self.lattice.clone(),
+            sheets: self.sheets.clone(),
+            gamma: self.gamma.clone(),
+            gamma_dot: self.gamma_dot.clone(),
+            gamma_prev: self.gamma_prev.clone(),
+            step: self.step,
+            t: self.t,
+            rings_inertial: self.rings_inertial.clone(),
+            colloc_inertial: self.colloc_inertial.clone(),
+            normals_inertial: self.normals_inertial.clone(),
+            loads: self.loads.clone(),
+            impulse_at_solve: self.impulse_at_solve,
+            particles: self.particles.clone(),
+            wake_speed_max: self.wake_speed_max,
+            wing_speed_max: self.wing_speed_max,
+            counters: [self.factorisations, self.influence_builds, self.solves],
+        })
+    }
+
+    /// Continues from a [`Uvlm::snapshot`] of a model built from the same configuration; the lattice's
+    /// panel counts and the shedding edges must match.
+    pub fn restore(&mut self, s: UvlmSnapshot) -> Result<(), UvlmError> {
+        let l = &self.lattice;
+        let edges = |v: &[WakeSheet]| v.iter().map(|w| w.edge).collect::<Vec<_>>();
+        if s.lattice.ns != l.ns || s.lattice.nc != l.nc || s.gamma.len() != l.n() || edges(&s.sheets) != edges(&self.sheets) {
+            return Err(UvlmError::Config(format!(
+                "the checkpoint's lattice ({} x {} panels, shedding {:?}) is not this model's ({} x {}, {:?})",
+                s.lattice.ns,
+                s.lattice.nc,
+                edges(&s.sheets),
+                l.ns,
+                l.nc,
+                edges(&self.sheets)
+            )));
+        }
+        self.lattice = s.lattice;
+        self.sheets = s.sheets;
+        self.gamma = s.gamma;
+        self.gamma_dot = s.gamma_dot;
+        self.gamma_prev = s.gamma_prev;
+        self.step = s.step;
+        self.t = s.t;
+        self.rings_inertial = s.rings_inertial;
+        self.colloc_inertial = s.colloc_inertial;
+        self.normals_inertial = s.normals_inertial;
+        self.loads = s.loads;
+        self.impulse_at_solve = s.impulse_at_solve;
+        self.particles = s.particles;
+        self.wake_speed_max = s.wake_speed_max;
+        self.wing_speed_max = s.wing_speed_max;
+        [self.factorisations, self.influence_builds, self.solves] = s.counters;
+        self.lu = None;
+        self.influence_body = None;
+        self.trial = None;
+        self.scratch = Scratch::default();
+        Ok(())
     }
 
     /// Accepts the last trial solve: convects the wake (rows and particles) with the local velocity of the

@@ -68,11 +68,33 @@ pub struct Accelerator {
     pub restarts: usize,
 }
 
+/// The step-to-step state of an [`Accelerator`].
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct AcceleratorSnapshot {
+    past: Vec<Vec<(Vec<f64>, Vec<f64>)>>,
+    filtered: usize,
+    restarts: usize,
+}
+
 impl Accelerator {
     /// A fresh accelerator.
     pub fn new(options: CouplingOptions) -> Accelerator {
         crate::numeric::sequential_dense_linear_algebra();
         Accelerator { options, omega: options.initial_relaxation, prev_r: None, prev_xt: None, current: Vec::new(), past: VecDeque::new(), filtered: 0, restarts: 0 }
+    }
+
+    /// What carries over from step to step (a checkpoint between steps): the reused IQN-ILS columns of
+    /// past steps and the counters; the rest is reset by [`Accelerator::begin_step`].
+    pub fn snapshot(&self) -> AcceleratorSnapshot {
+        AcceleratorSnapshot { past: self.past.iter().cloned().collect(), filtered: self.filtered, restarts: self.restarts }
+    }
+
+    /// Continues from a [`Accelerator::snapshot`].
+    pub fn restore(&mut self, s: AcceleratorSnapshot) {
+        self.past = s.past.into_iter().collect();
+        self.filtered = s.filtered;
+        self.restarts = s.restarts;
+        self.begin_step();
     }
 
     /// Starts a time step.

@@ -24,15 +24,21 @@ pub mod coupling;
 pub mod mapping;
 
 use crate::case::CouplingScheme;
-use crate::fem::dynamics::{DynamicsError, Integrator};
+use crate::fem::dynamics::{DynamicsError, Integrator, State, Stats};
 use crate::fluid::lattice::Lattice;
 use crate::fluid::quasi_steady::QuasiSteady;
-use crate::fluid::uvlm::{Pose, StepInput, Uvlm, UvlmError};
+use crate::fluid::uvlm::{Pose, StepInput, Uvlm, UvlmError, UvlmSnapshot};
 use crate::kinematics::FlapState;
-use coupling::{norm, Accelerator, CouplingOptions};
+use coupling::{norm, Accelerator, AcceleratorSnapshot, CouplingOptions};
 use mapping::{Interface, LoadPoints, Mapping, MappingError};
 use nalgebra::Vector3;
 use std::time::Instant;
+
+/// `FLAPFSI_DEBUG_NEWTON` set: the coupling residuals are printed with the structure's Newton trace.
+fn debug() -> bool {
+    static D: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *D.get_or_init(|| std::env::var_os("FLAPFSI_DEBUG_NEWTON").is_some())
+}
 
 /// Why a coupled step failed (the time step is always named).
 #[derive(Debug, thiserror::Error)]
@@ -66,7 +72,7 @@ pub enum FluidModel {
 }
 
 /// What the fluid returns for one trial motion.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 pub struct FluidLoads {
     /// Inertial force at each load point (N).
     pub forces: Vec<Vector3<f64>>,
@@ -252,7 +258,7 @@ impl FluidModel {
 }
 
 /// Counters and energy balance of a coupled run.
-#[derive(Debug, Clone, Copy, Default, serde::Serialize)]
+#[derive(Debug, Clone, Copy, Default, serde::Serialize, serde::Deserialize)]
 pub struct CouplingStats {
     /// Coupled steps taken.
     pub steps: usize,
@@ -272,6 +278,45 @@ pub struct CouplingStats {
     pub filtered_columns: usize,
     /// IQN-ILS restarts (reused columns dropped after a growing residual).
     pub restarts: usize,
+}
+
+/// The fluid's part of a [`CouplerCheckpoint`].
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub enum FluidSnapshot {
+    /// The committed UVLM.
+    Uvlm(Box<UvlmSnapshot>),
+    /// The quasi-steady model's lattice shape (the model itself has no state).
+    QuasiSteady(Box<Lattice>),
+}
+
+/// Everything a coupled run carries from one step to the next, between steps ([`Coupler::checkpoint`],
+/// [`Coupler::restore`]): the structure's state and its external load at the step's start, the fluid's
+/// state, the accelerator's reused columns, the load predictor's history and the counters. A coupler built
+/// from the same case and restored continues bitwise as the uninterrupted run, provided both refactorize
+/// at the checkpoint ([`Integrator::force_refactor`], as the runs do at every beat boundary).
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct CouplerCheckpoint {
+    structure: State,
+    external_force_start: Vec<f64>,
+    structure_stats: Stats,
+    fluid: FluidSnapshot,
+    accelerator: AcceleratorSnapshot,
+    hist: Vec<Vec<f64>>,
+    last: FluidLoads,
+    force: Vector3<f64>,
+    moment: Vector3<f64>,
+    stats: CouplingStats,
+    last_residual: f64,
+    last_iterations: usize,
+    powers: Option<(f64, f64)>,
+    scale: f64,
+}
+
+impl CouplerCheckpoint {
+    /// Time of the checkpointed state, s.
+    pub fn time(&self) -> f64 {
+        self.structure.t
+    }
 }
 
 /// The coupled solver: structure, fluid, interface and accelerator.
@@ -487,6 +532,9 @@ impl<'a> Coupler<'a> {
             self.scale = self.scale.max(nxt);
             // relative residual, with a floor of 1e-3 of the largest load so far (loads pass through zero)
             residual = norm(&xt.iter().zip(&x).map(|(a, b)| a - b).collect::<Vec<_>>()) / nxt.max(1e-3 * self.scale).max(f64::MIN_POSITIVE);
+            if debug() {
+                eprintln!("coupled step {step} iteration {k}: relative interface-load residual {residual:.3e}");
+            }
             let done = opts.scheme == CouplingScheme::Weak || residual <= opts.tolerance;
             if done {
                 if !weak && self.fluid.is_stateful() {
@@ -504,6 +552,77 @@ impl<'a> Coupler<'a> {
             }
         }
         Err(FsiError::NoConvergence { step, t: t0, iterations: max_it, residual, tolerance: opts.tolerance })
+    }
+
+    /// The state between steps, for a checkpoint ([`CouplerCheckpoint`]).
+    pub fn checkpoint(&self) -> Result<CouplerCheckpoint, FsiError> {
+        let fluid = match &self.fluid {
+            FluidModel::Uvlm { committed, pending, trial_motion, .. } => {
+                if pending.is_some() || trial_motion.is_some() {
+                    return Err(FsiError::Setup("a coupled step is under way: no checkpoint between its iterations".into()));
+                }
+                FluidSnapshot::Uvlm(Box::new(committed.snapshot().map_err(|e| FsiError::Setup(e.to_string()))?))
+            }
+            FluidModel::QuasiSteady { shape, .. } => FluidSnapshot::QuasiSteady(Box::new(shape.clone())),
+        };
+        Ok(CouplerCheckpoint {
+            structure: self.integ.state.clone(),
+            external_force_start: self.integ.external_force_start().to_vec(),
+            structure_stats: self.integ.stats,
+            fluid,
+            accelerator: self.acc.snapshot(),
+            hist: self.hist.clone(),
+            last: self.last.clone(),
+            force: self.force,
+            moment: self.moment,
+            stats: self.stats,
+            last_residual: self.last_residual,
+            last_iterations: self.last_iterations,
+            powers: self.powers,
+            scale: self.scale,
+        })
+    }
+
+    /// Continues from a [`Coupler::checkpoint`] of a coupler built from the same case (same mesh, lattice
+    /// and fluid model); a mismatch is an error naming it. The next step refactorizes.
+    pub fn restore(&mut self, ck: CouplerCheckpoint) -> Result<(), FsiError> {
+        let n = self.integ.mesh().n_dofs();
+        if ck.external_force_start.len() != n && !ck.external_force_start.is_empty() {
+            return Err(FsiError::Setup(format!("the checkpoint's external load has {} entries, the mesh has {n} DOFs", ck.external_force_start.len())));
+        }
+        if ck.hist.iter().any(|h| h.len() != self.dofs.len()) {
+            return Err(FsiError::Setup(format!("the checkpoint's interface loads do not match this interface ({} DOFs)", self.dofs.len())));
+        }
+        match (&mut self.fluid, ck.fluid) {
+            (FluidModel::Uvlm { committed, pending, trial_motion, .. }, FluidSnapshot::Uvlm(snap)) => {
+                committed.restore(*snap).map_err(|e| FsiError::Setup(e.to_string()))?;
+                *pending = None;
+                *trial_motion = None;
+            }
+            (FluidModel::QuasiSteady { shape, .. }, FluidSnapshot::QuasiSteady(l)) => {
+                if l.ns != shape.ns || l.nc != shape.nc {
+                    return Err(FsiError::Setup(format!("the checkpoint's lattice ({} x {}) is not this model's ({} x {})", l.ns, l.nc, shape.ns, shape.nc)));
+                }
+                *shape = *l;
+            }
+            (FluidModel::Uvlm { .. }, _) => return Err(FsiError::Setup("the checkpoint is of a quasi-steady run, this is a UVLM run".into())),
+            (FluidModel::QuasiSteady { .. }, _) => return Err(FsiError::Setup("the checkpoint is of a UVLM run, this is a quasi-steady run".into())),
+        }
+        let ext = if ck.external_force_start.is_empty() { Vec::new() } else { ck.external_force_start };
+        self.integ.rewind(ck.structure, ext).map_err(|error| FsiError::Setup(format!("the checkpoint's structural state: {error}")))?;
+        self.integ.force_refactor();
+        self.integ.stats = ck.structure_stats;
+        self.acc.restore(ck.accelerator);
+        self.hist = ck.hist;
+        self.last = ck.last;
+        self.force = ck.force;
+        self.moment = ck.moment;
+        self.stats = ck.stats;
+        self.last_residual = ck.last_residual;
+        self.last_iterations = ck.last_iterations;
+        self.powers = ck.powers;
+        self.scale = ck.scale;
+        Ok(())
     }
 
     fn accept(&mut self, x_used: &[f64], xt: Vec<f64>, loads: FluidLoads, dt: f64, k: usize, residual: f64) {

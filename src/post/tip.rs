@@ -12,7 +12,7 @@ use crate::kinematics::Kinematics;
 use serde::Serialize;
 
 /// The sampled tip history of a run.
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, serde::Deserialize)]
 pub struct TipHistory {
     pub t: Vec<f64>,
     pub alpha: Vec<f64>,
