@@ -327,7 +327,15 @@ fn run(cli: Cli) -> Result<()> {
                 let mut failed = Vec::new();
                 for t in &m.tasks {
                     match app::cluster::run_task(&dir, t.id) {
-                        Ok(o) => println!("{}: {}", t.name, if o == app::cluster::TaskOutcome::Ran { "done" } else { "already done" }),
+                        Ok(o) => println!(
+                            "{}: {}",
+                            t.name,
+                            match o {
+                                app::cluster::TaskOutcome::Ran => "done",
+                                app::cluster::TaskOutcome::Resumed => "done (continued from its checkpoint)",
+                                app::cluster::TaskOutcome::AlreadyDone => "already done",
+                            }
+                        ),
                         Err(e) => {
                             eprintln!("flapfsi: {}: {e:#}", t.name);
                             failed.push(t.name.clone());
@@ -339,6 +347,7 @@ fn run(cli: Cli) -> Result<()> {
                 let id = app::cluster::task_id(id)?;
                 match app::cluster::run_task(&dir, id)? {
                     app::cluster::TaskOutcome::Ran => println!("task {id} done"),
+                    app::cluster::TaskOutcome::Resumed => println!("task {id} done, continued from the checkpoint of an interrupted attempt"),
                     app::cluster::TaskOutcome::AlreadyDone => println!("task {id} already has its summary.json; not run again"),
                 }
             }

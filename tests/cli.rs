@@ -573,3 +573,40 @@ fn paper_with_hf_writes_every_model_row() {
     assert_eq!(models.into_iter().collect::<Vec<_>>(), ["experiment", "rom"], "{csv}");
     assert!(!r.join("hf").exists());
 }
+
+/// A high-fidelity sweep task stopped after its first beat (its folder holds the beat's checkpoint but no
+/// `summary.json`, as when Slurm kills the array task at its time limit) continues from that checkpoint
+/// when the task runs again, and ends with the tip history of an uninterrupted run, byte for byte.
+/// Coarse coupled case ([4, 2, 1], 4 × 2 panels, quasi-steady fluid, 2 ms steps, 2 beats).
+#[test]
+fn interrupted_hf_sweep_task_continues_from_its_checkpoint() {
+    let d = scratch("slurm-hf");
+    let array = d.join("array");
+    let case = good_case();
+    let coarse = ["fluid.model=quasi-steady", "hf.elements=[4, 2, 1]", "fluid.panels=[4, 2]", "hf.time_step=2e-3", "run.beats=2", "run.auto_extend=false", "hf.output_interval=1.0"];
+    let mut emit: Vec<&str> = vec!["sweep", s(&case), "--vary", "kinematics.frequency=8:10:2", "--model", "hf"];
+    for c in &coarse {
+        emit.extend(["--set", c]);
+    }
+    emit.extend(["--emit", "slurm", s(&array)]);
+    ok_run(&emit);
+    // the interrupted attempt: task 1's case run for one beat into its folder, without a summary
+    let task1 = array.join("tasks").join("task_0001");
+    let case1 = array.join("cases").join("task_0001.toml");
+    ok_run(&["hf", s(&case1), "--set", "run.beats=1", "--out", s(&task1)]);
+    assert!(task1.join("checkpoint.bin").is_file());
+    std::fs::remove_file(task1.join("summary.json")).unwrap();
+    let again = ok_run(&["task", s(&array), "--id", "1"]);
+    let said = String::from_utf8_lossy(&again.stdout);
+    assert!(said.contains("continued from the checkpoint"), "{said}");
+    // the same case run without interruption
+    let whole = d.join("whole");
+    ok_run(&["hf", s(&case1), "--out", s(&whole)]);
+    for f in ["tip.csv", "forces.csv", "coupling.csv"] {
+        let (a, b) = (std::fs::read_to_string(whole.join(f)).unwrap(), std::fs::read_to_string(task1.join(f)).unwrap());
+        assert!(a == b, "{f} of the continued task differs from the uninterrupted run");
+    }
+    // a finished task is not run again
+    let done = ok_run(&["task", s(&array), "--id", "1"]);
+    assert!(String::from_utf8_lossy(&done.stdout).contains("already"), "{}", String::from_utf8_lossy(&done.stdout));
+}

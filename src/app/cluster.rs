@@ -13,7 +13,10 @@
 //!                           or error.txt when the task failed
 //! DIR/sweep.csv             written by `collect` (sweep.2.csv, ... if one exists: never overwritten)
 //! ```
-//! A task whose `summary.json` exists is not run again (a requeued array re-runs only what is missing).
+//! A task whose `summary.json` exists is not run again (a requeued array re-runs only what is missing);
+//! a high-fidelity task stopped before it finished (the job's time limit, a preemption) continues from
+//! the `checkpoint.bin` its last completed beat left in its folder, with the numbers of an uninterrupted
+//! run ([`crate::app::hf_cmd`]).
 //! The table `collect` writes has the columns of the local `flapfsi sweep` table, read from each
 //! task's `summary.json`, so the same sweep gives the same numbers run locally or on a cluster.
 
@@ -294,6 +297,8 @@ pub enum TaskOutcome {
     Ran,
     /// The task's summary already existed; nothing was run.
     AlreadyDone,
+    /// A high-fidelity task continued from the checkpoint an interrupted attempt left, and finished.
+    Resumed,
 }
 
 /// The array index from `--id` or, failing that, `SLURM_ARRAY_TASK_ID`.
@@ -323,6 +328,8 @@ pub fn run_task(dir: &Path, id: usize) -> Result<TaskOutcome> {
     }
     let out = OutputDir::create(&task_dir)?;
     let _ = std::fs::remove_file(out.file("error.txt"));
+    // an interrupted high-fidelity attempt left a checkpoint (written atomically after a completed beat)
+    let resume = m.model == SweepModel::Hf && out.file("checkpoint.bin").is_file();
     let result = (|| -> Result<()> {
         let case = Case::load(&dir.join(&task.case_file), &[])?;
         match m.model {
@@ -330,12 +337,13 @@ pub fn run_task(dir: &Path, id: usize) -> Result<TaskOutcome> {
                 crate::app::rom_cmd::run(&case, &out)?;
             }
             SweepModel::Hf => {
-                crate::app::hf_cmd::run(&case, &out, None)?;
+                crate::app::hf_cmd::run(&case, &out, resume.then_some(task_dir.as_path()))?;
             }
         }
         Ok(())
     })();
     match result {
+        Ok(()) if resume => Ok(TaskOutcome::Resumed),
         Ok(()) => Ok(TaskOutcome::Ran),
         Err(e) => {
             let msg = format!("{e:#}");
