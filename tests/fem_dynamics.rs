@@ -221,6 +221,36 @@ fn hf_restart_of_a_coupled_run_from_a_vacuum_checkpoint_is_refused() {
     assert!(m.contains("checkpoint.bin") && m.contains("not a checkpoint of a coupled"), "{m}");
 }
 
+/// A damaged checkpoint (cut short, overwritten with other bytes, or with a length field that promises
+/// far more data than the file holds) is refused with a message naming the file, in vacuo and coupled,
+/// without a panic or an unbounded allocation.
+#[test]
+fn damaged_checkpoints_are_refused_with_the_file_named() {
+    let vac = ["fluid.model=vacuum", "hf.elements=[4, 2, 1]", "hf.time_step=2.5e-3", "run.auto_extend=false", "hf.output_interval=0.05"];
+    let coupled = ["fluid.model=quasi-steady", "hf.elements=[4, 2, 1]", "fluid.panels=[4, 2]", "hf.time_step=2.5e-3", "run.auto_extend=false", "hf.output_interval=0.05"];
+    for (tag, sets) in [("vacuum", &vac[..]), ("coupled", &coupled[..])] {
+        let with = |beats: &str| {
+            let mut v = sets.to_vec();
+            v.push(beats);
+            case_with(&v)
+        };
+        let first = tmp_out(&format!("damaged-{tag}"));
+        flapfsi::app::hf_cmd::run(&with("run.beats=1"), &first, None).unwrap();
+        let path = first.file("checkpoint.bin");
+        let good = std::fs::read(&path).unwrap();
+        let mut huge = good.clone();
+        // the first length field (of the format tag; bincode's varint: marker 253, then a u64) claims 2^62 bytes
+        huge[0] = 253;
+        huge[1..9].copy_from_slice(&(1u64 << 62).to_le_bytes());
+        for (what, bytes) in [("cut short", good[..good.len() / 2].to_vec()), ("foreign bytes", b"not a checkpoint at all".to_vec()), ("huge length", huge)] {
+            std::fs::write(&path, &bytes).unwrap();
+            let e = flapfsi::app::hf_cmd::run(&with("run.beats=2"), &tmp_out(&format!("damaged-{tag}-out")), Some(&first.path)).unwrap_err();
+            let m = format!("{e:#}");
+            assert!(m.contains("checkpoint.bin") && m.contains("truncated or not a checkpoint"), "{tag}, {what}: {m}");
+        }
+    }
+}
+
 /// Observed temporal convergence order of the in-vacuo flapping response (issue 4): W_tip at t = 0.05 s
 /// (half a beat at 10 Hz, 0.3 rad) on a coarse [6, 2, 1] mesh with Δt = T/20 … T/160 against Δt = T/640,
 /// HHT(−0.05). Expected ≈ 2 (second-order scheme); accepted: 1.7–2.3 for the two finest pairs.

@@ -122,56 +122,24 @@ pub fn structure_setup(case: &Case) -> Result<StructureSetup> {
 }
 
 const CHECKPOINT: &str = "checkpoint.bin";
+/// Tag of the in-vacuo checkpoint's format (the coupled run's differs).
+const CHECKPOINT_FORMAT: &str = "flapfsi hf vacuum checkpoint 1";
 
-fn checkpoint_bytes(beats_done: usize, h: &TipHistory, frames: &[(f64, String)], state: &State) -> Vec<u8> {
-    let mut b = b"FFSIHF01".to_vec();
-    b.extend_from_slice(&(beats_done as u64).to_le_bytes());
-    b.extend_from_slice(&(h.t.len() as u64).to_le_bytes());
-    for v in h.t.iter().chain(&h.alpha).chain(&h.w_tip) {
-        b.extend_from_slice(&v.to_le_bytes());
-    }
-    b.extend_from_slice(&(frames.len() as u64).to_le_bytes());
-    for (t, f) in frames {
-        b.extend_from_slice(&t.to_le_bytes());
-        b.extend_from_slice(&(f.len() as u64).to_le_bytes());
-        b.extend_from_slice(f.as_bytes());
-    }
-    b.extend_from_slice(&state.to_bytes());
-    b
+/// An in-vacuo run's checkpoint at the end of a beat (bincode: every f64 bit-exact).
+#[derive(serde::Serialize, serde::Deserialize)]
+struct Checkpoint {
+    format: String,
+    beats_done: usize,
+    history: TipHistory,
+    frames: Vec<(f64, String)>,
+    state: State,
 }
-
-type Checkpoint = (usize, TipHistory, Vec<(f64, String)>, State);
 
 fn read_checkpoint(path: &Path) -> Result<Checkpoint> {
     let bytes = std::fs::read(path).with_context(|| format!("reading the checkpoint {}", path.display()))?;
-    let bad = || anyhow::anyhow!("{} is truncated or not a flapfsi hf checkpoint", path.display());
-    if bytes.len() < 8 || &bytes[..8] != b"FFSIHF01" {
-        return Err(bad());
-    }
-    let mut pos = 8;
-    let u64_at = |pos: &mut usize| -> Result<u64> {
-        let v = u64::from_le_bytes(bytes.get(*pos..*pos + 8).ok_or_else(bad)?.try_into().unwrap());
-        *pos += 8;
-        Ok(v)
-    };
-    let beats = u64_at(&mut pos)? as usize;
-    let n = u64_at(&mut pos)? as usize;
-    let mut vals = Vec::with_capacity(3 * n.min(1 << 24));
-    for _ in 0..3 * n {
-        vals.push(f64::from_bits(u64_at(&mut pos)?));
-    }
-    let h = TipHistory { t: vals[..n].to_vec(), alpha: vals[n..2 * n].to_vec(), w_tip: vals[2 * n..].to_vec() };
-    let nf = u64_at(&mut pos)? as usize;
-    let mut frames = Vec::new();
-    for _ in 0..nf {
-        let t = f64::from_bits(u64_at(&mut pos)?);
-        let len = u64_at(&mut pos)? as usize;
-        let s = bytes.get(pos..pos + len).ok_or_else(bad)?;
-        pos += len;
-        frames.push((t, String::from_utf8_lossy(s).into_owned()));
-    }
-    let state = State::from_bytes(&bytes[pos..])?;
-    Ok((beats, h, frames, state))
+    crate::post::output::decode_checkpoint::<Checkpoint>(&bytes)
+        .filter(|c| c.format == CHECKPOINT_FORMAT)
+        .ok_or_else(|| anyhow::anyhow!("{} is truncated or not a checkpoint of an in-vacuo flapfsi hf run", path.display()))
 }
 
 fn write_tip_csv(out: &OutputDir, h: &TipHistory) -> Result<()> {
@@ -197,7 +165,7 @@ pub fn run(case: &Case, out: &OutputDir, restart: Option<&Path>) -> Result<HfRun
     let mut frames: Vec<(f64, String)> = Vec::new();
     let mut beats_done = 0;
     if let Some(dir) = restart {
-        let (b, h, f, state) = read_checkpoint(&dir.join(CHECKPOINT))?;
+        let Checkpoint { beats_done: b, history: h, frames: f, state, .. } = read_checkpoint(&dir.join(CHECKPOINT))?;
         if (state.t - b as f64 * period).abs() > 1e-9 * period {
             bail!(
                 "case {}: the checkpoint in {} ends at t = {} s, which is not the end of beat {b} of this case's \
@@ -277,7 +245,10 @@ pub fn run(case: &Case, out: &OutputDir, restart: Option<&Path>) -> Result<HfRun
         }
         beats_done += 1;
         if case.hf.checkpoint_interval > 0 && beats_done % case.hf.checkpoint_interval == 0 {
-            out.write(CHECKPOINT, &checkpoint_bytes(beats_done, &history, &frames, &integ.state))?;
+            let ck = Checkpoint { format: CHECKPOINT_FORMAT.into(), beats_done, history, frames, state: integ.state.clone() };
+            let bytes = crate::post::output::encode_checkpoint(&ck).map_err(|e| anyhow::anyhow!("case {}: encoding the checkpoint after beat {beats_done}: {e}", case.name))?;
+            out.write(CHECKPOINT, &bytes)?;
+            (history, frames) = (ck.history, ck.frames);
             write_tip_csv(out, &history)?;
         }
         if beats_done == target_beats && target_beats < max_beats {

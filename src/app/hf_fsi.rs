@@ -169,8 +169,7 @@ struct CoupledCheckpoint {
 fn read_checkpoint(case: &Case, dir: &Path, model_name: &str, period: f64) -> Result<CoupledCheckpoint> {
     let path = dir.join(CHECKPOINT);
     let bytes = std::fs::read(&path).with_context(|| format!("case {}: reading the checkpoint {}", case.name, path.display()))?;
-    let ck: CoupledCheckpoint = bincode::deserialize(&bytes)
-        .ok()
+    let ck: CoupledCheckpoint = crate::post::output::decode_checkpoint(&bytes)
         .filter(|ck: &CoupledCheckpoint| ck.format == CHECKPOINT_FORMAT)
         .ok_or_else(|| anyhow::anyhow!("case {}: {} is truncated or not a checkpoint of a coupled flapfsi hf run", case.name, path.display()))?;
     if ck.fluid_model != model_name {
@@ -292,7 +291,7 @@ pub fn run(case: &Case, out: &OutputDir, restart: Option<&Path>) -> Result<(HfRu
                 frames,
                 coupler: c.checkpoint().with_context(|| format!("case {}: checkpoint after beat {beats_done}", case.name))?,
             };
-            let bytes = bincode::serialize(&ck).with_context(|| format!("case {}: encoding the checkpoint after beat {beats_done}", case.name))?;
+            let bytes = crate::post::output::encode_checkpoint(&ck).map_err(|e| anyhow::anyhow!("case {}: encoding the checkpoint after beat {beats_done}: {e}", case.name))?;
             out.write(CHECKPOINT, &bytes)?;
             (h, frames) = (ck.histories, ck.frames);
         }

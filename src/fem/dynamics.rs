@@ -393,59 +393,6 @@ pub struct State {
     pub dt_hist: Vec<f64>,
 }
 
-impl State {
-    /// Serialises the state to little-endian bytes (exact round trip).
-    pub fn to_bytes(&self) -> Vec<u8> {
-        let mut b = Vec::new();
-        let put = |b: &mut Vec<u8>, v: &[f64]| {
-            b.extend_from_slice(&(v.len() as u64).to_le_bytes());
-            v.iter().for_each(|x| b.extend_from_slice(&x.to_le_bytes()));
-        };
-        b.extend_from_slice(b"FFSIDYN1");
-        put(&mut b, &[self.t]);
-        put(&mut b, &self.u);
-        put(&mut b, &self.v);
-        put(&mut b, &self.a);
-        put(&mut b, &self.f_old);
-        let e: Vec<f64> = self.enhanced.iter().flat_map(|a| a.iter().copied()).collect();
-        put(&mut b, &e);
-        put(&mut b, &self.dt_hist);
-        put(&mut b, &[self.w_hist.len() as f64]);
-        for w in &self.w_hist {
-            put(&mut b, w);
-        }
-        b
-    }
-
-    /// Reads [`Self::to_bytes`] output.
-    pub fn from_bytes(bytes: &[u8]) -> Result<State, DynamicsError> {
-        let bad = || DynamicsError::Input("checkpoint file is truncated or not a flapfsi dynamics checkpoint".into());
-        if bytes.len() < 8 || &bytes[..8] != b"FFSIDYN1" {
-            return Err(bad());
-        }
-        let mut pos = 8;
-        let mut get = || -> Result<Vec<f64>, DynamicsError> {
-            let n = u64::from_le_bytes(bytes.get(pos..pos + 8).ok_or_else(bad)?.try_into().unwrap()) as usize;
-            pos += 8;
-            let end = pos.checked_add(n.checked_mul(8).ok_or_else(bad)?).ok_or_else(bad)?;
-            let s = bytes.get(pos..end).ok_or_else(bad)?;
-            pos = end;
-            Ok(s.chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().unwrap())).collect())
-        };
-        let t = get()?[0];
-        let (u, v, a, f_old) = (get()?, get()?, get()?, get()?);
-        let e = get()?;
-        let enhanced = e.chunks_exact(9).map(Enhanced::from_column_slice).collect();
-        let dt_hist = get()?;
-        let nw = get()?.first().copied().unwrap_or(0.0) as usize;
-        let mut w_hist = Vec::new();
-        for _ in 0..nw {
-            w_hist.push(get()?);
-        }
-        Ok(State { t, u, v, a, f_old, enhanced, w_hist, dt_hist })
-    }
-}
-
 /// A Cauchy stress in Voigt order (xx yy zz xy yz zx), Pa.
 pub type Stress = [f64; 6];
 

@@ -135,3 +135,16 @@ mod tests {
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }
+
+/// Encodes a checkpoint (bincode: compact, every f64 bit-exact, NaN included).
+pub fn encode_checkpoint<T: serde::Serialize>(value: &T) -> Result<Vec<u8>, String> {
+    use bincode::Options as _;
+    bincode::DefaultOptions::new().serialize(value).map_err(|e| e.to_string())
+}
+
+/// Decodes [`encode_checkpoint`]'s bytes; `None` for a truncated, corrupt or foreign file. Every length
+/// read is bounded by the file's size, so a foreign file cannot make it allocate without bound.
+pub fn decode_checkpoint<T: serde::de::DeserializeOwned>(bytes: &[u8]) -> Option<T> {
+    use bincode::Options as _;
+    bincode::DefaultOptions::new().with_limit(bytes.len() as u64).deserialize(bytes).ok()
+}
