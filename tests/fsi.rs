@@ -349,6 +349,24 @@ fn coupled_restart_equals_the_uninterrupted_run() {
     assert!(e.contains("checkpoint.bin"), "{e}");
 }
 
+/// A restart from the checkpoint of the last target beat extends the run as the uninterrupted run does
+/// (the auto-extension decision is taken again from the restored history): quasi-steady, coarse, 2 target
+/// beats, at most 4, against the same run stopped after beat 2 and restarted.
+#[test]
+fn coupled_restart_at_the_target_beat_extends_like_the_uninterrupted_run() {
+    let sets = |extend: &str| {
+        let e = format!("run.auto_extend={extend}");
+        case_file("cases/paper_8hz.toml", &["fluid.model=quasi-steady", "hf.elements=[4, 2, 1]", "fluid.panels=[4, 2]", "hf.time_step=2e-3", "hf.output_interval=1.0", "run.beats=2", "run.max_beats=4", "run.steady_tolerance=1e-9", &e])
+    };
+    let full = flapfsi::app::hf_cmd::run(&sets("true"), &tmp_out("ext-full"), None).unwrap();
+    assert!(full.beats > 2, "the reference run should extend ({} beats)", full.beats);
+    let first = tmp_out("ext-first");
+    flapfsi::app::hf_cmd::run(&sets("false"), &first, None).unwrap();
+    let resumed = flapfsi::app::hf_cmd::run(&sets("true"), &tmp_out("ext-resumed"), Some(&first.path)).unwrap();
+    assert_eq!(full.beats, resumed.beats);
+    assert_eq!(full.history.w_tip.iter().map(|w| w.to_bits()).collect::<Vec<_>>(), resumed.history.w_tip.iter().map(|w| w.to_bits()).collect::<Vec<_>>());
+}
+
 /// Auto-extension of a coupled run stops when the beat-to-beat change stalls above the tolerance (the
 /// free-wake UVLM's jitter: here a tolerance of 1e-9 that no run reaches), instead of running to
 /// `run.max_beats`; the settled estimate (mean of the peaks of beats 3 to the last) is then in the summary.

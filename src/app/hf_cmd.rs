@@ -215,7 +215,21 @@ pub fn run(case: &Case, out: &OutputDir, restart: Option<&Path>) -> Result<HfRun
     bar.set_position((beats_done * steps_per_beat) as u64);
     let t_int = Instant::now();
     let beats_start = beats_done;
-    while beats_done < target_beats {
+    loop {
+        if beats_done >= target_beats {
+            // extend while not periodic (at the top of the loop, so that a restart from the last target beat
+            // decides as the uninterrupted run did after it)
+            if beats_done == target_beats && target_beats < max_beats {
+                let change = beat_change(&history, period, beats_done - 1);
+                if change.is_nan() || change > case.run.steady_tolerance {
+                    target_beats += 1;
+                    bar.inc_length(steps_per_beat as u64);
+                }
+            }
+            if beats_done >= target_beats {
+                break;
+            }
+        }
         integ.force_refactor();
         for k in 1..=steps_per_beat {
             let step = beats_done * steps_per_beat + k;
@@ -250,13 +264,6 @@ pub fn run(case: &Case, out: &OutputDir, restart: Option<&Path>) -> Result<HfRun
             out.write(CHECKPOINT, &bytes)?;
             (history, frames) = (ck.history, ck.frames);
             write_tip_csv(out, &history)?;
-        }
-        if beats_done == target_beats && target_beats < max_beats {
-            let change = beat_change(&history, period, beats_done - 1);
-            if change.is_nan() || change > case.run.steady_tolerance {
-                target_beats += 1;
-                bar.inc_length(steps_per_beat as u64);
-            }
         }
     }
     bar.finish_and_clear();

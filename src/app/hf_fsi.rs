@@ -244,7 +244,25 @@ pub fn run(case: &Case, out: &OutputDir, restart: Option<&Path>) -> Result<(HfRu
     bar.set_message(format!("{} hf-{model_name}", case.name));
     bar.set_position((beats_done * steps_per_beat) as u64);
     let t_int = Instant::now();
-    while beats_done < target_beats {
+    loop {
+        if beats_done >= target_beats {
+            // (at the top of the loop, so that a restart from the last target beat decides as the
+            // uninterrupted run did after it)
+            if beats_done == target_beats && target_beats < max_beats {
+                let change = beat_change(&h.tip, period, beats_done - 1);
+                // extend while the response is still settling; stop when the beat-to-beat change has stalled
+                // above the tolerance (it fell by less than 10 % in a beat: the jitter of a free wake that meets
+                // the wing every stroke, which more beats do not remove — the settled estimate is then reported)
+                let stalled = beats_done >= 3 && change >= STALL_RATIO * beat_change(&h.tip, period, beats_done - 2);
+                if change.is_nan() || (change > case.run.steady_tolerance && !stalled) {
+                    target_beats += 1;
+                    bar.inc_length(steps_per_beat as u64);
+                }
+            }
+            if beats_done >= target_beats {
+                break;
+            }
+        }
         c.integ.force_refactor();
         for k in 1..=steps_per_beat {
             let step = beats_done * steps_per_beat + k;
@@ -294,17 +312,6 @@ pub fn run(case: &Case, out: &OutputDir, restart: Option<&Path>) -> Result<(HfRu
             let bytes = crate::post::output::encode_checkpoint(&ck).map_err(|e| anyhow::anyhow!("case {}: encoding the checkpoint after beat {beats_done}: {e}", case.name))?;
             out.write(CHECKPOINT, &bytes)?;
             (h, frames) = (ck.histories, ck.frames);
-        }
-        if beats_done == target_beats && target_beats < max_beats {
-            let change = beat_change(&h.tip, period, beats_done - 1);
-            // extend while the response is still settling; stop when the beat-to-beat change has stalled
-            // above the tolerance (it fell by less than 10 % in a beat: the jitter of a free wake that meets
-            // the wing every stroke, which more beats do not remove — the settled estimate is then reported)
-            let stalled = beats_done >= 3 && change >= STALL_RATIO * beat_change(&h.tip, period, beats_done - 2);
-            if change.is_nan() || (change > case.run.steady_tolerance && !stalled) {
-                target_beats += 1;
-                bar.inc_length(steps_per_beat as u64);
-            }
         }
     }
     bar.finish_and_clear();
