@@ -315,17 +315,19 @@ fn compare_runs_models_side_by_side() {
 /// restart from its `checkpoint.bin` to 2 beats, must give the same tip, force and coupling histories
 /// bitwise (the whole coupled state is in the checkpoint: structure, external load, UVLM wake and
 /// circulation history, IQN-ILS columns of past steps, load predictor; both runs refactorize at the beat
-/// boundary). A restart with the other fluid model, or from a folder without a checkpoint, is refused with
-/// a message naming the cause. Coarse [4, 2, 1] / 4 × 2, 2 ms steps at 8 Hz.
+/// boundary), also with the UVLM sub-stepped. A restart with the other fluid model, or from a folder without a
+/// checkpoint, is refused with a message naming the cause. Coarse [4, 2, 1] / 4 × 2, 2 ms steps at 8 Hz.
 #[test]
 fn coupled_restart_equals_the_uninterrupted_run() {
     let sets = |model: &str, beats: &str| {
-        let m = format!("fluid.model={model}");
+        // "uvlm-substeps": two fluid steps per structural step (the sub-stepped copy must be settled too)
+        let m = format!("fluid.model={}", model.trim_end_matches("-substeps"));
         let b = format!("run.beats={beats}");
-        case_file("cases/paper_8hz.toml", &["hf.elements=[4, 2, 1]", "fluid.panels=[4, 2]", "run.auto_extend=false", "hf.time_step=2e-3", "hf.output_interval=1.0", &m, &b])
+        let sub = if model.ends_with("-substeps") { "fluid.substeps=2" } else { "fluid.substeps=1" };
+        case_file("cases/paper_8hz.toml", &["hf.elements=[4, 2, 1]", "fluid.panels=[4, 2]", "run.auto_extend=false", "hf.time_step=2e-3", "hf.output_interval=1.0", &m, &b, sub])
     };
     let read = |o: &OutputDir, f: &str| std::fs::read_to_string(o.file(f)).unwrap();
-    for model in ["uvlm", "quasi-steady"] {
+    for model in ["uvlm", "quasi-steady", "uvlm-substeps"] {
         let (full, first, resumed) = (tmp_out(&format!("ck-full-{model}")), tmp_out(&format!("ck-first-{model}")), tmp_out(&format!("ck-resumed-{model}")));
         let a = flapfsi::app::hf_cmd::run(&sets(model, "2"), &full, None).unwrap();
         flapfsi::app::hf_cmd::run(&sets(model, "1"), &first, None).unwrap();
