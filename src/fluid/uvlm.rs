@@ -1156,8 +1156,9 @@ impl Uvlm {
 
     /// The time-dependent state (a checkpoint between steps): lattice shape, circulations and their
     /// history, the wake sheets and particles, the last step's inertial geometry and loads. The caches (the
-    /// influence matrix and its LU, the velocity-sum trees) are left out: every step rebuilds them, so a
-    /// restored model continues exactly as the original. Refused while a trial solve is pending.
+    /// influence matrix and its LU, the velocity-sum trees) are left out: rebuilt from the restored lattice and
+    /// wake they are the same, so a restored model continues exactly as the original (a deforming wing
+    /// rebuilds them at every step anyway). Refused while a trial solve is pending.
     pub fn snapshot(&self) -> Result<UvlmSnapshot, UvlmError> {
         if self.trial.is_some() {
             return Err(UvlmError::Config("a UVLM with a pending trial solve cannot be checkpointed".into()));
