@@ -329,7 +329,7 @@ pub fn run_task(dir: &Path, id: usize) -> Result<TaskOutcome> {
     let out = OutputDir::create(&task_dir)?;
     let _ = std::fs::remove_file(out.file("error.txt"));
     // an interrupted high-fidelity attempt left a checkpoint (written atomically after a completed beat)
-    let resume = m.model == SweepModel::Hf && out.file("checkpoint.bin").is_file();
+    let resume = m.model == SweepModel::Hf && out.file(crate::post::output::CHECKPOINT_FILE).is_file();
     let result = (|| -> Result<()> {
         let case = Case::load(&dir.join(&task.case_file), &[])?;
         match m.model {

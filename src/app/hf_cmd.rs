@@ -16,7 +16,7 @@ use crate::fem::material::StVenantKirchhoff;
 use crate::fem::mesh::Mesh;
 use crate::fem::{modal, vtk};
 use crate::kinematics::Kinematics;
-use crate::post::output::OutputDir;
+use crate::post::output::{read_checkpoint, OutputDir};
 use crate::post::plots::{Chart, Series, Style};
 use crate::post::tip::{analyse, beat_change, TipAnalysis, TipHistory};
 use anyhow::{bail, Context, Result};
@@ -121,11 +121,10 @@ pub fn structure_setup(case: &Case) -> Result<StructureSetup> {
     Ok(StructureSetup { mesh, mat, kin, root, tip_nodes, natural_frequencies_hz: modes.frequencies_hz, rayleigh, options, period, steps_per_beat, dt, start })
 }
 
-const CHECKPOINT: &str = "checkpoint.bin";
 /// Tag of the in-vacuo checkpoint's format (the coupled run's differs).
 const CHECKPOINT_FORMAT: &str = "flapfsi hf vacuum checkpoint 1";
 
-/// An in-vacuo run's checkpoint at the end of a beat (bincode: every f64 bit-exact).
+/// An in-vacuo run's checkpoint at the end of a beat.
 #[derive(serde::Serialize, serde::Deserialize)]
 struct Checkpoint {
     format: String,
@@ -133,13 +132,6 @@ struct Checkpoint {
     history: TipHistory,
     frames: Vec<(f64, String)>,
     state: State,
-}
-
-fn read_checkpoint(path: &Path) -> Result<Checkpoint> {
-    let bytes = std::fs::read(path).with_context(|| format!("reading the checkpoint {}", path.display()))?;
-    crate::post::output::decode_checkpoint::<Checkpoint>(&bytes)
-        .filter(|c| c.format == CHECKPOINT_FORMAT)
-        .ok_or_else(|| anyhow::anyhow!("{} is truncated or not a checkpoint of an in-vacuo flapfsi hf run", path.display()))
 }
 
 fn write_tip_csv(out: &OutputDir, h: &TipHistory) -> Result<()> {
@@ -165,7 +157,8 @@ pub fn run(case: &Case, out: &OutputDir, restart: Option<&Path>) -> Result<HfRun
     let mut frames: Vec<(f64, String)> = Vec::new();
     let mut beats_done = 0;
     if let Some(dir) = restart {
-        let Checkpoint { beats_done: b, history: h, frames: f, state, .. } = read_checkpoint(&dir.join(CHECKPOINT))?;
+        let Checkpoint { beats_done: b, history: h, frames: f, state, .. } =
+            read_checkpoint(dir, "an in-vacuo flapfsi hf run", |c: &Checkpoint| c.format == CHECKPOINT_FORMAT).map_err(anyhow::Error::msg)?;
         if (state.t - b as f64 * period).abs() > 1e-9 * period {
             bail!(
                 "case {}: the checkpoint in {} ends at t = {} s, which is not the end of beat {b} of this case's \
@@ -260,8 +253,7 @@ pub fn run(case: &Case, out: &OutputDir, restart: Option<&Path>) -> Result<HfRun
         beats_done += 1;
         if case.hf.checkpoint_interval > 0 && beats_done % case.hf.checkpoint_interval == 0 {
             let ck = Checkpoint { format: CHECKPOINT_FORMAT.into(), beats_done, history, frames, state: integ.state.clone() };
-            let bytes = crate::post::output::encode_checkpoint(&ck).map_err(|e| anyhow::anyhow!("case {}: encoding the checkpoint after beat {beats_done}: {e}", case.name))?;
-            out.write(CHECKPOINT, &bytes)?;
+            out.write_checkpoint(&ck)?;
             (history, frames) = (ck.history, ck.frames);
             write_tip_csv(out, &history)?;
         }

@@ -150,7 +150,6 @@ fn write_frame(vtk_dir: &OutputDir, c: &Coupler, step: usize, alpha: f64, axis: 
     Ok(())
 }
 
-const CHECKPOINT: &str = "checkpoint.bin";
 /// Tag of the coupled checkpoint's format (the in-vacuo run's differs).
 const CHECKPOINT_FORMAT: &str = "flapfsi hf coupled checkpoint 1";
 
@@ -167,11 +166,8 @@ struct CoupledCheckpoint {
 }
 
 fn read_checkpoint(case: &Case, dir: &Path, model_name: &str, period: f64) -> Result<CoupledCheckpoint> {
-    let path = dir.join(CHECKPOINT);
-    let bytes = std::fs::read(&path).with_context(|| format!("case {}: reading the checkpoint {}", case.name, path.display()))?;
-    let ck: CoupledCheckpoint = crate::post::output::decode_checkpoint(&bytes)
-        .filter(|ck: &CoupledCheckpoint| ck.format == CHECKPOINT_FORMAT)
-        .ok_or_else(|| anyhow::anyhow!("case {}: {} is truncated or not a checkpoint of a coupled flapfsi hf run", case.name, path.display()))?;
+    let ck = crate::post::output::read_checkpoint(dir, "a coupled flapfsi hf run", |ck: &CoupledCheckpoint| ck.format == CHECKPOINT_FORMAT)
+        .map_err(|e| anyhow::anyhow!("case {}: {e}", case.name))?;
     if ck.fluid_model != model_name {
         bail!("case {}: the checkpoint in {} is of a {} run, this case runs fluid.model = {model_name}", case.name, dir.display(), ck.fluid_model);
     }
@@ -309,8 +305,7 @@ pub fn run(case: &Case, out: &OutputDir, restart: Option<&Path>) -> Result<(HfRu
                 frames,
                 coupler: c.checkpoint().with_context(|| format!("case {}: checkpoint after beat {beats_done}", case.name))?,
             };
-            let bytes = crate::post::output::encode_checkpoint(&ck).map_err(|e| anyhow::anyhow!("case {}: encoding the checkpoint after beat {beats_done}: {e}", case.name))?;
-            out.write(CHECKPOINT, &bytes)?;
+            out.write_checkpoint(&ck)?;
             (h, frames) = (ck.histories, ck.frames);
         }
     }

@@ -526,7 +526,8 @@ fn extrapolate(hist: &[Vec<f64>], dts: &[f64], dt: f64, order: usize) -> Vec<f64
     }
 }
 
-fn debug() -> bool {
+/// `FLAPFSI_DEBUG_NEWTON` set: the Newton trace (and, in a coupled run, the coupling residuals) on stderr.
+pub(crate) fn debug() -> bool {
     static D: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
     *D.get_or_init(|| std::env::var_os("FLAPFSI_DEBUG_NEWTON").is_some())
 }

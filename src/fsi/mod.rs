@@ -24,7 +24,7 @@ pub mod coupling;
 pub mod mapping;
 
 use crate::case::CouplingScheme;
-use crate::fem::dynamics::{DynamicsError, Integrator, State, Stats};
+use crate::fem::dynamics::{debug, DynamicsError, Integrator, State, Stats};
 use crate::fluid::lattice::Lattice;
 use crate::fluid::quasi_steady::QuasiSteady;
 use crate::fluid::uvlm::{Pose, StepInput, Uvlm, UvlmError, UvlmSnapshot};
@@ -33,12 +33,6 @@ use coupling::{norm, Accelerator, AcceleratorSnapshot, CouplingOptions};
 use mapping::{Interface, LoadPoints, Mapping, MappingError};
 use nalgebra::Vector3;
 use std::time::Instant;
-
-/// `FLAPFSI_DEBUG_NEWTON` set: the coupling residuals are printed with the structure's Newton trace.
-fn debug() -> bool {
-    static D: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-    *D.get_or_init(|| std::env::var_os("FLAPFSI_DEBUG_NEWTON").is_some())
-}
 
 /// Why a coupled step failed (the time step is always named).
 #[derive(Debug, thiserror::Error)]

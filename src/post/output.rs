@@ -136,15 +136,33 @@ mod tests {
     }
 }
 
-/// Encodes a checkpoint (bincode: compact, every f64 bit-exact, NaN included).
-pub fn encode_checkpoint<T: serde::Serialize>(value: &T) -> Result<Vec<u8>, String> {
-    use bincode::Options as _;
-    bincode::DefaultOptions::new().serialize(value).map_err(|e| e.to_string())
+/// File name of a run's restart checkpoint in its output folder.
+pub const CHECKPOINT_FILE: &str = "checkpoint.bin";
+
+impl OutputDir {
+    /// Writes `value` as the folder's checkpoint ([`CHECKPOINT_FILE`], atomically; bincode: compact, every
+    /// f64 bit-exact, NaN included).
+    pub fn write_checkpoint<T: serde::Serialize>(&self, value: &T) -> Result<PathBuf, OutputError> {
+        use bincode::Options as _;
+        let bytes = bincode::DefaultOptions::new()
+            .serialize(value)
+            .map_err(|e| OutputError::Encode { path: self.file(CHECKPOINT_FILE), message: e.to_string() })?;
+        self.write(CHECKPOINT_FILE, &bytes)
+    }
 }
 
-/// Decodes [`encode_checkpoint`]'s bytes; `None` for a truncated, corrupt or foreign file. Every length
-/// read is bounded by the file's size, so a foreign file cannot make it allocate without bound.
-pub fn decode_checkpoint<T: serde::de::DeserializeOwned>(bytes: &[u8]) -> Option<T> {
+/// Reads the checkpoint ([`CHECKPOINT_FILE`]) in `dir` that [`OutputDir::write_checkpoint`] wrote, if it is
+/// one `is_ours` accepts (its format tag); otherwise an error naming the file and `kind`, the checkpoint
+/// expected. Every length read is bounded by the file's size, so a foreign or damaged file cannot make it
+/// allocate without bound.
+pub fn read_checkpoint<T: serde::de::DeserializeOwned>(dir: &Path, kind: &str, is_ours: impl Fn(&T) -> bool) -> Result<T, String> {
     use bincode::Options as _;
-    bincode::DefaultOptions::new().with_limit(bytes.len() as u64).deserialize(bytes).ok()
+    let path = dir.join(CHECKPOINT_FILE);
+    let bytes = std::fs::read(&path).map_err(|e| format!("reading the checkpoint {}: {e}", path.display()))?;
+    bincode::DefaultOptions::new()
+        .with_limit(bytes.len() as u64)
+        .deserialize::<T>(&bytes)
+        .ok()
+        .filter(|v| is_ours(v))
+        .ok_or_else(|| format!("{} is truncated or not a checkpoint of {kind}", path.display()))
 }
