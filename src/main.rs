@@ -11,8 +11,9 @@ use std::process::ExitCode;
 #[command(
     name = "flapfsi",
     version,
-    about = "Flapping-wing fluid-structure interaction: a deformable-blade-element reduced-order model \
-             (and, in progress, a nonlinear FE / vortex-lattice reference solver)"
+    about = "Flapping-wing fluid-structure interaction: a high-fidelity reference solver (geometric-nonlinear \
+             finite elements coupled to a vortex-lattice or quasi-steady fluid) and the deformable-blade-element \
+             reduced-order model it checks"
 )]
 struct Cli {
     #[command(subcommand)]
@@ -160,7 +161,7 @@ enum Command {
         common: Common,
     },
     /// The paper's comparison: 8-12 Hz, the ROM and the high-fidelity model with both fluids (hf-uvlm,
-    /// hf-quasi-steady) vs the experiment, tables and plots (about 3.5 min on two cores).
+    /// hf-quasi-steady) vs the experiment, tables and plots (about 4 min on two cores).
     Paper {
         /// The ROM and the experiment only (seconds): skips the ten high-fidelity runs.
         #[arg(long)]
