@@ -6,7 +6,7 @@ exponents), and the peer comparisons (CalculiX, PteraSoftware).
   python3 scripts/benchmark_report.py            # flapfsi figures + scaling; peers from their committed reports
   python3 scripts/benchmark_report.py --peers    # also re-runs scripts/peer_calculix.py and peer_pterasoftware.sh
 
-The plot needs matplotlib (e.g. /work/venv-ptera/bin/python, made by scripts/peer_pterasoftware.sh).
+The plot needs matplotlib (e.g. .venv-ptera/bin/python, the venv scripts/peer_pterasoftware.sh makes).
 """
 import argparse, json, math, os, subprocess, sys, time
 from pathlib import Path

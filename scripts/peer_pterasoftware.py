@@ -422,12 +422,14 @@ the two.
 **Verdict on the issue's goals.** Forces: met with Ptera's core profile and shed-segment force (0.5% max on
 C_L, 1.0% on C_D); with flapfsi's defaults 5.2% max / 3.7% RMS, for the documented reasons above. Speed: with
 the single-precision velocity sums (`fluid.kernel_precision = "single"`, flapfsi's default where the CPU has
-AVX-512: f32 terms, f64 run sums, forces identical to the f64 runs to the digits printed) **met in wall time**:
-the matched run (`flapfsi_prescribed_scully_te_force_single`, forces within 0.5%) and flapfsi's own defaults
-(`flapfsi_prescribed_single`) are 50-73x faster per step than Ptera on this idle 2-core machine in two
-regenerations (65-73x in the one above; the table gives each figure); in CPU time 32-41x (flapfsi uses both
-cores, Ptera's numba kernels effectively one: its CPU time equals its wall time). The f64 kernel gives
-21-36x wall. History: before the reciprocal-square-root kernel 9.7-10.7x CPU; the f64 AVX-512 kernel
+AVX-512 or AVX2 with FMA: f32 terms, f64 run sums, forces identical to the f64 runs to the digits printed) **met in wall time
+on the AVX-512 machine, not on the AVX2 one**: the matched run (`flapfsi_prescribed_scully_te_force_single`,
+forces within 0.5%) and flapfsi's own defaults (`flapfsi_prescribed_single`) were 50-73x faster per step than
+Ptera on the idle AVX-512 2-core machine of 2026-12-13/14 in two regenerations, in CPU time 32-41x (flapfsi
+uses both cores, Ptera's numba kernels effectively one: its CPU time equals its wall time), the f64 kernel
+21-36x wall; regenerated 2026-12-21 on an AVX2-only 2-core machine (AMD EPYC, no AVX-512: 4 f64 / 8 f32
+lanes instead of 8 / 16), **39-40x** wall and 23-26x CPU with the f32 sums, 17-22x wall with f64 — short of
+the 50x (the table above gives this regeneration's figures; Ptera's own step also slowed, 56 -> 83 ms). History: before the reciprocal-square-root kernel 9.7-10.7x CPU; the f64 AVX-512 kernel
 18-23x CPU. Where flapfsi's step goes: ~1.2 M Biot-Savart evaluations (the wake at the collocation points and
 at the ~260 distinct bound-segment midpoints), ~60% of the step in the f32 kernel (0.68 ns per evaluation per
 thread), the rest rebuilding the segment sets (in reused buffers) and the loads; Ptera's step (numba kernels,

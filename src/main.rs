@@ -397,11 +397,16 @@ fn run(cli: Cli) -> Result<()> {
             out.write_json("scaling.json", &points)?;
         }
         Command::Bench { out, what, quick, .. } => {
-            let figures = match what {
+            // the machine's speed before and after (it drifts on shared machines)
+            let mut figures = vec![app::bench::machine_reference()?];
+            figures.extend(match what {
                 BenchWhat::Dynamics => app::bench::dynamics(if quick { &[[40, 16, 1]] } else { &[[40, 16, 1], [40, 16, 4]] })?,
                 BenchWhat::Fsi => app::bench::fsi(if quick { &[[40, 16, 1]] } else { &[[40, 16, 1], [40, 16, 4]] }, 3)?,
                 _ => app::bench::all()?,
-            };
+            });
+            let mut after = app::bench::machine_reference()?;
+            after.name = after.name.replace("machine_reference", "machine_reference_after");
+            figures.push(after);
             for f in &figures {
                 println!("{:<60} {:>12.3} {:<3} {}", f.name, f.value, f.unit, f.note);
             }
