@@ -2,7 +2,8 @@
 //! `cargo bench --bench dynamics`, the same run as `flapfsi bench --what dynamics`): the paper's wing at
 //! 10 Hz, 0.96 rad, 1 ms steps (100 per beat), HHT(−0.05), rigid-motion start, one beat on the one-layer
 //! [40, 16, 1] and on the paper's [40, 16, 4] mesh. Prints seconds per beat, Newton iterations and
-//! factorizations per step, and where the time goes.
+//! factorizations per step, and where the time goes; before and after, the machine's speed
+//! ([`flapfsi::app::bench::machine_reference`]: shared machines drift by tens of percent).
 //! Targets (issue 4): ≤ 1 s per beat on [40, 16, 1], ≤ 5 s on [40, 16, 4] (2 cores).
 //! `FLAPFSI_BENCH_MESHES=1` runs only the one-layer mesh; `FLAPFSI_BENCH_TIP=DIR` writes each mesh's
 //! W_tip(t) (one line per step: t, W_tip) to `DIR/tip_<nx>_<ny>_<nz>.csv`, for before/after accuracy checks.
@@ -20,6 +21,11 @@ fn main() {
 
 fn bench() {
     println!("threads: {}", rayon::current_num_threads());
+    let reference = || {
+        let f = flapfsi::app::bench::machine_reference().unwrap();
+        println!("machine reference (faer dense Cholesky, n = {}, 1 thread): {:.1} GFlop/s", flapfsi::app::bench::REFERENCE_ORDER, f.value);
+    };
+    reference();
     let meshes: &[[usize; 3]] = if std::env::var("FLAPFSI_BENCH_MESHES").as_deref() == Ok("1") { &[[40, 16, 1]] } else { &[[40, 16, 1], [40, 16, 4]] };
     let env = |k: &str| {
         std::env::var(k).ok().map(|v| {
@@ -69,4 +75,5 @@ fn bench() {
             1e3 * peak
         );
     }
+    reference();
 }

@@ -216,27 +216,32 @@ pub fn fsi(meshes: &[[usize; 3]], beats: usize) -> Result<Vec<Figure>> {
 pub const REFERENCE_ORDER: usize = 800;
 
 /// This machine's speed when a benchmark runs: faer's dense Cholesky factorization of an SPD matrix of
-/// order [`REFERENCE_ORDER`] on one thread (faer's parallelism is sequential in this program), best of
-/// ten, in GFlop/s (n³/3 flops). The shared 2-core machines these figures come from change speed by
+/// order [`REFERENCE_ORDER`] on one thread (faer's parallelism is sequential in this program), the best
+/// of at least ten in at least half a second, in GFlop/s (n³/3 flops). The shared 2-core machines these figures come from change speed by
 /// tens of percent from hour to hour (validation/dynamics.md, "Eighth round"); printed before and after
 /// every benchmark, it lets figures of different runs and machines be compared.
 pub fn machine_reference() -> Result<Figure> {
+    crate::numeric::sequential_dense_linear_algebra();
     let n = REFERENCE_ORDER;
     // diagonally dominant, hence SPD: 1/(1 + i + j) off the diagonal, n on it
     let a = faer::Mat::<f64>::from_fn(n, n, |i, j| if i == j { n as f64 } else { 1.0 / (1 + i + j) as f64 });
-    let mut best = f64::INFINITY;
-    for _ in 0..10 {
+    // at least ten factorizations and half a second: a core idle before reaches its clock only after
+    // tens of milliseconds (the first runs of a fresh process measured 20-30 % slow)
+    let (mut best, mut reps) = (f64::INFINITY, 0);
+    let start = Instant::now();
+    while reps < 10 || start.elapsed().as_secs_f64() < 0.5 {
         let t = Instant::now();
         let f = a.llt(faer::Side::Lower).map_err(|e| anyhow::anyhow!("reference Cholesky failed: {e:?}"))?;
         best = best.min(t.elapsed().as_secs_f64());
         std::hint::black_box(&f);
+        reps += 1;
     }
     let gflops = (n as f64).powi(3) / 3.0 / best / 1e9;
     Ok(Figure {
         name: format!("machine_reference_dense_cholesky [n={n}]"),
         value: gflops,
         unit: "GFlop/s".into(),
-        note: format!("faer dense Cholesky, 1 thread, best of 10: {:.2} ms", best * 1e3),
+        note: format!("faer dense Cholesky, 1 thread, best of {reps} in {:.2} s: {:.2} ms", start.elapsed().as_secs_f64(), best * 1e3),
     })
 }
 
