@@ -219,11 +219,13 @@ fn hf_restart_of_a_coupled_run_from_a_vacuum_checkpoint_is_refused() {
     let e = flapfsi::app::hf_cmd::run(&case_with(&["hf.elements=[4, 2, 1]", "fluid.panels=[4, 2]", "hf.time_step=2.5e-3"]), &tmp_out("uvlm"), Some(&first.path)).unwrap_err();
     let m = format!("{e:#}");
     assert!(m.contains("checkpoint.bin") && m.contains("not a checkpoint of a coupled"), "{m}");
+    // and names what the file holds (its format tag)
+    assert!(m.contains("`flapfsi hf vacuum checkpoint"), "{m}");
 }
 
 /// A damaged checkpoint (cut short, overwritten with other bytes, or with a length field that promises
-/// far more data than the file holds) is refused with a message naming the file, in vacuo and coupled,
-/// without a panic or an unbounded allocation.
+/// far more data than the file holds) is refused with a message naming the file (and the format tag it
+/// starts with, when it has one), in vacuo and coupled, without a panic or an unbounded allocation.
 #[test]
 fn damaged_checkpoints_are_refused_with_the_file_named() {
     let vac = ["fluid.model=vacuum", "hf.elements=[4, 2, 1]", "hf.time_step=2.5e-3", "run.auto_extend=false", "hf.output_interval=0.05"];
@@ -247,6 +249,8 @@ fn damaged_checkpoints_are_refused_with_the_file_named() {
             let e = flapfsi::app::hf_cmd::run(&with("run.beats=2"), &tmp_out(&format!("damaged-{tag}-out")), Some(&first.path)).unwrap_err();
             let m = format!("{e:#}");
             assert!(m.contains("checkpoint.bin") && m.contains("truncated or not a checkpoint"), "{tag}, {what}: {m}");
+            // a file cut short still starts with its format tag, which the message names; other bytes have none
+            assert_eq!(m.contains("it starts as a `flapfsi hf"), what == "cut short", "{tag}, {what}: {m}");
         }
     }
 }

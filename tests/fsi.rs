@@ -351,6 +351,45 @@ fn coupled_restart_equals_the_uninterrupted_run() {
     assert!(e.contains("checkpoint.bin"), "{e}");
 }
 
+/// `coupling.csv` accounts for the whole run: per step the coupling iterations, the final and the first
+/// iteration's relative interface-load residual, and the structure's Newton iterations and factorizations
+/// over all of the step's coupling iterations. On the coarse run (quasi-steady and UVLM, IQN-ILS; the weak
+/// scheme): the columns sum exactly to the run's totals; a step converged in one iteration has its first
+/// residual equal to its final one; a step that iterated started above the tolerance and ended at or below
+/// it; the weak scheme's single pass is its own first iteration.
+#[test]
+fn coupling_csv_accounts_for_every_coupling_and_newton_iteration() {
+    for (model, scheme) in [("quasi-steady", "iqn-ils"), ("uvlm", "iqn-ils"), ("quasi-steady", "weak")] {
+        let m = format!("fluid.model=\"{model}\"");
+        let s = format!("fsi.scheme=\"{scheme}\"");
+        let c = case_file("cases/paper_8hz.toml", &["hf.elements=[4, 2, 1]", "fluid.panels=[4, 2]", "run.beats=1", "run.auto_extend=false", "hf.time_step=2e-3", "hf.output_interval=1.0", &m, &s]);
+        let out = tmp_out(&format!("coupling-csv-{model}-{scheme}"));
+        let r = flapfsi::app::hf_cmd::run(&c, &out, None).unwrap();
+        let text = std::fs::read_to_string(out.file("coupling.csv")).unwrap();
+        let mut lines = text.lines();
+        assert_eq!(lines.next(), Some("step,t,iterations,residual,first_residual,newton_iterations,factorizations"));
+        let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect();
+        assert_eq!(rows.len(), r.beats * r.steps_per_beat, "{model} {scheme}: one row per step");
+        let sum = |j: usize| rows.iter().map(|row| row[j]).sum::<f64>() as usize;
+        let f = r.fluid.as_ref().unwrap();
+        assert_eq!(sum(2), f.coupling.iterations, "{model} {scheme}: coupling iterations");
+        assert_eq!(sum(5), r.stats.iterations, "{model} {scheme}: Newton iterations");
+        assert_eq!(sum(6), r.stats.factorizations, "{model} {scheme}: factorizations");
+        let tol = c.fsi.tolerance;
+        let mut iterated = 0;
+        for row in &rows {
+            let (k, res, first) = (row[2], row[3], row[4]);
+            if k == 1.0 {
+                assert_eq!(first.to_bits(), res.to_bits(), "{model} {scheme}, step {}: one iteration, two residuals", row[0]);
+            } else {
+                iterated += 1;
+                assert!(first > tol && res <= tol, "{model} {scheme}, step {}: first {first:e}, final {res:e}, tolerance {tol:e}", row[0]);
+            }
+        }
+        assert_eq!(iterated > 0, scheme != "weak", "{model} {scheme}: {iterated} steps iterated");
+    }
+}
+
 /// A restart from the checkpoint of the last target beat extends the run as the uninterrupted run does
 /// (the auto-extension decision is taken again from the restored history): quasi-steady, coarse, 2 target
 /// beats, at most 4, against the same run stopped after beat 2 and restarted.

@@ -4,7 +4,9 @@
 //! Outputs (CONTRACT.md): those of the in-vacuo run (`summary.json`, `tip.csv`, `tip_vs_phase.png/.svg`)
 //! plus `forces.csv` (`t,alpha,normal_force,root_moment`: body-frame z of the total fluid force and its
 //! moment about the rotation axis, from the nodal loads handed to the structure), `coupling.csv`
-//! (`step,t,iterations,residual` per step) and one ParaView scene `hf.pvd` whose every time holds the
+//! (`step,t,iterations,residual,first_residual,newton_iterations,factorizations` per step: coupling
+//! iterations, the final and the first iteration's relative interface-load residual, and the structure's
+//! Newton iterations and factorizations over all of the step's coupling iterations) and one ParaView scene `hf.pvd` whose every time holds the
 //! deformed structure (`vtk/state_*.vtu`, displacement, velocity, fluid load, Cauchy stress), the lattice
 //! (`vtk/lattice_*.vtp`, pressure jump) and, for the UVLM, the wake (`vtk/wake_*.vtp`). A run that fails
 //! (structure, fluid or coupling; NaN) writes the histories up to the last accepted step and stops with
@@ -90,14 +92,18 @@ pub fn coupling_options(case: &Case) -> CouplingOptions {
 struct Histories {
     tip: TipHistory,
     force: Vec<[f64; 4]>,
-    coupling: Vec<[f64; 4]>,
+    coupling: Vec<[f64; 7]>,
 }
 
 fn write_histories(out: &OutputDir, h: &Histories) -> Result<()> {
     let t = &h.tip;
     out.write_csv("tip.csv", &["t", "alpha", "w_tip"], (0..t.t.len()).map(|i| vec![t.t[i], t.alpha[i], t.w_tip[i]]))?;
     out.write_csv("forces.csv", &["t", "alpha", "normal_force", "root_moment"], h.force.iter().map(|r| r.to_vec()))?;
-    out.write_csv("coupling.csv", &["step", "t", "iterations", "residual"], h.coupling.iter().map(|r| r.to_vec()))?;
+    out.write_csv(
+        "coupling.csv",
+        &["step", "t", "iterations", "residual", "first_residual", "newton_iterations", "factorizations"],
+        h.coupling.iter().map(|r| r.to_vec()),
+    )?;
     Ok(())
 }
 
@@ -151,7 +157,7 @@ fn write_frame(vtk_dir: &OutputDir, c: &Coupler, step: usize, alpha: f64, axis: 
 }
 
 /// Tag of the coupled checkpoint's format (the in-vacuo run's differs).
-const CHECKPOINT_FORMAT: &str = "flapfsi hf coupled checkpoint 1";
+const CHECKPOINT_FORMAT: &str = "flapfsi hf coupled checkpoint 2";
 
 /// A coupled run's checkpoint at the end of a beat.
 #[derive(serde::Serialize, serde::Deserialize)]
@@ -263,6 +269,7 @@ pub fn run(case: &Case, out: &OutputDir, restart: Option<&Path>) -> Result<(HfRu
         for k in 1..=steps_per_beat {
             let step = beats_done * steps_per_beat + k;
             let t = step as f64 * dt;
+            let (newton0, factor0) = (c.integ.stats.iterations, c.integ.stats.factorizations);
             let res = c.step(t - c.integ.state.t, step);
             let wt = c.integ.tip_deflection(&tip_nodes);
             let failure = match res {
@@ -286,7 +293,8 @@ pub fn run(case: &Case, out: &OutputDir, restart: Option<&Path>) -> Result<(HfRu
             h.tip.push(t, s.alpha, wt);
             let nz = Pose::flap(s.alpha, axis).rot * Vector3::z();
             h.force.push([t, s.alpha, c.force.dot(&nz), c.moment.x]);
-            h.coupling.push([step as f64, t, c.last_iterations as f64, c.last_residual]);
+            let (newton, factor) = (c.integ.stats.iterations - newton0, c.integ.stats.factorizations - factor0);
+            h.coupling.push([step as f64, t, c.last_iterations as f64, c.last_residual, c.first_residual, newton as f64, factor as f64]);
             if step % frame_every == 0 {
                 write_frame(&vtk_dir, &c, step, s.alpha, axis, &mut frames)?;
                 vtk::write_pvd_parts(&out.file("hf.pvd"), &frames)?;

@@ -334,6 +334,10 @@ pub struct Coupler<'a> {
     /// Relative residual of the last accepted step and its iterations.
     pub last_residual: f64,
     pub last_iterations: usize,
+    /// Relative residual of the last accepted step's first coupling iteration: how far the load predictor
+    /// was from the load the fluid returned on the structure's answer to it (what decides how many
+    /// iterations a step needs; `coupling.csv`). Not part of a checkpoint: every step sets it anew.
+    pub first_residual: f64,
     powers: Option<(f64, f64)>,
     scale: f64,
     /// Lumped added mass moved into the structure (kg per node, body-frame normal e_z), empty = none
@@ -381,6 +385,7 @@ impl<'a> Coupler<'a> {
             stats: CouplingStats::default(),
             last_residual: 0.0,
             last_iterations: 0,
+            first_residual: 0.0,
             powers: Some((0.0, 0.0)),
             scale: 0.0,
             node_added_mass: Vec::new(),
@@ -528,6 +533,9 @@ impl<'a> Coupler<'a> {
             residual = norm(&xt.iter().zip(&x).map(|(a, b)| a - b).collect::<Vec<_>>()) / nxt.max(1e-3 * self.scale).max(f64::MIN_POSITIVE);
             if debug() {
                 eprintln!("coupled step {step} iteration {k}: relative interface-load residual {residual:.3e}");
+            }
+            if k == 1 {
+                self.first_residual = residual;
             }
             let done = opts.scheme == CouplingScheme::Weak || residual <= opts.tolerance;
             if done {

@@ -159,10 +159,17 @@ pub fn read_checkpoint<T: serde::de::DeserializeOwned>(dir: &Path, kind: &str, i
     use bincode::Options as _;
     let path = dir.join(CHECKPOINT_FILE);
     let bytes = std::fs::read(&path).map_err(|e| format!("reading the checkpoint {}: {e}", path.display()))?;
-    bincode::DefaultOptions::new()
-        .with_limit(bytes.len() as u64)
-        .deserialize::<T>(&bytes)
-        .ok()
-        .filter(|v| is_ours(v))
-        .ok_or_else(|| format!("{} is truncated or not a checkpoint of {kind}", path.display()))
+    bincode::DefaultOptions::new().with_limit(bytes.len() as u64).deserialize::<T>(&bytes).ok().filter(|v| is_ours(v)).ok_or_else(|| {
+        // every checkpoint starts with its format tag: name it when it can be read (another version's,
+        // or the other run kind's)
+        let tag = bincode::DefaultOptions::new()
+            .with_limit(bytes.len() as u64)
+            .allow_trailing_bytes()
+            .deserialize::<String>(&bytes)
+            .ok()
+            .filter(|t| t.starts_with("flapfsi "))
+            .map(|t| format!(" (it starts as a `{t}`: cut short, or written by another version of flapfsi or by another kind of run)"))
+            .unwrap_or_default();
+        format!("{} is truncated or not a checkpoint of {kind}{tag}", path.display())
+    })
 }
