@@ -18,7 +18,7 @@ use crate::fem::{modal, vtk};
 use crate::kinematics::Kinematics;
 use crate::post::output::{read_checkpoint, OutputDir};
 use crate::post::plots::{Chart, Series, Style};
-use crate::post::tip::{analyse, beat_change, TipAnalysis, TipHistory};
+use crate::post::tip::{analyse, extend_another_beat, TipAnalysis, TipHistory};
 use anyhow::{bail, Context, Result};
 use serde_json::json;
 use std::path::Path;
@@ -210,14 +210,12 @@ pub fn run(case: &Case, out: &OutputDir, restart: Option<&Path>) -> Result<HfRun
     let beats_start = beats_done;
     loop {
         if beats_done >= target_beats {
-            // extend while not periodic (at the top of the loop, so that a restart from the last target beat
-            // decides as the uninterrupted run did after it)
-            if beats_done == target_beats && target_beats < max_beats {
-                let change = beat_change(&history, period, beats_done - 1);
-                if change.is_nan() || change > case.run.steady_tolerance {
-                    target_beats += 1;
-                    bar.inc_length(steps_per_beat as u64);
-                }
+            if beats_done == target_beats
+                && target_beats < max_beats
+                && extend_another_beat(&history, period, beats_done, case.run.steady_tolerance, false)
+            {
+                target_beats += 1;
+                bar.inc_length(steps_per_beat as u64);
             }
             if beats_done >= target_beats {
                 break;

@@ -28,7 +28,7 @@ use crate::fsi::coupling::CouplingOptions;
 use crate::fsi::{CouplingStats, Coupler, FluidModel};
 use crate::post::output::OutputDir;
 use crate::post::plots::{Chart, Series, Style};
-use crate::post::tip::{analyse, beat_change, TipHistory};
+use crate::post::tip::{analyse, extend_another_beat, TipHistory};
 use anyhow::{bail, Context, Result};
 use nalgebra::Vector3;
 use serde_json::json;
@@ -51,9 +51,6 @@ pub struct FsiSummary {
     pub fluid_s_per_beat: f64,
     pub coupling_s_per_beat: f64,
 }
-
-/// Auto-extension stops when a beat's change is at least this fraction of the previous beat's.
-const STALL_RATIO: f64 = 0.9;
 
 /// The fluid model of a case on its rest planform.
 pub fn fluid_model(case: &Case, kin: &crate::kinematics::Kinematics, dt: f64) -> Result<FluidModel> {
@@ -248,18 +245,12 @@ pub fn run(case: &Case, out: &OutputDir, restart: Option<&Path>) -> Result<(HfRu
     let t_int = Instant::now();
     loop {
         if beats_done >= target_beats {
-            // (at the top of the loop, so that a restart from the last target beat decides as the
-            // uninterrupted run did after it)
-            if beats_done == target_beats && target_beats < max_beats {
-                let change = beat_change(&h.tip, period, beats_done - 1);
-                // extend while the response is still settling; stop when the beat-to-beat change has stalled
-                // above the tolerance (it fell by less than 10 % in a beat: the jitter of a free wake that meets
-                // the wing every stroke, which more beats do not remove — the settled estimate is then reported)
-                let stalled = beats_done >= 3 && change >= STALL_RATIO * beat_change(&h.tip, period, beats_done - 2);
-                if change.is_nan() || (change > case.run.steady_tolerance && !stalled) {
-                    target_beats += 1;
-                    bar.inc_length(steps_per_beat as u64);
-                }
+            if beats_done == target_beats
+                && target_beats < max_beats
+                && extend_another_beat(&h.tip, period, beats_done, case.run.steady_tolerance, true)
+            {
+                target_beats += 1;
+                bar.inc_length(steps_per_beat as u64);
             }
             if beats_done >= target_beats {
                 break;

@@ -91,6 +91,21 @@ pub fn fit_beat(h: &TipHistory, period: f64, b: usize, order: usize) -> Result<F
     Ok(fit)
 }
 
+/// Auto-extension with `stall` stops when a beat's change is at least this fraction of the previous beat's.
+pub const STALL_RATIO: f64 = 0.9;
+
+/// Whether a run that has completed `beats_done` beats (its target) should run one more: while the
+/// beat-to-beat change of W_tip ([`beat_change`] of the last beat) is undefined or above `tolerance`.
+/// With `stall` (coupled runs), also stop once the change has stalled above the tolerance — it fell by
+/// less than 1 − [`STALL_RATIO`] in a beat: the jitter of a free wake that meets the wing every stroke,
+/// which more beats do not remove (the settled estimate is then reported). Decided at the top of the beat
+/// loop, so that a restart from the last target beat decides as the uninterrupted run did after it.
+pub fn extend_another_beat(h: &TipHistory, period: f64, beats_done: usize, tolerance: f64, stall: bool) -> bool {
+    let change = beat_change(h, period, beats_done - 1);
+    let stalled = stall && beats_done >= 3 && change >= STALL_RATIO * beat_change(h, period, beats_done - 2);
+    change.is_nan() || (change > tolerance && !stalled)
+}
+
 /// Relative change of W_tip from beat b-1 to beat b. When the step divides the period the samples
 /// are compared directly; otherwise both beats' fifth-order fits are compared on a fine phase grid.
 pub fn beat_change(h: &TipHistory, period: f64, b: usize) -> f64 {
