@@ -21,11 +21,11 @@ fn main() {
 
 fn bench() {
     println!("threads: {}", rayon::current_num_threads());
-    let reference = || {
-        let f = flapfsi::app::bench::machine_reference().unwrap();
+    let reference = |after: bool| {
+        let f = flapfsi::app::bench::machine_reference(after).unwrap();
         println!("machine reference (faer dense Cholesky, n = {}, 1 thread): {:.1} GFlop/s", flapfsi::app::bench::REFERENCE_ORDER, f.value);
     };
-    reference();
+    reference(false);
     let meshes: &[[usize; 3]] = if std::env::var("FLAPFSI_BENCH_MESHES").as_deref() == Ok("1") { &[[40, 16, 1]] } else { &[[40, 16, 1], [40, 16, 4]] };
     let env = |k: &str| {
         std::env::var(k).ok().map(|v| {
@@ -75,5 +75,5 @@ fn bench() {
             1e3 * peak
         );
     }
-    reference();
+    reference(true);
 }

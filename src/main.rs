@@ -398,15 +398,13 @@ fn run(cli: Cli) -> Result<()> {
         }
         Command::Bench { out, what, quick, .. } => {
             // the machine's speed before and after (it drifts on shared machines)
-            let mut figures = vec![app::bench::machine_reference()?];
+            let mut figures = vec![app::bench::machine_reference(false)?];
             figures.extend(match what {
                 BenchWhat::Dynamics => app::bench::dynamics(if quick { &[[40, 16, 1]] } else { &[[40, 16, 1], [40, 16, 4]] })?,
                 BenchWhat::Fsi => app::bench::fsi(if quick { &[[40, 16, 1]] } else { &[[40, 16, 1], [40, 16, 4]] }, 3)?,
                 _ => app::bench::all()?,
             });
-            let mut after = app::bench::machine_reference()?;
-            after.name = after.name.replace("machine_reference", "machine_reference_after");
-            figures.push(after);
+            figures.push(app::bench::machine_reference(true)?);
             for f in &figures {
                 println!("{:<60} {:>12.3} {:<3} {}", f.name, f.value, f.unit, f.note);
             }

@@ -219,8 +219,9 @@ pub const REFERENCE_ORDER: usize = 800;
 /// order [`REFERENCE_ORDER`] on one thread (faer's parallelism is sequential in this program), the best
 /// of at least ten in at least half a second, in GFlop/s (n³/3 flops). The shared 2-core machines these figures come from change speed by
 /// tens of percent from hour to hour (validation/dynamics.md, "Eighth round"); printed before and after
-/// every benchmark, it lets figures of different runs and machines be compared.
-pub fn machine_reference() -> Result<Figure> {
+/// every benchmark (`after`: the figure's name says it is the one after), it lets figures of different runs
+/// and machines be compared.
+pub fn machine_reference(after: bool) -> Result<Figure> {
     crate::numeric::sequential_dense_linear_algebra();
     let n = REFERENCE_ORDER;
     // diagonally dominant, hence SPD: 1/(1 + i + j) off the diagonal, n on it
@@ -238,7 +239,7 @@ pub fn machine_reference() -> Result<Figure> {
     }
     let gflops = (n as f64).powi(3) / 3.0 / best / 1e9;
     Ok(Figure {
-        name: format!("machine_reference_dense_cholesky [n={n}]"),
+        name: format!("machine_reference{}_dense_cholesky [n={n}]", if after { "_after" } else { "" }),
         value: gflops,
         unit: "GFlop/s".into(),
         note: format!("faer dense Cholesky, 1 thread, best of {reps} in {:.2} s: {:.2} ms", start.elapsed().as_secs_f64(), best * 1e3),
