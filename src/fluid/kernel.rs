@@ -81,8 +81,17 @@ impl SegmentSoa {
             c.reserve(segs.len());
         }
         self.model = model;
-        for seg in segs {
-            self.push_f64(seg, rc);
+        // column by column (the values `push_f64` gives segment by segment)
+        for d in 0..3 {
+            self.a[d].extend(segs.iter().map(|s| s.a[d]));
+            self.b[d].extend(segs.iter().map(|s| s.b[d]));
+            self.r0[d].extend(segs.iter().map(|s| s.b[d] - s.a[d]));
+        }
+        for (j, seg) in segs.iter().enumerate() {
+            let l2 = Vector3::new(self.r0[0][j], self.r0[1][j], self.r0[2][j]).norm_squared();
+            self.l2.push(l2);
+            self.rc4l4.push(model.core_term(rc.max(seg.core), l2));
+            self.gamma.push(seg.gamma);
         }
         self.set_precision(precision);
     }
@@ -418,13 +427,35 @@ pub(in crate::fluid) mod single {
                     })
                 }
             };
-            for j in 0..n {
-                if !sp.append(s, j) {
-                    return None;
-                }
+            if !sp.fill(s) {
+                return None;
             }
             sp.pad();
             Some(sp)
+        }
+
+        /// Appends all of `s`'s segments column by column (the values [`Self::append`] gives segment by
+        /// segment, in a fraction of its time: the set is rebuilt every step); false when a core term is
+        /// not a normal f32.
+        fn fill(&mut self, s: &SegmentSoa) -> bool {
+            let (o, k, ts) = (self.origin, self.inv_scale, self.term_scale);
+            for d in 0..3 {
+                self.a[d].extend(s.a[d].iter().map(|&v| ((v - o[d]) * k) as f32));
+                self.b[d].extend(s.b[d].iter().map(|&v| ((v - o[d]) * k) as f32));
+                self.r0[d].extend(s.r0[d].iter().map(|&v| (v * k) as f32));
+            }
+            let [rx, ry, rz] = &self.r0;
+            let mut ok = true;
+            for (j, ((&x, &y), &z)) in rx.iter().zip(ry).zip(rz).enumerate() {
+                let l2 = x * x + y * y + z * z;
+                let term = (s.rc4l4[j] * ts) as f32;
+                self.l2.push(if s.l2[j] > 0.0 { l2 } else { 0.0 });
+                self.lim.push(1e-24 * l2 * l2);
+                self.term.push(term);
+                self.gamma.push((s.gamma[j] * INV_4PI * k) as f32);
+                ok &= !(s.l2[j] > 0.0) || (term >= f32::MIN_POSITIVE && term.is_finite());
+            }
+            ok
         }
 
         /// Appends segment `j` of `s` (after the set's segments, before the padding); false when its core
@@ -513,6 +544,22 @@ pub(in crate::fluid) mod single {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
     pub(super) unsafe fn accumulate_avx2(s: &Single, range: std::ops::Range<usize>, x: &Block32, u: &mut Block) {
+        if s.vatistas {
+            accumulate_avx2_model::<true>(s, range, x, u)
+        } else {
+            accumulate_avx2_model::<false>(s, range, x, u)
+        }
+    }
+
+    /// [`accumulate_avx2`] for one core profile (`VATISTAS`: n = 2, else Scully), so that the loop has no
+    /// branch on it; the f64 velocity stays in memory between runs (sixteen 256-bit registers hold the
+    /// targets, the run sums and the pass's temporaries without spilling).
+    ///
+    /// # Safety
+    /// The CPU must support AVX2 and FMA.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn accumulate_avx2_model<const VATISTAS: bool>(s: &Single, range: std::ops::Range<usize>, x: &Block32, u: &mut Block) {
         use std::arch::x86_64::*;
         // the block's targets: the even lanes of the duplicated layout
         let targets = |v: &[f32; 2 * LANES]| {
@@ -523,28 +570,23 @@ pub(in crate::fluid) mod single {
             _mm256_loadu_ps(t.as_ptr())
         };
         let (xx, xy, xz) = (targets(&x[0]), targets(&x[1]), targets(&x[2]));
-        let load = |v: &[f64; LANES]| (_mm256_loadu_pd(v.as_ptr()), _mm256_loadu_pd(v.as_ptr().add(4)));
-        let (mut ux, mut uy, mut uz) = (load(&u[0]), load(&u[1]), load(&u[2]));
         let zero = _mm256_setzero_ps();
-        let half = _mm256_set1_ps(0.5);
-        let three_halves = _mm256_set1_ps(1.5);
-        let two = _mm256_set1_ps(2.0);
         let rsqrt = |v: __m256| {
             let y = _mm256_rsqrt_ps(v);
-            _mm256_mul_ps(y, _mm256_fnmadd_ps(_mm256_mul_ps(half, v), _mm256_mul_ps(y, y), three_halves))
+            _mm256_mul_ps(y, _mm256_fnmadd_ps(_mm256_mul_ps(_mm256_set1_ps(0.5), v), _mm256_mul_ps(y, y), _mm256_set1_ps(1.5)))
         };
-        let mut j = range.start;
         let end = range.end;
         assert!(end < s.gamma.len(), "segment range {range:?} beyond the set's {} segments", s.gamma.len() - 1);
-        // SAFETY: every per-segment array has the set's length plus the padding (`columns`), and k < end
+        assert!(s.a.iter().chain(&s.b).chain(&s.r0).chain([&s.l2, &s.lim, &s.term, &s.gamma]).all(|c| c.len() == s.gamma.len()));
+        // SAFETY: every per-segment array has the set's length (checked above), and k < end < that length
         let b1 = |v: &[f32], k: usize| _mm256_set1_ps(unsafe { *v.get_unchecked(k) });
+        let mut j = range.start;
         while j < end {
             let run_end = (j + RUN_PAIRS).min(end);
             let (mut sx, mut sy, mut sz) = (zero, zero, zero);
             for k in j..run_end {
-                if s.l2[k] == 0.0 {
-                    continue;
-                }
+                // a zero-length segment (l² = 0) contributes nothing: its r₀ = 0 gives |r₀ × r₁|² = 0 ≤ lim,
+                // which the mask below clears, as the f64 kernel's cut-off does
                 let r1x = _mm256_sub_ps(xx, b1(&s.a[0], k));
                 let r1y = _mm256_sub_ps(xy, b1(&s.a[1], k));
                 let r1z = _mm256_sub_ps(xz, b1(&s.a[2], k));
@@ -561,12 +603,12 @@ pub(in crate::fluid) mod single {
                 let d1 = _mm256_fmadd_ps(r0z, r1z, _mm256_fmadd_ps(r0y, r1y, _mm256_mul_ps(r0x, r1x)));
                 let d2 = _mm256_fmadd_ps(r0z, r2z, _mm256_fmadd_ps(r0y, r2y, _mm256_mul_ps(r0x, r2x)));
                 let term = b1(&s.term, k);
-                let iden = if s.vatistas {
+                let iden = if VATISTAS {
                     rsqrt(_mm256_fmadd_ps(c2, c2, term))
                 } else {
                     let t = _mm256_add_ps(c2, term);
                     let y = _mm256_rcp_ps(t);
-                    _mm256_mul_ps(y, _mm256_fnmadd_ps(t, y, two))
+                    _mm256_mul_ps(y, _mm256_fnmadd_ps(t, y, _mm256_set1_ps(2.0)))
                 };
                 let f = _mm256_mul_ps(_mm256_fmsub_ps(d1, rsqrt(q1), _mm256_mul_ps(d2, rsqrt(q2))), iden);
                 // the f64 kernel's cut-offs: a target on an end point or on the segment's line (the mask's
@@ -582,24 +624,17 @@ pub(in crate::fluid) mod single {
             }
             j = run_end;
             // the run's sums in f64, added to u
-            let widen = |v: __m256, (lo, hi): (__m256d, __m256d)| {
-                (
-                    _mm256_add_pd(lo, _mm256_cvtps_pd(_mm256_castps256_ps128(v))),
-                    _mm256_add_pd(hi, _mm256_cvtps_pd(_mm256_extractf128_ps::<1>(v))),
-                )
+            let widen = |v: __m256, w: &mut [f64; LANES]| {
+                let lo = _mm256_add_pd(_mm256_loadu_pd(w.as_ptr()), _mm256_cvtps_pd(_mm256_castps256_ps128(v)));
+                let hi = _mm256_add_pd(_mm256_loadu_pd(w.as_ptr().add(4)), _mm256_cvtps_pd(_mm256_extractf128_ps::<1>(v)));
+                _mm256_storeu_pd(w.as_mut_ptr(), lo);
+                _mm256_storeu_pd(w.as_mut_ptr().add(4), hi);
             };
-            ux = widen(sx, ux);
-            uy = widen(sy, uy);
-            uz = widen(sz, uz);
+            let [u0, u1, u2] = &mut *u;
+            widen(sx, u0);
+            widen(sy, u1);
+            widen(sz, u2);
         }
-        let store = |v: &mut [f64; LANES], (lo, hi): (__m256d, __m256d)| {
-            _mm256_storeu_pd(v.as_mut_ptr(), lo);
-            _mm256_storeu_pd(v.as_mut_ptr().add(4), hi);
-        };
-        let [u0, u1, u2] = u;
-        store(u0, ux);
-        store(u1, uy);
-        store(u2, uz);
     }
 
     /// The AVX-512 kernel (the layout of [`Single`]'s docs).
