@@ -174,6 +174,20 @@ impl SegmentSoa {
         accumulate_lanes(self, range, x, u)
     }
 
+    /// [`Self::accumulate`] in f64 with the kernel that is bitwise the scalar segment sum (IEEE square
+    /// roots and division, on AVX2 lanes or the portable ones; never the AVX-512 reciprocal estimates or
+    /// the f32 copy): for sums whose value must not depend on the CPU, as the body's influence matrix.
+    pub fn accumulate_exact(&self, range: std::ops::Range<usize>, x: &Block, u: &mut Block) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU supports AVX2 (checked above).
+                return unsafe { accumulate_avx2(self, range, x, u) };
+            }
+        }
+        accumulate_lanes(self, range, x, u)
+    }
+
     /// Velocities induced by all segments at `targets` (direct sum, rayon-parallel over target blocks).
     pub fn velocities(&self, targets: &[Vector3<f64>]) -> Vec<Vector3<f64>> {
         self.velocities_of(0..self.len(), targets)

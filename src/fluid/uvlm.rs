@@ -72,7 +72,7 @@ use super::biot_savart::{direct_sum_with, ring_with, CoreModel, Segment};
 use super::lattice::{Edge, Lattice, LatticeError};
 use super::loads::{assemble, vector_area, Loads, SegmentLoadInput};
 use super::particles::{amalgamate, Particle};
-use super::kernel::KernelPrecision;
+use super::kernel::{load_block, KernelPrecision, SegmentSoa, LANES};
 use super::tree::SegmentTree;
 use faer::linalg::solvers::{PartialPivLu, Solve};
 use faer::Mat;
@@ -353,23 +353,25 @@ impl WakeSheet {
             }
         };
         for r in 0..nr {
+            // the core depends on the row's age only: once per row
+            let row_core = match edge_core {
+                Some(c) if r == 0 => c,
+                _ => core(r as f64),
+            };
             for s in 0..ns {
                 // along row r: ring r's front minus ring r-1's back
                 let gam = g(r as isize, s as isize) - g(r as isize - 1, s as isize);
                 if gam != 0.0 {
-                    let c = match edge_core {
-                        Some(c) if r == 0 => c,
-                        _ => core(r as f64),
-                    };
-                    out.push(Segment { a: self.rows[r][s], b: self.rows[r][s + 1], gamma: gam, core: c });
+                    out.push(Segment { a: self.rows[r][s], b: self.rows[r][s + 1], gamma: gam, core: row_core });
                 }
             }
             if r + 1 < nr {
+                let leg_core = core(r as f64 + 0.5);
                 for s in 0..=ns {
                     let gam = g(r as isize, s as isize - 1) - g(r as isize, s as isize);
                     // legs of zero length (a chain node on the rotation axis does not move) induce nothing
                     if gam != 0.0 && self.rows[r][s] != self.rows[r + 1][s] {
-                        out.push(Segment { a: self.rows[r][s], b: self.rows[r + 1][s], gamma: gam, core: core(r as f64 + 0.5) });
+                        out.push(Segment { a: self.rows[r][s], b: self.rows[r + 1][s], gamma: gam, core: leg_core });
                     }
                 }
             }
@@ -599,19 +601,36 @@ pub const MAX_CORE_PER_PANEL_EDGE: f64 = 1.2;
 
 /// Influence matrix A_kl = u_ring l(x_k) · n_k of a lattice (body frame), plus optional extra
 /// influence of rings tied to panels (steady wake), as (panel, ring, factor).
+///
+/// The rings' velocities are summed by the vectorised f64 kernel eight collocation points at a time, with
+/// the kernel that is bitwise the scalar [`ring_with`] ([`SegmentSoa::accumulate_exact`]): a deforming wing
+/// rebuilds this matrix at every solve.
 fn influence(l: &Lattice, rc: f64, model: CoreModel, extra: &[(usize, [Vector3<f64>; 4], f64)]) -> Mat<f64> {
     let n = l.n();
     let rings: Vec<[Vector3<f64>; 4]> = (0..l.ns).flat_map(|j| (0..l.nc).map(move |i| (i, j))).map(|(i, j)| l.ring(i, j)).collect();
-    let rows: Vec<Vec<f64>> = (0..n)
-        .into_par_iter()
-        .map(|k| {
-            let x = l.colloc[k];
-            let nk = l.normals[k];
-            let mut row: Vec<f64> = rings.iter().map(|r| ring_with(&x, r, rc, model).dot(&nk)).collect();
-            for (p, r, f) in extra {
-                row[*p] += f * ring_with(&x, r, rc, model).dot(&nk);
+    // ring r's sides p₀p₁, p₁p₂, p₂p₃, p₃p₀ (the order of `ring_with`'s sum) as segments 4r .. 4r + 4
+    let sides: Vec<Segment> = rings.iter().flat_map(|p| (0..4).map(move |s| Segment { a: p[s], b: p[(s + 1) % 4], gamma: 1.0, core: rc })).collect();
+    let soa = SegmentSoa::new_with(&sides, rc, model);
+    let rows: Vec<Vec<f64>> = l
+        .colloc
+        .par_chunks(LANES)
+        .zip(l.normals.par_chunks(LANES))
+        .flat_map_iter(|(xs, ns)| {
+            let x = load_block(xs);
+            let mut rows = vec![vec![0.0; n]; xs.len()];
+            for r in 0..rings.len() {
+                let mut u = [[0.0; LANES]; 3];
+                soa.accumulate_exact(4 * r..4 * r + 4, &x, &mut u);
+                for (lane, (row, nk)) in rows.iter_mut().zip(ns).enumerate() {
+                    row[r] = Vector3::new(u[0][lane], u[1][lane], u[2][lane]).dot(nk);
+                }
             }
-            row
+            for (row, (x, nk)) in rows.iter_mut().zip(xs.iter().zip(ns)) {
+                for (p, r, f) in extra {
+                    row[*p] += f * ring_with(x, r, rc, model).dot(nk);
+                }
+            }
+            rows
         })
         .collect();
     Mat::from_fn(n, n, |i, j| rows[i][j])
