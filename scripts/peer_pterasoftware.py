@@ -423,16 +423,21 @@ the two.
 C_L, 1.0% on C_D); with flapfsi's defaults 5.2% max / 3.7% RMS, for the documented reasons above. Speed: with
 the single-precision velocity sums (`fluid.kernel_precision = "single"`, flapfsi's default where the CPU has
 AVX-512 or AVX2 with FMA: f32 terms, f64 run sums, forces identical to the f64 runs to the digits printed) **met in wall time
-on the AVX-512 machine, not on the AVX2 one**: the matched run (`flapfsi_prescribed_scully_te_force_single`,
-forces within 0.5%) and flapfsi's own defaults (`flapfsi_prescribed_single`) were 50-73x faster per step than
-Ptera on the idle AVX-512 2-core machine of 2026-12-13/14 in two regenerations, in CPU time 32-41x (flapfsi
-uses both cores, Ptera's numba kernels effectively one: its CPU time equals its wall time), the f64 kernel
-21-36x wall; regenerated 2026-12-21 on an AVX2-only 2-core machine (AMD EPYC, no AVX-512: 4 f64 / 8 f32
-lanes instead of 8 / 16), **39-40x** wall and 23-26x CPU with the f32 sums, 17-22x wall with f64 — short of
-the 50x (the table above gives this regeneration's figures; Ptera's own step also slowed, 56 -> 83 ms). History: before the reciprocal-square-root kernel 9.7-10.7x CPU; the f64 AVX-512 kernel
+on both machines with the matched run**: on the idle AVX-512 2-core machine of 2026-12-13/14 the matched run
+(`flapfsi_prescribed_scully_te_force_single`, forces within 0.5%) and flapfsi's own defaults
+(`flapfsi_prescribed_single`) were 50-73x faster per step than Ptera in two regenerations, in CPU time 32-41x
+(flapfsi uses both cores, Ptera's numba kernels effectively one: its CPU time equals its wall time), the f64
+kernel 21-36x wall. On the AVX2-only 2-core machine of 2026-12-21 (AMD EPYC, no AVX-512: 4 f64 / 8 f32 lanes
+instead of 8 / 16) the first regeneration read 39-40x wall (23-26x CPU); the AVX2 kernel then lost its register
+spills (the core profile a const parameter instead of a branch in the segment loop, the f64 velocity kept in
+memory between runs: 16 ymm registers no longer hold it) with bitwise the same results, and the six regenerations
+after it (before the one in the tables above) read **43-71x wall for the matched run, median 56x**, and 35-65x
+for the defaults, median 49x (CPU 28-41x). The spread is the machine's: Ptera's own step took 59-95 ms over the
+day, and flapfsi's two threads 1.1-2.7 ms on the same build (its f64 runs 2.6-5.0 ms), the two vCPUs of this
+host slowing each other by up to 40% at times (validation/dynamics.md, eighth round). History: before the reciprocal-square-root kernel 9.7-10.7x CPU; the f64 AVX-512 kernel
 18-23x CPU. Where flapfsi's step goes: ~1.2 M Biot-Savart evaluations (the wake at the collocation points and
-at the ~260 distinct bound-segment midpoints), ~60% of the step in the f32 kernel (0.68 ns per evaluation per
-thread), the rest rebuilding the segment sets (in reused buffers) and the loads; Ptera's step (numba kernels,
+at the ~260 distinct bound-segment midpoints), ~60-70% of the step in the f32 kernel (0.68 ns per evaluation per
+thread on AVX-512, 1.4-1.7 on AVX2), the rest rebuilding the segment sets (in reused buffers) and the loads; Ptera's step (numba kernels,
 and the influence matrix rebuilt and solved every step) is ~50x that.
 The `--free` comparison (both free wakes) exists in the script but was not run for this report (Ptera's
 free wake is O(N_wake^2) per step in Python-driven numba calls).
