@@ -68,7 +68,7 @@
 //! and the wake points are evaluated with the tree code of [`super::tree`] (θ = 0 gives the vectorised
 //! direct sum of [`super::kernel`]).
 
-use super::biot_savart::{direct_sum_with, ring_with, CoreModel, Segment};
+use super::biot_savart::{ring_with, CoreModel, Segment};
 use super::lattice::{Edge, Lattice, LatticeError};
 use super::loads::{assemble, vector_area, Loads, SegmentLoadInput};
 use super::particles::{amalgamate, Particle};
@@ -1014,10 +1014,24 @@ impl Uvlm {
             let (x, nrm) = (&self.colloc_inertial, &self.normals_inertial);
             // the new rings' influence (evaluated in the inertial frame, where the rings are; the entries
             // are frame-invariant) added to their edge panels' columns
-            let rows: Vec<Vec<f64>> = (0..n)
-                .into_par_iter()
-                .map(|k| {
-                    shed.iter().map(|(_, segs)| direct_sum_with(&x[k], segs, lc, model).dot(&nrm[k])).collect()
+            // (ring i's four segments are 4i .. 4i + 4 of one set, summed by the kernel that is bitwise the
+            // scalar `direct_sum_with`, eight collocation points at a time)
+            let sides: Vec<Segment> = shed.iter().flat_map(|(_, segs)| segs.iter().copied()).collect();
+            let soa = SegmentSoa::new_with(&sides, lc, model);
+            let rows: Vec<Vec<f64>> = x
+                .par_chunks(LANES)
+                .zip(nrm.par_chunks(LANES))
+                .flat_map_iter(|(xs, ns)| {
+                    let xb = load_block(xs);
+                    let mut rows = vec![vec![0.0; shed.len()]; xs.len()];
+                    for i in 0..shed.len() {
+                        let mut u = [[0.0; LANES]; 3];
+                        soa.accumulate_exact(4 * i..4 * i + 4, &xb, &mut u);
+                        for (lane, (row, nk)) in rows.iter_mut().zip(ns).enumerate() {
+                            row[i] = Vector3::new(u[0][lane], u[1][lane], u[2][lane]).dot(nk);
+                        }
+                    }
+                    rows
                 })
                 .collect();
             for (k, row) in rows.iter().enumerate() {
