@@ -391,6 +391,20 @@ pub enum CouplingScheme {
     Weak,
 }
 
+/// How a coupled step's first interface load is predicted ([`crate::fsi::Coupler::step`]).
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum CouplingPredictor {
+    /// The fluid evaluated on the interface motion extrapolated from the last three steps (quadratic in
+    /// displacement and velocity, the acceleration from the integrator's Newmark relation): the loads'
+    /// step-to-step roughness, which the free wake makes and no extrapolation of loads follows, is then in
+    /// the prediction; one more fluid evaluation per step (default).
+    #[default]
+    Motion,
+    /// The linear extrapolation of the last two steps' converged interface loads.
+    Load,
+}
+
 /// Fluid-structure coupling of the high-fidelity run.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -414,6 +428,9 @@ pub struct Fsi {
     /// iterations, and the weak scheme stays stable on light wings: validation/fsi.md §3). Default on.
     #[serde(default = "default_true")]
     pub added_mass_partitioned: bool,
+    /// The first interface load of a step: the fluid on the extrapolated motion or the extrapolated load.
+    #[serde(default)]
+    pub predictor: CouplingPredictor,
 }
 
 fn default_fsi_tolerance() -> f64 {
@@ -440,6 +457,7 @@ impl Default for Fsi {
             reuse_steps: default_fsi_reuse(),
             initial_relaxation: default_fsi_relaxation(),
             added_mass_partitioned: true,
+            predictor: CouplingPredictor::default(),
         }
     }
 }

@@ -244,7 +244,7 @@ fn iqn_ils_reuse_of_past_steps_saves_iterations() {
     let n = 6;
     let a = |i: usize, j: usize| if i == j { -2.5 + 0.3 * i as f64 / n as f64 } else { 0.1 / (1.0 + (i as f64 - j as f64).abs()) };
     let total = |reuse: usize| {
-        let mut acc = Accelerator::new(CouplingOptions { scheme: CouplingScheme::IqnIls, tolerance: 1e-9, max_iterations: 200, reuse_steps: reuse, initial_relaxation: 0.3 });
+        let mut acc = Accelerator::new(CouplingOptions { scheme: CouplingScheme::IqnIls, tolerance: 1e-9, max_iterations: 200, reuse_steps: reuse, initial_relaxation: 0.3, predictor: flapfsi::case::CouplingPredictor::Load });
         let mut count = 0;
         let mut x = vec![0.0; n];
         for step in 0..10 {
@@ -387,6 +387,38 @@ fn coupling_csv_accounts_for_every_coupling_and_newton_iteration() {
             }
         }
         assert_eq!(iterated > 0, scheme != "weak", "{model} {scheme}: {iterated} steps iterated");
+    }
+}
+
+/// The motion predictor (`fsi.predictor = "motion"`, the default: a step's first interface load is the
+/// fluid's on the structural motion extrapolated from the last three steps) converges to the same answer
+/// as the load predictor (the linear extrapolation of the loads) with fewer coupling iterations. Coarse
+/// [4, 2, 1] / 4 × 2, 8 Hz, 2 ms, one beat, IQN-ILS at 1e-4, both fluids (on the paper case at [40, 16, 1]:
+/// 2.385 → 2.14 coupling iterations per step with the quasi-steady fluid, 3.015 → 2.195 with the UVLM;
+/// validation/fsi.md §4). The two runs stop at different iterates of the same fixed point, each within
+/// the coupling tolerance 1e-4 of the interface load: tip histories within 5e-4 of the peak, five times
+/// that tolerance (measured 2.2e-5 quasi-steady and 6.0e-5 UVLM here, 2.8e-5 on the quasi-steady paper case;
+/// the first UVLM beat is not yet in the free wake's chaotic regime). The predictor's fluid evaluation is
+/// counted once per step from the fourth on (it needs three step ends) and not as a coupling iteration.
+#[test]
+fn motion_predictor_keeps_the_answer_with_fewer_coupling_iterations() {
+    for model in ["quasi-steady", "uvlm"] {
+        let run = |predictor: &str| {
+            let m = format!("fluid.model=\"{model}\"");
+            let p = format!("fsi.predictor=\"{predictor}\"");
+            let c = case_file("cases/paper_8hz.toml", &["hf.elements=[4, 2, 1]", "fluid.panels=[4, 2]", "run.beats=1", "run.auto_extend=false", "hf.time_step=2e-3", "hf.output_interval=1.0", &m, &p]);
+            flapfsi::app::hf_cmd::run(&c, &tmp_out(&format!("predictor-{model}-{predictor}")), None).unwrap()
+        };
+        let (load, motion) = (run("load"), run("motion"));
+        let peak = load.history.w_tip.iter().fold(0.0f64, |m, w| m.max(w.abs()));
+        let diff = load.history.w_tip.iter().zip(&motion.history.w_tip).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max) / peak;
+        let (fl, fm) = (load.fluid.as_ref().unwrap(), motion.fluid.as_ref().unwrap());
+        let steps = motion.beats * motion.steps_per_beat;
+        eprintln!("{model}: coupling iterations {} (load) / {} (motion) over {steps} steps, Newton {} / {}, max |dW_tip|/peak {diff:.2e}", fl.coupling.iterations, fm.coupling.iterations, load.stats.iterations, motion.stats.iterations);
+        assert!(diff <= 5e-4, "{model}: the predictors' answers differ by {diff:e} of the peak");
+        assert!(fm.coupling.iterations < fl.coupling.iterations, "{model}: {} coupling iterations with the motion predictor, {} with the load's", fm.coupling.iterations, fl.coupling.iterations);
+        assert_eq!(fm.coupling.predictor_evaluations, steps - 3, "{model}: predictor evaluations");
+        assert_eq!(fl.coupling.predictor_evaluations, 0, "{model}: the load predictor evaluates no fluid");
     }
 }
 

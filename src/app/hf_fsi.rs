@@ -82,6 +82,7 @@ pub fn coupling_options(case: &Case) -> CouplingOptions {
         max_iterations: f.max_iterations,
         reuse_steps: f.reuse_steps,
         initial_relaxation: f.initial_relaxation,
+        predictor: f.predictor,
     }
 }
 
@@ -154,7 +155,7 @@ fn write_frame(vtk_dir: &OutputDir, c: &Coupler, step: usize, alpha: f64, axis: 
 }
 
 /// Tag of the coupled checkpoint's format (the in-vacuo run's differs).
-const CHECKPOINT_FORMAT: &str = "flapfsi hf coupled checkpoint 2";
+const CHECKPOINT_FORMAT: &str = "flapfsi hf coupled checkpoint 3";
 
 /// A coupled run's checkpoint at the end of a beat.
 #[derive(serde::Serialize, serde::Deserialize)]

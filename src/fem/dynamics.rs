@@ -1009,6 +1009,11 @@ impl<'a> Integrator<'a> {
         [d[0], c * d[1] - s * d[2], s * d[1] + c * d[2]]
     }
 
+    /// The Newmark γ of the integration scheme in use (`v₁ = v₀ + Δt ((1 − γ) a₀ + γ a₁)`).
+    pub fn newmark_gamma(&self) -> f64 {
+        self.coef.gamma
+    }
+
     /// The external load at the start of the coming step (empty if none was ever set).
     pub fn external_force_start(&self) -> &[f64] {
         &self.ext_start

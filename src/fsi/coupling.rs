@@ -17,7 +17,7 @@
 //!   [`QR_FILTER`] of its norm is removed, with its W column). When the residual grows within a step, the
 //!   reused columns of past steps are dropped (they describe an older map; the free wake changes it).
 
-use crate::case::CouplingScheme;
+use crate::case::{CouplingPredictor, CouplingScheme};
 use faer::linalg::solvers::SolveLstsq;
 use faer::Mat;
 use std::collections::VecDeque;
@@ -39,6 +39,8 @@ pub struct CouplingOptions {
     pub reuse_steps: usize,
     /// Relaxation factor of the first iteration (Aitken) or of an iteration without columns (IQN-ILS).
     pub initial_relaxation: f64,
+    /// How a step's first interface load is predicted (strong schemes; the weak scheme uses the last load).
+    pub predictor: CouplingPredictor,
 }
 
 /// Euclidean norm.
@@ -205,7 +207,7 @@ mod tests {
     use super::*;
 
     fn opts(scheme: CouplingScheme) -> CouplingOptions {
-        CouplingOptions { scheme, tolerance: 1e-10, max_iterations: 100, reuse_steps: 0, initial_relaxation: 0.5 }
+        CouplingOptions { scheme, tolerance: 1e-10, max_iterations: 100, reuse_steps: 0, initial_relaxation: 0.5, predictor: CouplingPredictor::Load }
     }
 
     /// Iterations to solve the linear fixed point x = A x + b with a strongly "added-mass-like" A (spectral

@@ -23,7 +23,7 @@
 pub mod coupling;
 pub mod mapping;
 
-use crate::case::CouplingScheme;
+use crate::case::{CouplingPredictor, CouplingScheme};
 use crate::fem::dynamics::{debug, DynamicsError, Integrator, State, Stats};
 use crate::fluid::lattice::Lattice;
 use crate::fluid::quasi_steady::QuasiSteady;
@@ -272,6 +272,9 @@ pub struct CouplingStats {
     pub filtered_columns: usize,
     /// IQN-ILS restarts (reused columns dropped after a growing residual).
     pub restarts: usize,
+    /// Fluid evaluations on the extrapolated motion that predicted a step's first interface load
+    /// ([`CouplingPredictor::Motion`]; not counted in `iterations`).
+    pub predictor_evaluations: usize,
 }
 
 /// The fluid's part of a [`CouplerCheckpoint`].
@@ -282,6 +285,9 @@ pub enum FluidSnapshot {
     /// The quasi-steady model's lattice shape (the model itself has no state).
     QuasiSteady(Box<Lattice>),
 }
+
+/// A step end's time and global displacement, velocity and acceleration (the motion predictor's history).
+type MotionSample = (f64, Vec<f64>, Vec<f64>, Vec<f64>);
 
 /// Everything a coupled run carries from one step to the next, between steps ([`Coupler::checkpoint`],
 /// [`Coupler::restore`]): the structure's state and its external load at the step's start, the fluid's
@@ -296,6 +302,7 @@ pub struct CouplerCheckpoint {
     fluid: FluidSnapshot,
     accelerator: AcceleratorSnapshot,
     hist: Vec<Vec<f64>>,
+    motion_hist: Vec<MotionSample>,
     last: FluidLoads,
     force: Vector3<f64>,
     moment: Vector3<f64>,
@@ -325,6 +332,9 @@ pub struct Coupler<'a> {
     motion: &'a (dyn Fn(f64) -> FlapState + Sync),
     /// Converged interface loads of the last two steps (newest first), for the predictor.
     hist: Vec<Vec<f64>>,
+    /// Time, displacement, velocity and acceleration of the last three accepted step ends (newest first),
+    /// for the motion predictor ([`Coupler::extrapolated_motion`]).
+    motion_hist: Vec<MotionSample>,
     /// The last accepted fluid loads.
     pub last: FluidLoads,
     /// Total force and moment about the axis of the last accepted step (from the nodal loads), inertial.
@@ -379,6 +389,7 @@ impl<'a> Coupler<'a> {
             axis: Vector3::new(0.0, -root_offset, 0.0),
             motion,
             hist: Vec::new(),
+            motion_hist: Vec::new(),
             last: FluidLoads::default(),
             force: Vector3::zeros(),
             moment: Vector3::zeros(),
@@ -432,13 +443,17 @@ impl<'a> Coupler<'a> {
     /// The compensating load `M_f a` on the interface DOFs at the structure's current state (zero
     /// without [`Self::partition_added_mass`]).
     fn added_mass_compensation(&self) -> Vec<f64> {
+        self.added_mass_compensation_at(self.integ.state.t, &self.integ.state.a)
+    }
+
+    /// The compensating load `M_f a` for the structural acceleration `a` (global) at time `t`.
+    fn added_mass_compensation_at(&self, t: f64, a: &[f64]) -> Vec<f64> {
         let mut out = vec![0.0; self.dofs.len()];
         if self.node_added_mass.is_empty() {
             return out;
         }
-        let alpha = (self.motion)(self.integ.state.t).alpha;
+        let alpha = (self.motion)(t).alpha;
         let n = Vector3::new(0.0, -alpha.sin(), alpha.cos());
-        let a = &self.integ.state.a;
         for (o, &d) in out.iter_mut().zip(&self.dofs) {
             let nd = d / 3;
             let m = self.node_added_mass[nd];
@@ -466,16 +481,26 @@ impl<'a> Coupler<'a> {
     /// The fluid loads on the current structural state at time `t` (a trial evaluation), compressed to
     /// the interface DOFs.
     fn fluid_image(&mut self, step: usize, trial: bool) -> Result<(Vec<f64>, FluidLoads), FsiError> {
-        let t = self.integ.state.t;
+        // the state's vectors lent to `fluid_image_of` and put back (no copies)
+        let s = &mut self.integ.state;
+        let (t, u, v, a) = (s.t, std::mem::take(&mut s.u), std::mem::take(&mut s.v), std::mem::take(&mut s.a));
+        let r = self.fluid_image_of(step, trial, t, &u, &v, &a);
+        let s = &mut self.integ.state;
+        (s.u, s.v, s.a) = (u, v, a);
+        r
+    }
+
+    /// [`Self::fluid_image`] of the structural motion `u`, `v`, `a` (global displacement, velocity,
+    /// acceleration) at time `t`: the fluid's loads on the grid moving so, and the interface load with the
+    /// partitioned added mass's compensation for that acceleration.
+    fn fluid_image_of(&mut self, step: usize, trial: bool, t: f64, u: &[f64], v: &[f64], a: &[f64]) -> Result<(Vec<f64>, FluidLoads), FsiError> {
         let mesh = self.integ.mesh();
         let tc = Instant::now();
-        let x = self.iface.mapping.grid_positions(mesh, &self.integ.state.u);
-        let v = self.iface.mapping.to_grid(&self.integ.state.v);
-        let a = self.iface.mapping.to_grid(&self.integ.state.a);
+        let (x, v, a_grid) = (self.iface.mapping.grid_positions(mesh, u), self.iface.mapping.to_grid(v), self.iface.mapping.to_grid(a));
         let mut coupling = tc.elapsed().as_secs_f64();
         let tf = Instant::now();
         let start = self.step_start.as_ref().map(|(t, x, v)| GridStart { t: *t, x, v });
-        let m = GridMotion { t, flap: (self.motion)(t), axis: self.axis, x: &x, v: &v, a: &a, start, motion: Some(self.motion) };
+        let m = GridMotion { t, flap: (self.motion)(t), axis: self.axis, x: &x, v: &v, a: &a_grid, start, motion: Some(self.motion) };
         let loads = self.fluid.evaluate(&m, &self.iface.points, trial).map_err(|source| FsiError::Fluid { step, t, error: source })?;
         self.stats.time_fluid_s += tf.elapsed().as_secs_f64();
         let tc = Instant::now();
@@ -483,7 +508,7 @@ impl<'a> Coupler<'a> {
             return Err(FsiError::NotFinite { step, t, what: "the fluid load" });
         }
         let f = self.iface.forces_to_nodes(&loads.forces);
-        let comp = self.added_mass_compensation();
+        let comp = self.added_mass_compensation_at(t, a);
         let xt: Vec<f64> = self.dofs.iter().zip(&comp).map(|(&d, c)| f[d] + c).collect();
         coupling += tc.elapsed().as_secs_f64();
         self.stats.time_coupling_s += coupling;
@@ -503,12 +528,21 @@ impl<'a> Coupler<'a> {
         let ext0 = self.integ.external_force_start().to_vec();
         let ext0 = if ext0.is_empty() { vec![0.0; self.integ.mesh().n_dofs()] } else { ext0 };
         let n = self.dofs.len();
-        // predictor: the last step's fluid load (weak) or its linear extrapolation (strong)
+        // predictor: the last step's fluid load (weak) or its linear extrapolation (strong) ...
         let mut x = match (self.hist.first(), self.hist.get(1)) {
             (Some(a), Some(b)) if opts.scheme != CouplingScheme::Weak => a.iter().zip(b).map(|(a, b)| 2.0 * a - b).collect(),
             (Some(a), _) => a.clone(),
             _ => vec![0.0; n],
         };
+        // ... or the fluid on the extrapolated interface motion (a trial evaluation the first coupling
+        // iteration's replaces)
+        if opts.predictor == CouplingPredictor::Motion && opts.scheme != CouplingScheme::Weak {
+            if let Some((u, v, a)) = self.extrapolated_motion(dt) {
+                let (xp, _) = self.fluid_image_of(step, true, t0 + dt, &u, &v, &a)?;
+                self.stats.predictor_evaluations += 1;
+                x = xp;
+            }
+        }
         self.acc.begin_step();
         let max_it = if opts.scheme == CouplingScheme::Weak { 1 } else { opts.max_iterations };
         let mut residual = f64::INFINITY;
@@ -574,6 +608,7 @@ impl<'a> Coupler<'a> {
             fluid,
             accelerator: self.acc.snapshot(),
             hist: self.hist.clone(),
+            motion_hist: self.motion_hist.clone(),
             last: self.last.clone(),
             force: self.force,
             moment: self.moment,
@@ -615,7 +650,11 @@ impl<'a> Coupler<'a> {
         self.integ.force_refactor();
         self.integ.stats = ck.structure_stats;
         self.acc.restore(ck.accelerator);
+        if ck.motion_hist.iter().any(|m| m.1.len() != n || m.2.len() != n || m.3.len() != n) {
+            return Err(FsiError::Setup(format!("the checkpoint's motion history does not match this mesh ({n} DOFs)")));
+        }
         self.hist = ck.hist;
+        self.motion_hist = ck.motion_hist;
         self.last = ck.last;
         self.force = ck.force;
         self.moment = ck.moment;
@@ -627,7 +666,33 @@ impl<'a> Coupler<'a> {
         Ok(())
     }
 
+    /// The structure's state at the end of the coming step of size `dt`, extrapolated from the last three
+    /// accepted step ends ([`CouplingPredictor::Motion`]): displacement and velocity quadratically
+    /// (`3 y₀ − 3 y₋₁ + y₋₂`: exact for motions quadratic in time, error (ωΔt)³ of a harmonic's amplitude,
+    /// ≈ 2e-4 of the velocity at the wing's first mode and 1 ms), the acceleration from the velocity by the
+    /// integrator's Newmark relation `v₁ = v₀ + Δt ((1 − γ) a₀ + γ a₁)` — the structure's accelerations
+    /// carry the loads' roughness, which extrapolating them would amplify. None until three step ends of
+    /// spacing `dt` are recorded (the load predictor is used then).
+    fn extrapolated_motion(&self, dt: f64) -> Option<(Vec<f64>, Vec<f64>, Vec<f64>)> {
+        let [s0, s1, s2] = [self.motion_hist.first()?, self.motion_hist.get(1)?, self.motion_hist.get(2)?];
+        let even = |a: f64, b: f64| ((a - b) - dt).abs() <= 1e-9 * dt;
+        if !(even(s0.0, s1.0) && even(s1.0, s2.0) && (self.integ.state.t - s0.0).abs() <= 1e-9 * dt) {
+            return None;
+        }
+        let quad = |y0: &[f64], y1: &[f64], y2: &[f64]| -> Vec<f64> { y0.iter().zip(y1).zip(y2).map(|((a, b), c)| 3.0 * a - 3.0 * b + c).collect() };
+        let u = quad(&s0.1, &s1.1, &s2.1);
+        let v = quad(&s0.2, &s1.2, &s2.2);
+        let g = self.integ.newmark_gamma();
+        let a = v.iter().zip(&s0.2).zip(&s0.3).map(|((v1, v0), a0)| (v1 - v0 - dt * (1.0 - g) * a0) / (g * dt)).collect();
+        Some((u, v, a))
+    }
+
     fn accept(&mut self, x_used: &[f64], xt: Vec<f64>, loads: FluidLoads, dt: f64, k: usize, residual: f64) {
+        if self.acc.options.predictor == CouplingPredictor::Motion && self.acc.options.scheme != CouplingScheme::Weak {
+            let s = &self.integ.state;
+            self.motion_hist.insert(0, (s.t, s.u.clone(), s.v.clone(), s.a.clone()));
+            self.motion_hist.truncate(3);
+        }
         self.acc.end_step();
         self.stats.filtered_columns = self.acc.filtered;
         self.stats.restarts = self.acc.restarts;
