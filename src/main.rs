@@ -161,7 +161,7 @@ enum Command {
         common: Common,
     },
     /// The paper's comparison: 8-12 Hz, the ROM and the high-fidelity model with both fluids (hf-uvlm,
-    /// hf-quasi-steady) vs the experiment, tables and plots (about 4 min on two cores).
+    /// hf-quasi-steady) vs the experiment, tables and plots (about 3 min on two cores).
     Paper {
         /// The ROM and the experiment only (seconds): skips the ten high-fidelity runs.
         #[arg(long)]
