@@ -81,25 +81,14 @@ impl SegmentSoa {
             c.reserve(segs.len());
         }
         self.model = model;
-        // column by column (the values `push_f64` gives segment by segment)
-        for d in 0..3 {
-            self.a[d].extend(segs.iter().map(|s| s.a[d]));
-            self.b[d].extend(segs.iter().map(|s| s.b[d]));
-            self.r0[d].extend(segs.iter().map(|s| s.b[d] - s.a[d]));
-        }
-        for (j, seg) in segs.iter().enumerate() {
-            let l2 = Vector3::new(self.r0[0][j], self.r0[1][j], self.r0[2][j]).norm_squared();
-            self.l2.push(l2);
-            self.rc4l4.push(model.core_term(rc.max(seg.core), l2));
-            self.gamma.push(seg.gamma);
-        }
+        self.extend_f64(segs, rc);
         self.set_precision(precision);
     }
 
     /// Appends a segment (global core radius `rc`), to the single-precision copy too (which is dropped if
     /// the segment's core term does not fit f32).
     pub fn push(&mut self, s: &Segment, rc: f64) {
-        self.push_f64(s, rc);
+        self.extend_f64(std::slice::from_ref(s), rc);
         if let Some(mut sp) = self.single.take() {
             if sp.push_from(self, self.len() - 1) {
                 self.single = Some(sp);
@@ -107,17 +96,21 @@ impl SegmentSoa {
         }
     }
 
-    fn push_f64(&mut self, s: &Segment, rc: f64) {
-        let r0 = s.b - s.a;
+    /// Appends `segs` (global core radius `rc`) to the f64 columns, column by column (a UVLM rebuilds its
+    /// sets every step).
+    fn extend_f64(&mut self, segs: &[Segment], rc: f64) {
+        let start = self.l2.len();
         for d in 0..3 {
-            self.a[d].push(s.a[d]);
-            self.b[d].push(s.b[d]);
-            self.r0[d].push(r0[d]);
+            self.a[d].extend(segs.iter().map(|s| s.a[d]));
+            self.b[d].extend(segs.iter().map(|s| s.b[d]));
+            self.r0[d].extend(segs.iter().map(|s| s.b[d] - s.a[d]));
         }
-        let l2 = r0.norm_squared();
-        self.l2.push(l2);
-        self.rc4l4.push(self.model.core_term(rc.max(s.core), l2));
-        self.gamma.push(s.gamma);
+        for (j, seg) in (start..).zip(segs) {
+            let l2 = Vector3::new(self.r0[0][j], self.r0[1][j], self.r0[2][j]).norm_squared();
+            self.l2.push(l2);
+            self.rc4l4.push(self.model.core_term(rc.max(seg.core), l2));
+            self.gamma.push(seg.gamma);
+        }
     }
 
     /// Number of segments.
@@ -441,26 +434,27 @@ pub(in crate::fluid) mod single {
                     })
                 }
             };
-            if !sp.fill(s) {
+            if !sp.append_range(s, 0..n) {
                 return None;
             }
             sp.pad();
             Some(sp)
         }
 
-        /// Appends all of `s`'s segments column by column (the values [`Self::append`] gives segment by
-        /// segment, in a fraction of its time: the set is rebuilt every step); false when a core term is
-        /// not a normal f32.
-        fn fill(&mut self, s: &SegmentSoa) -> bool {
+        /// Appends the segments `js` of `s` (after the set's segments, before the padding), column by column
+        /// (the set is rebuilt every step); false when a core term is not a normal f32 (the copy must then
+        /// be dropped).
+        fn append_range(&mut self, s: &SegmentSoa, js: std::ops::Range<usize>) -> bool {
             let (o, k, ts) = (self.origin, self.inv_scale, self.term_scale);
+            let start = self.l2.len();
             for d in 0..3 {
-                self.a[d].extend(s.a[d].iter().map(|&v| ((v - o[d]) * k) as f32));
-                self.b[d].extend(s.b[d].iter().map(|&v| ((v - o[d]) * k) as f32));
-                self.r0[d].extend(s.r0[d].iter().map(|&v| (v * k) as f32));
+                self.a[d].extend(s.a[d][js.clone()].iter().map(|&v| ((v - o[d]) * k) as f32));
+                self.b[d].extend(s.b[d][js.clone()].iter().map(|&v| ((v - o[d]) * k) as f32));
+                self.r0[d].extend(s.r0[d][js.clone()].iter().map(|&v| (v * k) as f32));
             }
             let [rx, ry, rz] = &self.r0;
             let mut ok = true;
-            for (j, ((&x, &y), &z)) in rx.iter().zip(ry).zip(rz).enumerate() {
+            for (j, ((&x, &y), &z)) in js.zip(rx[start..].iter().zip(&ry[start..]).zip(&rz[start..])) {
                 let l2 = x * x + y * y + z * z;
                 let term = (s.rc4l4[j] * ts) as f32;
                 self.l2.push(if s.l2[j] > 0.0 { l2 } else { 0.0 });
@@ -476,26 +470,9 @@ pub(in crate::fluid) mod single {
         /// term is not a normal f32 (the copy must then be dropped).
         pub fn push_from(&mut self, s: &SegmentSoa, j: usize) -> bool {
             self.unpad();
-            let ok = self.append(s, j);
+            let ok = self.append_range(s, j..j + 1);
             self.pad();
             ok
-        }
-
-        fn append(&mut self, s: &SegmentSoa, j: usize) -> bool {
-            let mut r = [0.0f32; 3];
-            for d in 0..3 {
-                self.a[d].push(((s.a[d][j] - self.origin[d]) * self.inv_scale) as f32);
-                self.b[d].push(((s.b[d][j] - self.origin[d]) * self.inv_scale) as f32);
-                r[d] = (s.r0[d][j] * self.inv_scale) as f32;
-                self.r0[d].push(r[d]);
-            }
-            let l2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
-            let term = (s.rc4l4[j] * self.term_scale) as f32;
-            self.l2.push(if s.l2[j] > 0.0 { l2 } else { 0.0 });
-            self.lim.push(1e-24 * l2 * l2);
-            self.term.push(term);
-            self.gamma.push((s.gamma[j] * INV_4PI * self.inv_scale) as f32);
-            !(s.l2[j] > 0.0) || (term >= f32::MIN_POSITIVE && term.is_finite())
         }
 
         /// The zero segment after the last one (read as the partner of an odd range's last segment).
@@ -795,11 +772,6 @@ mod tests {
     use super::super::biot_savart::{direct_sum_with, segment_with};
     use super::*;
 
-    /// The portable lane kernel is bitwise the scalar direct sum (same operations in the same order), and
-    /// the dispatched one (AVX-512 reciprocal square roots where the CPU has them) within 1e-14 of the sum
-    /// of the terms' magnitudes (a few ulps per term), for both core profiles, including targets on a
-    /// segment's line and at its end points (the kernel's cut-offs, exactly zero in both), for a target
-    /// count that is not a multiple of the block size.
     /// A deterministic pseudo-random sequence in [0, 1) (64-bit LCG, Knuth's constants).
     struct Lcg(u64);
 
@@ -823,6 +795,12 @@ mod tests {
         segs
     }
 
+    /// The portable lane kernel and `accumulate_exact` are bitwise the scalar direct sum (same operations in
+    /// the same order), and
+    /// the dispatched one (AVX-512 reciprocal square roots where the CPU has them) within 1e-14 of the sum
+    /// of the terms' magnitudes (a few ulps per term), for both core profiles, including targets on a
+    /// segment's line and at its end points (the kernel's cut-offs, exactly zero in both), for a target
+    /// count that is not a multiple of the block size.
     #[test]
     fn soa_sum_matches_the_scalar_sum() {
         let mut r = Lcg(7);
@@ -840,9 +818,15 @@ mod tests {
                 accumulate_lanes(&soa, 0..soa.len(), &x, &mut w);
                 let mut portable = vec![Vector3::zeros(); t.len()];
                 store_block(&w, &mut portable);
-                for ((x, v), p) in t.iter().zip(v).zip(&portable) {
+                // `accumulate_exact` (the influence matrix's kernel) on every CPU
+                let mut w = [[0.0; LANES]; 3];
+                soa.accumulate_exact(0..soa.len(), &x, &mut w);
+                let mut exact = vec![Vector3::zeros(); t.len()];
+                store_block(&w, &mut exact);
+                for (((x, v), p), e) in t.iter().zip(v).zip(&portable).zip(&exact) {
                     let d = direct_sum_with(x, &segs, 1e-3, model);
                     assert_eq!(d.map(f64::to_bits), p.map(f64::to_bits), "{model:?} at {x:?}: {d:?} vs {p:?}");
+                    assert_eq!(d.map(f64::to_bits), e.map(f64::to_bits), "accumulate_exact, {model:?} at {x:?}: {d:?} vs {e:?}");
                     let scale: f64 = segs.iter().map(|s| (s.gamma * segment_with(x, &s.a, &s.b, s.core.max(1e-3), model)).norm()).sum();
                     assert!((d - v).norm() <= 1e-14 * scale, "{model:?} at {x:?}: {d:?} vs {v:?} (scale {scale:e})");
                 }

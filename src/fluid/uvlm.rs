@@ -610,30 +610,38 @@ fn influence(l: &Lattice, rc: f64, model: CoreModel, extra: &[(usize, [Vector3<f
     let rings: Vec<[Vector3<f64>; 4]> = (0..l.ns).flat_map(|j| (0..l.nc).map(move |i| (i, j))).map(|(i, j)| l.ring(i, j)).collect();
     // ring r's sides p₀p₁, p₁p₂, p₂p₃, p₃p₀ (the order of `ring_with`'s sum) as segments 4r .. 4r + 4
     let sides: Vec<Segment> = rings.iter().flat_map(|p| (0..4).map(move |s| Segment { a: p[s], b: p[(s + 1) % 4], gamma: 1.0, core: rc })).collect();
-    let soa = SegmentSoa::new_with(&sides, rc, model);
-    let rows: Vec<Vec<f64>> = l
-        .colloc
-        .par_chunks(LANES)
-        .zip(l.normals.par_chunks(LANES))
+    let mut rows = ring_columns(&sides, rc, model, &l.colloc, &l.normals);
+    for (row, (x, nk)) in rows.iter_mut().zip(l.colloc.iter().zip(&l.normals)) {
+        for (p, r, f) in extra {
+            row[*p] += f * ring_with(x, r, rc, model).dot(nk);
+        }
+    }
+    Mat::from_fn(n, n, |i, j| rows[i][j])
+}
+
+/// Row k, column i: the normal velocity `u_i(x_k) · n_k` that the i-th ring of `sides` (its four
+/// segments `4i .. 4i + 4`, each with its Γ and core; global core `rc`) induces at target `x_k`. Summed by
+/// the vectorised f64 kernel that is bitwise the scalar [`super::biot_savart::direct_sum_with`] over the
+/// ring's segments ([`SegmentSoa::accumulate_exact`]), eight targets at a time, rayon-parallel over them.
+fn ring_columns(sides: &[Segment], rc: f64, model: CoreModel, x: &[Vector3<f64>], normals: &[Vector3<f64>]) -> Vec<Vec<f64>> {
+    debug_assert!(sides.len() % 4 == 0 && x.len() == normals.len());
+    let rings = sides.len() / 4;
+    let soa = SegmentSoa::new_with(sides, rc, model);
+    x.par_chunks(LANES)
+        .zip(normals.par_chunks(LANES))
         .flat_map_iter(|(xs, ns)| {
-            let x = load_block(xs);
-            let mut rows = vec![vec![0.0; n]; xs.len()];
-            for r in 0..rings.len() {
+            let xb = load_block(xs);
+            let mut rows = vec![vec![0.0; rings]; xs.len()];
+            for i in 0..rings {
                 let mut u = [[0.0; LANES]; 3];
-                soa.accumulate_exact(4 * r..4 * r + 4, &x, &mut u);
+                soa.accumulate_exact(4 * i..4 * i + 4, &xb, &mut u);
                 for (lane, (row, nk)) in rows.iter_mut().zip(ns).enumerate() {
-                    row[r] = Vector3::new(u[0][lane], u[1][lane], u[2][lane]).dot(nk);
-                }
-            }
-            for (row, (x, nk)) in rows.iter_mut().zip(xs.iter().zip(ns)) {
-                for (p, r, f) in extra {
-                    row[*p] += f * ring_with(x, r, rc, model).dot(nk);
+                    row[i] = Vector3::new(u[0][lane], u[1][lane], u[2][lane]).dot(nk);
                 }
             }
             rows
         })
-        .collect();
-    Mat::from_fn(n, n, |i, j| rows[i][j])
+        .collect()
 }
 
 fn solve(lu: &PartialPivLu<f64>, rhs: &[f64]) -> Vec<f64> {
@@ -1014,26 +1022,8 @@ impl Uvlm {
             let (x, nrm) = (&self.colloc_inertial, &self.normals_inertial);
             // the new rings' influence (evaluated in the inertial frame, where the rings are; the entries
             // are frame-invariant) added to their edge panels' columns
-            // (ring i's four segments are 4i .. 4i + 4 of one set, summed by the kernel that is bitwise the
-            // scalar `direct_sum_with`, eight collocation points at a time)
             let sides: Vec<Segment> = shed.iter().flat_map(|(_, segs)| segs.iter().copied()).collect();
-            let soa = SegmentSoa::new_with(&sides, lc, model);
-            let rows: Vec<Vec<f64>> = x
-                .par_chunks(LANES)
-                .zip(nrm.par_chunks(LANES))
-                .flat_map_iter(|(xs, ns)| {
-                    let xb = load_block(xs);
-                    let mut rows = vec![vec![0.0; shed.len()]; xs.len()];
-                    for i in 0..shed.len() {
-                        let mut u = [[0.0; LANES]; 3];
-                        soa.accumulate_exact(4 * i..4 * i + 4, &xb, &mut u);
-                        for (lane, (row, nk)) in rows.iter_mut().zip(ns).enumerate() {
-                            row[i] = Vector3::new(u[0][lane], u[1][lane], u[2][lane]).dot(nk);
-                        }
-                    }
-                    rows
-                })
-                .collect();
+            let rows = ring_columns(&sides, lc, model, x, nrm);
             for (k, row) in rows.iter().enumerate() {
                 for ((p, _), v) in shed.iter().zip(row) {
                     a[(k, *p)] += v;
@@ -1496,6 +1486,33 @@ pub fn steady(l: &Lattice, u_inf: Vector3<f64>, density: f64, rc: f64, wake_leng
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The vectorised influence matrix is bitwise the scalar one it replaced, `A_kl = ring_with(x_k, ring l,
+    /// r_c) · n_k` (no tolerance: the kernel performs the scalar kernel's operations in the same order),
+    /// on a cambered, twisted lattice whose panel count is not a multiple of the block of eight, both core
+    /// profiles, with and without a core, plus a steady-wake extra ring.
+    #[test]
+    fn influence_matrix_is_bitwise_the_scalar_ring_sum() {
+        let mut l = Lattice::rectangular(0.05, 0.02, 7, 3, 0.25).unwrap();
+        let grid: Vec<Vector3<f64>> = l.grid.iter().map(|p| Vector3::new(p.x, p.y, 0.1 * p.x * p.y + 0.002 * (40.0 * p.x).sin())).collect();
+        l.set_shape(grid).unwrap();
+        let extra = [(4usize, l.ring(1, 2), 0.7)];
+        for model in [CoreModel::Vatistas, CoreModel::Scully] {
+            for rc in [0.0, 1e-3] {
+                let a = influence(&l, rc, model, &extra);
+                let rings: Vec<[Vector3<f64>; 4]> = (0..l.ns).flat_map(|j| (0..l.nc).map(move |i| (i, j))).map(|(i, j)| l.ring(i, j)).collect();
+                for k in 0..l.n() {
+                    for (c, r) in rings.iter().enumerate() {
+                        let mut want = ring_with(&l.colloc[k], r, rc, model).dot(&l.normals[k]);
+                        if c == 4 {
+                            want += 0.7 * ring_with(&l.colloc[k], &extra[0].1, rc, model).dot(&l.normals[k]);
+                        }
+                        assert_eq!(a[(k, c)].to_bits(), want.to_bits(), "{model:?}, core {rc}: A[{k}, {c}] = {} vs {want}", a[(k, c)]);
+                    }
+                }
+            }
+        }
+    }
 
     /// The body's influence matrix with a cored kernel (the wake core, see [`MAX_CORE_PER_PANEL_EDGE`]):
     /// its conditioning (smallest / largest singular value) holds up to about one panel edge and collapses

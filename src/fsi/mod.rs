@@ -287,7 +287,21 @@ pub enum FluidSnapshot {
 }
 
 /// A step end's time and global displacement, velocity and acceleration (the motion predictor's history).
-type MotionSample = (f64, Vec<f64>, Vec<f64>, Vec<f64>);
+pub type MotionSample = (f64, Vec<f64>, Vec<f64>, Vec<f64>);
+
+/// The motion predictor's extrapolation ([`CouplingPredictor::Motion`]) of three step ends `[s₀, s₋₁, s₋₂]`
+/// (newest first, spaced by `dt`) to the end of the next step: displacement and velocity quadratically,
+/// `3 y₀ − 3 y₋₁ + y₋₂` (exact for motions quadratic in time; error (ωΔt)³ of a harmonic's amplitude, ≈ 2e-4
+/// of the velocity at the wing's first mode and 1 ms), the acceleration from the velocity by the Newmark
+/// relation `v₁ = v₀ + Δt ((1 − γ) a₀ + γ a₁)` with the integrator's `gamma` — the structure's
+/// accelerations carry the loads' roughness, which extrapolating them would amplify (validation/fsi.md §4).
+pub fn extrapolate_motion(s: [&MotionSample; 3], dt: f64, gamma: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    let quad = |y0: &[f64], y1: &[f64], y2: &[f64]| -> Vec<f64> { y0.iter().zip(y1).zip(y2).map(|((a, b), c)| 3.0 * a - 3.0 * b + c).collect() };
+    let u = quad(&s[0].1, &s[1].1, &s[2].1);
+    let v = quad(&s[0].2, &s[1].2, &s[2].2);
+    let a = v.iter().zip(&s[0].2).zip(&s[0].3).map(|((v1, v0), a0)| (v1 - v0 - dt * (1.0 - gamma) * a0) / (gamma * dt)).collect();
+    (u, v, a)
+}
 
 /// Everything a coupled run carries from one step to the next, between steps ([`Coupler::checkpoint`],
 /// [`Coupler::restore`]): the structure's state and its external load at the step's start, the fluid's
@@ -630,6 +644,9 @@ impl<'a> Coupler<'a> {
         if ck.hist.iter().any(|h| h.len() != self.dofs.len()) {
             return Err(FsiError::Setup(format!("the checkpoint's interface loads do not match this interface ({} DOFs)", self.dofs.len())));
         }
+        if ck.motion_hist.len() > 3 || ck.motion_hist.iter().any(|m| m.1.len() != n || m.2.len() != n || m.3.len() != n) {
+            return Err(FsiError::Setup(format!("the checkpoint's motion history does not match this mesh ({n} DOFs)")));
+        }
         match (&mut self.fluid, ck.fluid) {
             (FluidModel::Uvlm { committed, pending, trial_motion, .. }, FluidSnapshot::Uvlm(snap)) => {
                 committed.restore(*snap).map_err(|e| FsiError::Setup(e.to_string()))?;
@@ -650,9 +667,6 @@ impl<'a> Coupler<'a> {
         self.integ.force_refactor();
         self.integ.stats = ck.structure_stats;
         self.acc.restore(ck.accelerator);
-        if ck.motion_hist.iter().any(|m| m.1.len() != n || m.2.len() != n || m.3.len() != n) {
-            return Err(FsiError::Setup(format!("the checkpoint's motion history does not match this mesh ({n} DOFs)")));
-        }
         self.hist = ck.hist;
         self.motion_hist = ck.motion_hist;
         self.last = ck.last;
@@ -666,32 +680,29 @@ impl<'a> Coupler<'a> {
         Ok(())
     }
 
-    /// The structure's state at the end of the coming step of size `dt`, extrapolated from the last three
-    /// accepted step ends ([`CouplingPredictor::Motion`]): displacement and velocity quadratically
-    /// (`3 y₀ − 3 y₋₁ + y₋₂`: exact for motions quadratic in time, error (ωΔt)³ of a harmonic's amplitude,
-    /// ≈ 2e-4 of the velocity at the wing's first mode and 1 ms), the acceleration from the velocity by the
-    /// integrator's Newmark relation `v₁ = v₀ + Δt ((1 − γ) a₀ + γ a₁)` — the structure's accelerations
-    /// carry the loads' roughness, which extrapolating them would amplify. None until three step ends of
-    /// spacing `dt` are recorded (the load predictor is used then).
+    /// The structure's state at the end of the coming step of size `dt` ([`extrapolate_motion`] of the
+    /// last three accepted step ends), or None until three step ends of spacing `dt` ending at the current
+    /// state are recorded (the load predictor is used then).
     fn extrapolated_motion(&self, dt: f64) -> Option<(Vec<f64>, Vec<f64>, Vec<f64>)> {
         let [s0, s1, s2] = [self.motion_hist.first()?, self.motion_hist.get(1)?, self.motion_hist.get(2)?];
         let even = |a: f64, b: f64| ((a - b) - dt).abs() <= 1e-9 * dt;
         if !(even(s0.0, s1.0) && even(s1.0, s2.0) && (self.integ.state.t - s0.0).abs() <= 1e-9 * dt) {
             return None;
         }
-        let quad = |y0: &[f64], y1: &[f64], y2: &[f64]| -> Vec<f64> { y0.iter().zip(y1).zip(y2).map(|((a, b), c)| 3.0 * a - 3.0 * b + c).collect() };
-        let u = quad(&s0.1, &s1.1, &s2.1);
-        let v = quad(&s0.2, &s1.2, &s2.2);
-        let g = self.integ.newmark_gamma();
-        let a = v.iter().zip(&s0.2).zip(&s0.3).map(|((v1, v0), a0)| (v1 - v0 - dt * (1.0 - g) * a0) / (g * dt)).collect();
-        Some((u, v, a))
+        Some(extrapolate_motion([s0, s1, s2], dt, self.integ.newmark_gamma()))
     }
 
     fn accept(&mut self, x_used: &[f64], xt: Vec<f64>, loads: FluidLoads, dt: f64, k: usize, residual: f64) {
         if self.acc.options.predictor == CouplingPredictor::Motion && self.acc.options.scheme != CouplingScheme::Weak {
+            // the oldest of three samples is overwritten (no allocation per step once three are held)
             let s = &self.integ.state;
-            self.motion_hist.insert(0, (s.t, s.u.clone(), s.v.clone(), s.a.clone()));
-            self.motion_hist.truncate(3);
+            let mut m = if self.motion_hist.len() == 3 { self.motion_hist.pop().expect("three samples") } else { (0.0, Vec::new(), Vec::new(), Vec::new()) };
+            m.0 = s.t;
+            for (dst, src) in [(&mut m.1, &s.u), (&mut m.2, &s.v), (&mut m.3, &s.a)] {
+                dst.clear();
+                dst.extend_from_slice(src);
+            }
+            self.motion_hist.insert(0, m);
         }
         self.acc.end_step();
         self.stats.filtered_columns = self.acc.filtered;
@@ -728,5 +739,56 @@ impl<'a> Coupler<'a> {
         self.last = loads;
         self.hist.insert(0, xt);
         self.hist.truncate(2);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Three step ends of the motion `y(t)` (per DOF: `u = y`, `v = y'`, `a = y''`) at `t₀, t₀ − Δt, t₀ − 2Δt`.
+    fn samples(y: impl Fn(f64, f64) -> [f64; 3], dofs: usize, t0: f64, dt: f64) -> [MotionSample; 3] {
+        std::array::from_fn(|k| {
+            let t = t0 - k as f64 * dt;
+            let per: Vec<[f64; 3]> = (0..dofs).map(|d| y(t, d as f64)).collect();
+            (t, per.iter().map(|p| p[0]).collect(), per.iter().map(|p| p[1]).collect(), per.iter().map(|p| p[2]).collect())
+        })
+    }
+
+    /// The motion predictor's extrapolation is exact for a motion quadratic in time (Taylor: the quadratic
+    /// extrapolation `3 y₀ − 3 y₋₁ + y₋₂` reproduces any quadratic, and with a constant acceleration the
+    /// Newmark relation holds for every γ), to round-off — 1e-11 for u and v (values of order 10), 1e-8 for a
+    /// (v's round-off divided by γΔt ≈ 5.5e-4 s) — for the HHT(−0.05)
+    /// γ = 0.55 and the trapezoidal 0.5; and on a harmonic motion its displacement and velocity errors fall
+    /// as Δt³ (the first neglected Taylor term): observed orders within 2.8–3.2 over two halvings.
+    #[test]
+    fn extrapolated_motion_is_exact_for_quadratics_and_third_order_for_harmonics() {
+        let quad = |t: f64, d: f64| [1.0 + d + (0.3 - d) * t + (2.0 + d) * t * t, (0.3 - d) + 2.0 * (2.0 + d) * t, 2.0 * (2.0 + d)];
+        for gamma in [0.55, 0.5] {
+            let (t0, dt) = (0.37, 1e-3);
+            let s = samples(quad, 4, t0, dt);
+            let (u, v, a) = extrapolate_motion([&s[0], &s[1], &s[2]], dt, gamma);
+            let want = samples(quad, 4, t0 + dt, dt);
+            for d in 0..4 {
+                assert!((u[d] - want[0].1[d]).abs() <= 1e-11, "γ {gamma}, u[{d}]: {} vs {}", u[d], want[0].1[d]);
+                assert!((v[d] - want[0].2[d]).abs() <= 1e-11, "γ {gamma}, v[{d}]: {} vs {}", v[d], want[0].2[d]);
+                assert!((a[d] - want[0].3[d]).abs() <= 1e-8, "γ {gamma}, a[{d}]: {} vs {}", a[d], want[0].3[d]);
+            }
+        }
+        // harmonic at the wing's first mode, 30 Hz
+        let w = 2.0 * std::f64::consts::PI * 30.0;
+        let harm = move |t: f64, _d: f64| [(w * t).sin(), w * (w * t).cos(), -w * w * (w * t).sin()];
+        let err = |dt: f64| {
+            let t0 = 0.0123;
+            let s = samples(harm, 1, t0, dt);
+            let (u, v, _) = extrapolate_motion([&s[0], &s[1], &s[2]], dt, 0.55);
+            let e = harm(t0 + dt, 0.0);
+            ((u[0] - e[0]).abs(), (v[0] - e[1]).abs() / w)
+        };
+        let (e1, e2, e3) = (err(1e-3), err(5e-4), err(2.5e-4));
+        for (name, a, b, c) in [("u", e1.0, e2.0, e3.0), ("v", e1.1, e2.1, e3.1)] {
+            let (p1, p2) = ((a / b).log2(), (b / c).log2());
+            assert!((2.8..=3.2).contains(&p1) && (2.8..=3.2).contains(&p2), "{name}: errors {a:e} {b:e} {c:e}, orders {p1:.2} {p2:.2}");
+        }
     }
 }
